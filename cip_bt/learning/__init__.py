@@ -1,0 +1,1 @@
+"""Learning: DTW alignment, time-based GMM and GMR, action models, anomaly monitoring."""

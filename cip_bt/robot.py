@@ -1,0 +1,105 @@
+"""The ``Robot`` protocol: all that behaviours know of a robot.
+
+Behaviours talk to a robot only through three calls:
+
+* ``measure()`` returns the current 15-D state sample (see :mod:`cip_bt.state`).
+* ``command(target)`` sets a new 15-D target. The pose part is the impedance
+  controller's setpoint; the gripper part ``(g, h)`` becomes a parallel-gripper command
+  by the rule of :class:`GripperRule`; the wrench part is what the model expects and
+  is used for monitoring only, never as a force command.
+* ``hold()`` stops where the robot is: on an anomaly, a fault or an interruption the
+  setpoint becomes the measured pose and the gripper keeps its current command.
+
+Time is driven by the host: one behaviour-tree tick per 50 Hz control period. Within a
+tick a behaviour measures and commands; between ticks the robot (or a simulation, via
+``world.step()``) advances one period under the last command. A host loop reads::
+
+    while tree.root.status not in (SUCCESS, FAILURE):
+        tree.tick()
+        world.step()        # or: wait for the next 20 ms period on a real robot
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from cip_bt.state import GRASP_STATUS, GRIPPER_WIDTH
+
+CONTROL_RATE_HZ = 50.0
+"""The rate of ticks, measurements and commands."""
+
+
+@runtime_checkable
+class Robot(Protocol):
+    """What behaviours need of a robot; see the module documentation for the timing."""
+
+    def measure(self) -> np.ndarray:
+        """Return the current state sample, shape (15,)."""
+        ...
+
+    def command(self, target: np.ndarray) -> None:
+        """Set the target state, shape (15,), for the next control period."""
+        ...
+
+    def hold(self) -> None:
+        """Stop at the current pose and keep the gripper as it is."""
+        ...
+
+
+@dataclass(frozen=True)
+class GripperCommand:
+    """A parallel-gripper command.
+
+    Attributes:
+        close: True to close with the force limit until the fingers stop on an object,
+            False to open to ``width``.
+        width: the opening width in metres when ``close`` is False.
+    """
+
+    close: bool
+    width: float
+
+
+class GripperRule:
+    """Turns the target's ``(g, h)`` into open or close commands, with hysteresis.
+
+    The learned mean of the grasp status h moves smoothly between -1 (no object),
+    0 (closing or opening) and 1 (holding). Thresholds on h alone would start the
+    opening of a release late or the closing of a grasp late, so the rule reacts to
+    the direction in which h leaves its resting values:
+
+    * h rising above ``-threshold`` (leaving "no object") closes the gripper;
+    * h falling below ``+threshold`` (leaving "holding") opens it to the target g;
+    * otherwise the last command stays; while open, the opening width follows g.
+
+    The first target fixes the initial command: closed if h > -threshold, else open.
+    Call :meth:`reset` when a new action starts from an unknown gripper state.
+    """
+
+    def __init__(self, *, threshold: float = 0.5) -> None:
+        if not 0.0 < threshold < 1.0:
+            raise ValueError(f"threshold must be in (0, 1), got {threshold}")
+        self.threshold = threshold
+        self._closed: bool | None = None
+        self._last_h: float | None = None
+
+    def reset(self) -> None:
+        """Forget the history; the next target decides the command afresh."""
+        self._closed = None
+        self._last_h = None
+
+    def update(self, target: np.ndarray) -> GripperCommand:
+        """Return the gripper command for the 15-D ``target``."""
+        g = float(target[GRIPPER_WIDTH])
+        h = float(target[GRASP_STATUS])
+        if self._closed is None or self._last_h is None:
+            self._closed = h > -self.threshold
+        elif self._last_h <= -self.threshold < h:
+            self._closed = True
+        elif self._last_h >= self.threshold > h:
+            self._closed = False
+        self._last_h = h
+        return GripperCommand(close=self._closed, width=max(g, 0.0))

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Creates .venv and installs cip_bt with its dev extra; installs Debian's graphviz
+# when the `dot` binary is missing. Re-running is cheap: pip runs only when
+# pyproject.toml changed since the last install.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+
+if ! command -v dot >/dev/null 2>&1; then
+    if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
+        echo "setup: installing graphviz (for the dot binary)" >&2
+        apt-get install -y -qq graphviz >/dev/null 2>&1 \
+            || { apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq graphviz >/dev/null 2>&1; } \
+            || echo "setup: could not install graphviz; pictures will be written as .dot only" >&2
+    else
+        echo "setup: 'dot' not found; install graphviz to get .svg/.png pictures" >&2
+    fi
+fi
+
+python="${PYTHON:-python3}"
+if [ ! -x .venv/bin/python ]; then
+    echo "setup: creating .venv" >&2
+    "$python" -m venv .venv
+fi
+stamp=.venv/.cip_bt-installed
+want="$(sha256sum pyproject.toml | cut -d' ' -f1)"
+if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
+    echo "setup: installing cip_bt and its dependencies into .venv" >&2
+    .venv/bin/python -m pip install -q -e '.[dev]'
+    echo "$want" > "$stamp"
+fi
