@@ -1,0 +1,141 @@
+"""On-line anomaly detection against an action model (Sect. 4.2).
+
+At every step t of an execution the monitor computes, per modality i, the ratio
+``D_M(i, t) / epsilon_i`` of the Mahalanobis distance (Eq. 2) to the action's threshold
+(Eqs. 3-4). A modality whose ratio exceeds 1 for ``consecutive`` (the paper's e = 30)
+calls in a row raises an :class:`Anomaly`.
+
+The monitor fires once and then latches: the firing call and every later call return
+the same record (also kept in :attr:`AnomalyMonitor.anomaly`) without evaluating the
+measurement, until :meth:`AnomalyMonitor.reset`. A caller that halts the robot on a
+non-None result therefore never misses the anomaly by calling once too often.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from cip_bt.state import MODALITIES
+
+if TYPE_CHECKING:
+    from cip_bt.learning.action_model import ActionModel
+
+DEFAULT_CONSECUTIVE = 30
+"""Steps in a row over threshold that make an anomaly (the paper's e)."""
+
+_NAMES = tuple(MODALITIES)
+
+
+@dataclass(frozen=True)
+class Anomaly:
+    """A detected anomaly.
+
+    Attributes:
+        t_thresh: the first step of the run over threshold that fired.
+        t_anomaly: the step at which the run reached ``consecutive`` steps.
+        modality: the modality that fired; of several firing at once, the one with the
+            largest ratio.
+        ratios: ``D_M / epsilon`` of every modality at ``t_anomaly``.
+    """
+
+    t_thresh: int
+    t_anomaly: int
+    modality: str
+    ratios: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return a plain dictionary (ints, str, floats), e.g. for YAML or a blackboard."""
+        return {
+            "t_thresh": self.t_thresh,
+            "t_anomaly": self.t_anomaly,
+            "modality": self.modality,
+            "ratios": dict(self.ratios),
+        }
+
+
+class AnomalyMonitor:
+    """Watches one execution of an action, one call per control step.
+
+    Args:
+        model: the action model being executed.
+        consecutive: how many calls in a row a modality must be over its threshold.
+
+    Attributes:
+        model: the action model.
+        consecutive: the run length that fires.
+        anomaly: the latched :class:`Anomaly`, or None while nothing has fired.
+    """
+
+    def __init__(self, model: ActionModel, *, consecutive: int = DEFAULT_CONSECUTIVE) -> None:
+        if isinstance(consecutive, bool) or not isinstance(consecutive, (int, np.integer)):
+            raise ValueError(f"consecutive must be an int >= 1, got {consecutive!r}")
+        if consecutive < 1:
+            raise ValueError(f"consecutive must be an int >= 1, got {consecutive}")
+        self.model = model
+        self.consecutive = int(consecutive)
+        self.anomaly: Anomaly | None = None
+        self._thresholds = [model.thresholds[name] for name in _NAMES]
+        self._runs = [0] * len(_NAMES)
+        self._starts = [0] * len(_NAMES)
+        self._ratios = [0.0] * len(_NAMES)
+        model._step_tables  # noqa: B018 - build the per-step tables now, not at step 0
+
+    def reset(self) -> None:
+        """Forget all runs and any latched anomaly, for a new execution."""
+        self.anomaly = None
+        self._runs = [0] * len(_NAMES)
+        self._starts = [0] * len(_NAMES)
+        self._ratios = [0.0] * len(_NAMES)
+
+    @property
+    def ratios(self) -> dict[str, float]:
+        """``D_M / epsilon`` per modality at the last evaluated step."""
+        return dict(zip(_NAMES, self._ratios, strict=True))
+
+    @property
+    def runs(self) -> dict[str, int]:
+        """Length of the current run over threshold per modality."""
+        return dict(zip(_NAMES, self._runs, strict=True))
+
+    def update(self, t: int, x: np.ndarray) -> Anomaly | None:
+        """Check the measurement ``x`` at step ``t`` of the action.
+
+        Args:
+            t: the step of the model's time axis, in [0, n_steps).
+            x: the measured state sample, shape (15,).
+
+        Returns:
+            The :class:`Anomaly` on the step it fires and on every later call until
+            :meth:`reset`; otherwise None.
+
+        Raises:
+            ValueError: ``t`` not an int in [0, n_steps), ``x`` not shape (15,), NaN or
+                inf in ``x``, or its quaternion's norm far from 1. Nothing changes.
+        """
+        distances = self.model._distances_at(t, x)
+        if self.anomaly is not None:
+            return self.anomaly
+        ratios = self._ratios
+        fired = None
+        for i, (distance, threshold) in enumerate(zip(distances, self._thresholds, strict=True)):
+            ratio = distance / threshold
+            ratios[i] = ratio
+            if ratio > 1.0:
+                if self._runs[i] == 0:
+                    self._starts[i] = t
+                self._runs[i] += 1
+                if self._runs[i] >= self.consecutive and (fired is None or ratio > ratios[fired]):
+                    fired = i
+            else:
+                self._runs[i] = 0
+        if fired is not None:
+            self.anomaly = Anomaly(
+                t_thresh=self._starts[fired],
+                t_anomaly=t,
+                modality=_NAMES[fired],
+                ratios=dict(zip(_NAMES, ratios, strict=True)),
+            )
+        return self.anomaly
