@@ -268,12 +268,7 @@ class ActionModel:
         The fast path shared by :meth:`mahalanobis` and the monitor: plain floats for
         the checks and the hemisphere flip, one (15, 16) matrix-vector product.
         """
-        try:
-            step = operator.index(t)
-        except TypeError:
-            raise ValueError(f"t must be an int in [0, {self.n_steps - 1}], got {t!r}") from None
-        if not 0 <= step < self.n_steps:
-            raise ValueError(f"t must be an int in [0, {self.n_steps - 1}], got {step}")
+        step = _check_index(t, name="t", low=0, high=self.n_steps - 1)
         sample = np.asarray(x, dtype=np.float64)
         if sample.shape != (STATE_DIM,):
             raise ValueError(f"x must have shape ({STATE_DIM},), got {sample.shape}")
