@@ -93,12 +93,12 @@ def _accumulate(cost: np.ndarray) -> np.ndarray:
     """
     n, m = cost.shape
     n_diag = n + m - 1
-    # skew[d, i] = cost[i, d - i] as a strided view of an inf-padded copy: no gather.
-    width = n + m
-    padded = np.full((n, width), np.inf)
-    padded[:, :m] = cost
+    # skew[d, i] = cost[i, d - i] is flat element d + i (m - 1) of the C-ordered cost: a
+    # strided view, no copy. Cells off the matrix alias other memory; the loop reads
+    # only rows lo..hi-1 of each diagonal, which are all on it.
+    cost = np.ascontiguousarray(cost)
     skew = np.lib.stride_tricks.as_strided(
-        padded, shape=(n_diag, n), strides=(padded.itemsize, (width - 1) * padded.itemsize)
+        cost, shape=(n_diag, n), strides=(cost.itemsize, (m - 1) * cost.itemsize)
     )
     acc = np.full((n_diag + 1, n + 1), np.inf)
     acc[1, 1] = cost[0, 0]

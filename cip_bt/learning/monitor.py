@@ -59,6 +59,11 @@ class Anomaly:
 class AnomalyMonitor:
     """Watches one execution of an action, one call per control step.
 
+    Call :meth:`update` once per control step with the step index on the model's time
+    axis. Runs count calls, not step numbers: a run is broken only by a call whose ratio
+    is at most 1. A model shorter than ``consecutive`` steps (a short part after a
+    split) can never fire.
+
     Args:
         model: the action model being executed.
         consecutive: how many calls in a row a modality must be over its threshold.

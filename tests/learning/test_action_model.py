@@ -133,6 +133,14 @@ def test_constant_dimensions_stay_finite_and_at_the_noise_floor():
     assert model.mahalanobis(60, x)["wrench"] == pytest.approx(2.0, rel=1e-3)
 
 
+def test_one_trial_is_enough():
+    trial = synthetic.grasp(seed=3)
+    model = ActionModel.fit([trial])
+    assert model.n_steps == len(trial) and len(model.trials) == 1
+    assert np.isfinite(model.cov).all()
+    assert run(model, trial) is None
+
+
 def test_custom_noise_floor_is_used():
     trials = [synthetic.reach(seed=0, noise=0.0), synthetic.reach(seed=1, noise=0.0)]
     floor = DEFAULT_NOISE_FLOOR * 2.0

@@ -21,7 +21,9 @@ def textbook_dtw(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return acc
 
 
-@pytest.mark.parametrize(("n", "m"), [(23, 31), (31, 23), (1, 9), (9, 1), (17, 17)])
+@pytest.mark.parametrize(
+    ("n", "m"), [(23, 31), (31, 23), (1, 9), (9, 1), (17, 17), (1, 1), (2, 40)]
+)
 def test_dtw_equals_textbook_recursion_and_path_is_optimal(n, m):
     rng = np.random.default_rng(n * 100 + m)
     a = np.cumsum(rng.normal(size=(n, 3)), axis=0)
