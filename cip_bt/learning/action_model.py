@@ -154,6 +154,9 @@ class ActionModel:
         added to the aligned trials, and everything is encoded again with this model's
         parameters: mean, covariances and thresholds all change.
 
+        The trial must cover the whole action: after an anomaly, prefix the samples
+        measured before it to the refining series (Sect. 4.3).
+
         Raises:
             ValueError: a bad trial (shape, values, or shorter than
                 :func:`min_trial_steps`).
