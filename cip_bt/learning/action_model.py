@@ -17,6 +17,11 @@ changes) never make a covariance singular or a distance infinite:
 * a threshold is never below :data:`MIN_THRESHOLD`: a modality in which all trials
   agree exactly would otherwise get epsilon = 0, and sensor noise alone would fire.
 
+Fitting runs BLAS and OpenMP on :data:`FIT_THREADS` thread(s): for problems this small
+extra threads only add overhead, and when a simulation or a controller keeps a core busy
+they make a fit several times slower (measured: 120 ms on one thread, 200-1800 ms on two
+with one core busy).
+
 The per-step whitening factors used by the monitor are computed once, at fit time:
 ``whitening[t]`` is block-diagonal with, per modality block, the inverse of the Cholesky
 factor ``L`` of that block of ``cov[t]``, so ``D_M = ||whitening[t] @ (x - mean[t])||``
@@ -25,12 +30,14 @@ restricted to the block's rows.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import operator
 from collections.abc import Mapping, Sequence
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from cip_bt.learning.align import align, align_to, check_trial, check_trials
 from cip_bt.learning.gmm import fit_time_gmm, gmr, n_components_for
@@ -47,6 +54,9 @@ from cip_bt.state import (
 
 MIN_THRESHOLD = 3.0
 """The least anomaly threshold epsilon of any modality (in Mahalanobis units)."""
+
+FIT_THREADS: int | None = 1
+"""BLAS and OpenMP threads used while fitting and refining; None keeps the defaults."""
 
 FORMAT_VERSION = 1
 """Version of the :meth:`ActionModel.to_arrays` layout."""
@@ -144,8 +154,9 @@ class ActionModel:
         )
         floor = check_noise_floor(noise_floor)
         checked = check_trials(trials, min_steps=min_trial_steps(params["rate_hz"]))
-        aligned = align(checked, std_floor=floor)
-        return _encode(aligned, noise_floor=floor, **params)
+        with _fit_threads():
+            aligned = align(checked, std_floor=floor)
+            return _encode(aligned, noise_floor=floor, **params)
 
     def refine(self, trial: np.ndarray) -> ActionModel:
         """Return a new model that also encodes ``trial``; this model is unchanged.
@@ -162,14 +173,15 @@ class ActionModel:
                 :func:`min_trial_steps`).
         """
         checked = check_trial(trial, min_steps=min_trial_steps(self.rate_hz), name="trial")
-        warped = align_to(checked, self.mean, std_floor=self.noise_floor)
-        return _encode(
-            [*self.trials, warped],
-            rate_hz=self.rate_hz,
-            components_per_second=self.components_per_second,
-            seed=self.seed,
-            noise_floor=self.noise_floor,
-        )
+        with _fit_threads():
+            warped = align_to(checked, self.mean, std_floor=self.noise_floor)
+            return _encode(
+                [*self.trials, warped],
+                rate_hz=self.rate_hz,
+                components_per_second=self.components_per_second,
+                seed=self.seed,
+                noise_floor=self.noise_floor,
+            )
 
     def split(self, t: int) -> tuple[ActionModel, ActionModel]:
         """Split at step ``t`` into a head covering [0, t) and a tail covering [t, N).
@@ -293,6 +305,19 @@ class ActionModel:
         values.append(1.0)
         z = affine[step].dot(np.array(values)).tolist()
         return tuple(math.hypot(*z[part]) for part in _PARTS)
+
+@functools.cache
+def _thread_controller() -> ThreadpoolController:
+    # Built once: finding the loaded BLAS and OpenMP libraries takes about 15 ms.
+    return ThreadpoolController()
+
+
+def _fit_threads() -> contextlib.AbstractContextManager:
+    """Limit BLAS and OpenMP to FIT_THREADS threads for the duration of a fit."""
+    if FIT_THREADS is None:
+        return contextlib.nullcontext()
+    return _thread_controller().limit(limits=FIT_THREADS)
+
 
 def min_trial_steps(rate_hz: float) -> int:
     """The fewest samples a trial needs: one second, and one more than the monitor's run."""

@@ -218,6 +218,15 @@ def test_same_seed_gives_identical_arrays(lift_trials):
     assert np.array_equal(a.refine(heavy).cov, b.refine(heavy).cov)
 
 
+def test_thread_limit_does_not_change_the_result(lift_trials, lift_model, monkeypatch):
+    from cip_bt.learning import action_model
+
+    monkeypatch.setattr(action_model, "FIT_THREADS", None)
+    unlimited = ActionModel.fit(list(lift_trials))
+    assert np.array_equal(unlimited.cov, lift_model.cov)
+    assert unlimited.thresholds == lift_model.thresholds
+
+
 def test_arrays_round_trip_through_npz(lift_model):
     buffer = io.BytesIO()
     np.savez(buffer, **lift_model.to_arrays())
