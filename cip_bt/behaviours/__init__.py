@@ -1,0 +1,8 @@
+"""Behaviours of compiled task trees: action tracking, anomaly guards, decision states."""
+
+from cip_bt.behaviours.anomaly_guard import AnomalyGuard
+from cip_bt.behaviours.board import TaskBoard, unique_namespace
+from cip_bt.behaviours.decision_selector import DecisionSelector
+from cip_bt.behaviours.track_action import TrackAction
+
+__all__ = ["AnomalyGuard", "DecisionSelector", "TaskBoard", "TrackAction", "unique_namespace"]

@@ -1,0 +1,142 @@
+"""``DecisionSelector``: a decision state picking its outgoing action (Sect. 4.4, Eq. 6)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from cip_bt.behaviours.board import TaskBoard
+from cip_bt.behaviours.track_action import hold_quietly
+from cip_bt.records import DecisionRecord, FaultRecord
+from cip_bt.robot import Robot
+from cip_bt.state import MODALITIES, ORIENTATION, STATE_DIM, quat_align
+
+
+class DecisionSelector(py_trees.composites.Selector):
+    """Pick the branch whose first mean sample is nearest on one modality; tick only it.
+
+    On entry the state is measured and, for each child, the Euclidean distance between
+    the measured modality values and the child's first action's ``mean[0]`` on that
+    modality is computed (orientations are first put on the same hemisphere). The
+    nearest child is ticked until it finishes; the others stay INVALID. The choice and
+    the distances are in :attr:`feedback_message` and appended to the board's trace.
+
+    Each dimension is divided by ``scale`` before the distance is taken. Eq. 6 of the
+    paper compares raw values; within one modality those mix units (metres of finger
+    distance with the unitless grasp status, metres with quaternion components), and
+    the smoothed mean of h alone can then outweigh a two-centimetre difference of
+    finger distance. Compiled trees pass the sensor resolution (the models' noise
+    floor): a fixed property of the sensors, not a learned variance, so the choice does
+    not favour uncertain actions, which is why the paper avoids the Mahalanobis
+    distance here. With ``scale`` all ones this is exactly Eq. 6.
+
+    It is a py_trees ``Selector`` so renderings and visitors treat it as one.
+
+    Args:
+        name: the behaviour's name (the decision state's id in compiled trees).
+        modality: the modality compared ("pose", "wrench" or "gripper").
+        robot: what is measured.
+        references: for each child, the full 15-D first mean sample of its first action.
+        labels: for each child, the name reported for it (its first action's name).
+        scale: per-dimension divisor, shape (15,); ones (raw Eq. 6) by default.
+        board: where decisions and faults are recorded.
+        children: the branches, one per outgoing action.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        modality: str,
+        robot: Robot,
+        references: Sequence[np.ndarray],
+        labels: Sequence[str],
+        board: TaskBoard,
+        children: Sequence[py_trees.behaviour.Behaviour],
+        scale: np.ndarray | None = None,
+    ) -> None:
+        super().__init__(name=name, memory=True, children=list(children))
+        if not (len(references) == len(labels) == len(self.children)) or not self.children:
+            raise ValueError(
+                f"{name}: need one reference and one label per child, got "
+                f"{len(references)} references, {len(labels)} labels, "
+                f"{len(self.children)} children"
+            )
+        self.modality = modality
+        self.robot = robot
+        self.board = board
+        self.labels = list(labels)
+        self._part = MODALITIES[modality]
+        self._references = np.array([np.asarray(r, dtype=np.float64) for r in references])
+        if self._references.shape[1] != STATE_DIM:
+            raise ValueError(f"{name}: references must be 15-D samples")
+        self.scale = np.ones(STATE_DIM) if scale is None else np.asarray(scale, dtype=np.float64)
+        if self.scale.shape != (STATE_DIM,) or not (self.scale > 0).all():
+            raise ValueError(f"{name}: scale must be 15 positive numbers")
+        self.chosen: int | None = None
+        self.decision: DecisionRecord | None = None
+        self._fault: FaultRecord | None = None
+
+    def initialise(self) -> None:
+        """Measure and choose (Eq. 6)."""
+        self.chosen = None
+        self.decision = None
+        self._fault = None
+        try:
+            x = np.asarray(self.robot.measure(), dtype=np.float64)
+        except Exception as exc:
+            self._fail(f"robot.measure() raised {type(exc).__name__}: {exc}")
+            return
+        if x.shape != (STATE_DIM,) or not np.isfinite(x).all():
+            self._fail("robot.measure() returned a sample that is not 15 finite numbers")
+            return
+        distances = self.distances(x)
+        self.chosen = int(np.argmin(distances))
+        self.decision = DecisionRecord(
+            decision=self.name,
+            modality=self.modality,
+            chosen=self.labels[self.chosen],
+            distances=dict(zip(self.labels, (float(d) for d in distances), strict=True)),
+            measured=tuple(float(v) for v in x[self._part]),
+        )
+        self.board.record_decision(self.decision)
+        shown = ", ".join(f"{k} {v:.4g}" for k, v in self.decision.distances.items())
+        self.feedback_message = f"chose {self.decision.chosen} on {self.modality} ({shown})"
+
+    def distances(self, x: np.ndarray) -> np.ndarray:
+        """Scaled Euclidean distance of ``x`` to each child's reference on the modality."""
+        measured = np.broadcast_to(x, self._references.shape).copy()
+        measured[:, ORIENTATION] = quat_align(
+            measured[:, ORIENTATION], self._references[:, ORIENTATION]
+        )
+        part = self._part
+        difference = (measured[:, part] - self._references[:, part]) / self.scale[part]
+        return np.linalg.norm(difference, axis=1)
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """Choose on entry, then tick the chosen child only."""
+        if self.status != Status.RUNNING:
+            self.current_child = None
+            self.initialise()
+        if self.chosen is None:
+            if self._fault is not None:
+                self.board.publish_fault(self._fault)
+            self.stop(Status.FAILURE)
+            yield self
+            return
+        child = self.children[self.chosen]
+        self.current_child = child
+        yield from child.tick()
+        if child.status == Status.RUNNING:
+            self.status = Status.RUNNING
+        else:
+            self.stop(child.status)
+        yield self
+
+    def _fail(self, reason: str) -> None:
+        problem = hold_quietly(self.robot)
+        self._fault = FaultRecord(node=self.name, step=-1, reason=f"{reason} {problem}".strip())
+        self.feedback_message = self._fault.reason

@@ -1,0 +1,129 @@
+"""Compile a task graph into a py_trees behaviour tree (DESIGN.md section 3).
+
+Shape of a compiled tree:
+
+* an action becomes ``Sequence(memory)`` named after it, holding its
+  :class:`~cip_bt.behaviours.AnomalyGuard` (around a
+  :class:`~cip_bt.behaviours.TrackAction`) and the subtree of the node it reaches;
+* a decision state becomes a :class:`~cip_bt.behaviours.DecisionSelector` over the
+  sequences of its outgoing actions, comparing in units of the sensors' resolution
+  (the models' noise floor; see the selector's documentation);
+* an end state becomes a ``Success`` leaf.
+
+The tree is always derived from the graph and never edited by hand: after an edit,
+compile again (:class:`~cip_bt.task_tree.TaskTree` does so by itself).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import py_trees
+
+from cip_bt.behaviours import AnomalyGuard, DecisionSelector, TaskBoard, TrackAction
+from cip_bt.graph import Action, TaskGraph
+from cip_bt.learning import AnomalyMonitor
+from cip_bt.robot import Robot
+
+
+def compile_tree(
+    graph: TaskGraph,
+    robot: Robot,
+    *,
+    namespace: str | None = None,
+    board: TaskBoard | None = None,
+    monitoring: bool | Mapping[str, bool] = True,
+) -> py_trees.behaviour.Behaviour:
+    """Build the behaviour tree of ``graph``; its root is the first action's sequence.
+
+    Args:
+        graph: the task graph; validated first.
+        robot: what the behaviours command and measure.
+        namespace: blackboard namespace of the records; ``/cip_bt/<graph name>`` by
+            default. Ignored when ``board`` is given.
+        board: an existing board to publish on (a :class:`~cip_bt.task_tree.TaskTree`
+            keeps one across recompilations).
+        monitoring: False to switch anomaly detection off everywhere, or a mapping of
+            action names to switches (actions not named stay monitored).
+
+    Returns:
+        The root behaviour.
+    """
+    graph.validate()
+    if board is None:
+        board = TaskBoard(namespace or f"/cip_bt/{graph.name}")
+    switches = _switches(graph, monitoring)
+    outgoing: dict[str, list[Action]] = {node_id: [] for node_id in graph.nodes}
+    for action in graph.actions.values():
+        outgoing[action.source].append(action)
+
+    def node_subtree(node_id: str) -> py_trees.behaviour.Behaviour:
+        node = graph.nodes[node_id]
+        leaving = outgoing[node_id]
+        if node.kind == "end":
+            return py_trees.behaviours.Success(name=node_id)
+        if node.kind == "decision":
+            return DecisionSelector(
+                node_id,
+                modality=node.modality,  # type: ignore[arg-type]
+                robot=robot,
+                references=[a.model.mean[0] for a in leaving],
+                labels=[a.name for a in leaving],
+                scale=np.max([a.model.noise_floor for a in leaving], axis=0),
+                board=board,
+                children=[action_subtree(a) for a in leaving],
+            )
+        return action_subtree(leaving[0])
+
+    def action_subtree(action: Action) -> py_trees.behaviour.Behaviour:
+        guard = compile_action(
+            action,
+            robot,
+            board=board,
+            alpha=graph.alpha,
+            consecutive=graph.consecutive,
+            monitoring=switches[action.name],
+        )
+        return py_trees.composites.Sequence(
+            name=action.name, memory=True, children=[guard, node_subtree(action.target)]
+        )
+
+    return node_subtree(graph.start.id)
+
+
+def compile_action(
+    action: Action,
+    robot: Robot,
+    *,
+    board: TaskBoard,
+    alpha: float,
+    consecutive: int,
+    start_step: int = 0,
+    monitoring: bool = True,
+) -> AnomalyGuard:
+    """The guarded tracker of one action: ``AnomalyGuard(TrackAction)``.
+
+    With ``start_step`` and ``monitoring=False`` it resumes an action after an
+    anomaly without watching it, as auto-refine does (Sect. 4.3).
+    """
+    tracker = TrackAction(action.name, model=action.model, robot=robot, start_step=start_step)
+    return AnomalyGuard(
+        f"guard {action.name}",
+        child=tracker,
+        monitor=AnomalyMonitor(action.model, consecutive=consecutive),
+        board=board,
+        alpha=alpha,
+        monitoring=monitoring,
+    )
+
+
+def _switches(graph: TaskGraph, monitoring: bool | Mapping[str, bool]) -> dict[str, bool]:
+    if isinstance(monitoring, bool):
+        return {name: monitoring for name in graph.actions}
+    unknown = sorted(set(monitoring) - set(graph.actions))
+    if unknown:
+        raise ValueError(
+            f"monitoring names unknown actions {unknown}; the graph has {sorted(graph.actions)}"
+        )
+    return {name: bool(monitoring.get(name, True)) for name in graph.actions}

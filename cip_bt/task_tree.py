@@ -1,0 +1,113 @@
+"""``TaskTree``: a learned task as one behaviour of a host application's tree."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import py_trees
+from py_trees.common import Status
+
+from cip_bt.behaviours import TaskBoard, unique_namespace
+from cip_bt.compiler import compile_tree
+from cip_bt.graph import TaskGraph
+from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
+from cip_bt.robot import Robot
+
+
+class TaskTree(py_trees.decorators.Decorator):
+    """Owns the tree compiled from a task graph and keeps it in step with the graph.
+
+    Put it anywhere in a host tree. Its child is the compiled task; whenever the graph's
+    :attr:`~cip_bt.graph.TaskGraph.revision` changes, a recompiled child is swapped in
+    at the start of the next run (never in the middle of one: an edit made while the
+    task is RUNNING waits until it finishes). The host tree itself is never rebuilt.
+
+    When the host preempts the task (``stop(INVALID)`` while RUNNING), the running
+    :class:`~cip_bt.behaviours.TrackAction` is stopped with it and holds the robot.
+
+    The tree is compiled in the constructor rather than in ``setup()`` so that an
+    invalid graph is reported where the task is created; compiling is cheap.
+
+    Args:
+        graph: the task graph (the single source of truth).
+        robot: what the behaviours command and measure.
+        namespace: blackboard namespace of this task's records; a fresh
+            ``/cip_bt/task<k>`` by default, so two tasks never share keys.
+        name: the behaviour's name; the graph's name by default.
+    """
+
+    def __init__(
+        self,
+        graph: TaskGraph,
+        robot: Robot,
+        *,
+        namespace: str | None = None,
+        name: str | None = None,
+    ) -> None:
+        self.graph = graph
+        self.robot = robot
+        self.board = TaskBoard(namespace or unique_namespace())
+        root = compile_tree(graph, robot, board=self.board)
+        super().__init__(name=name or graph.name, child=root)
+        self.compiled_revision = graph.revision
+
+    @property
+    def namespace(self) -> str:
+        """The blackboard namespace of this task's records."""
+        return self.board.namespace
+
+    @property
+    def anomaly(self) -> AnomalyRecord | None:
+        """The anomaly that stopped the current (or last) run, or None."""
+        return self.board.anomaly
+
+    @property
+    def fault(self) -> FaultRecord | None:
+        """The fault that stopped the current (or last) run, or None."""
+        return self.board.fault
+
+    @property
+    def trace(self) -> list[DecisionRecord]:
+        """The decisions taken in the current (or last) run."""
+        return list(self.board.trace)
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """Swap in a recompiled tree if the graph changed, then tick it."""
+        if self.status != Status.RUNNING and self.graph.revision != self.compiled_revision:
+            self.recompile()
+        yield from super().tick()
+
+    def recompile(self) -> None:
+        """Compile the graph now and replace the child (not while RUNNING)."""
+        if self.status == Status.RUNNING:
+            raise RuntimeError(f"{self.name}: cannot recompile while the task is running")
+        root = compile_tree(self.graph, self.robot, board=self.board)
+        old = self.decorated
+        if old.status != Status.INVALID:
+            old.stop(Status.INVALID)
+        old.parent = None
+        self.children[0] = root
+        self.decorated = root
+        root.parent = self
+        self.compiled_revision = self.graph.revision
+
+    def initialise(self) -> None:
+        """Clear the records of the previous run."""
+        self.board.reset()
+        self.feedback_message = f"revision {self.compiled_revision}"
+
+    def update(self) -> Status:
+        """Reflect the task's status; the feedback names the reason of a failure."""
+        status = self.decorated.status
+        if status == Status.FAILURE:
+            if self.anomaly is not None:
+                self.feedback_message = self.anomaly.describe()
+            elif self.fault is not None:
+                self.feedback_message = f"fault in {self.fault.node}: {self.fault.reason}"
+        elif status == Status.SUCCESS:
+            chosen = ", ".join(f"{d.decision}->{d.chosen}" for d in self.board.trace)
+            self.feedback_message = f"done ({chosen})" if chosen else "done"
+        else:
+            tip = self.decorated.tip()
+            self.feedback_message = f"{tip.name}: {tip.feedback_message}" if tip else ""
+        return status

@@ -1,0 +1,249 @@
+"""Helpers for tick-driven tests of task trees, for cip_bt's tests and users' own.
+
+* :class:`FakeRobot` follows every command exactly, one control period late, and lets
+  a test script deviations, absolute values and faults per step and per dimension.
+* :func:`tick_until_done` ticks a tree until it finishes and reports the final status
+  and the nodes visited in every tick.
+* :func:`grasp_task` teaches a synthetic two-branch task the way CIP does, for examples
+  and tests without a simulation; :func:`grasp_robot` scripts its two conditions.
+
+Example::
+
+    robot = FakeRobot(initial=model.mean[0])
+    robot.deviate("fz", offset=-5.0, start=40, stop=80)
+    result = tick_until_done(TaskTree(graph, robot), step=robot.step)
+    assert result.status == Status.FAILURE
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from cip_bt.graph import TaskGraph
+from cip_bt.learning import ActionModel
+from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift, time_warp
+from cip_bt.records import AnomalyRecord
+from cip_bt.state import DIMENSION_NAMES, STATE_DIM, check_states
+from cip_bt.task_tree import TaskTree
+
+WIDE_OBJECT = 0.04
+"""Width of the object of the first demonstration of :func:`grasp_task` [m]."""
+SMALL_OBJECT = 0.025
+"""Width of the object of condition "small" of :func:`grasp_task` [m]."""
+SMALL_FROM = 122
+"""Step at which the fingers, closing on the small object, pass the wide width."""
+
+
+@dataclass
+class _Script:
+    index: int
+    value: float
+    start: int
+    stop: int | None
+    absolute: bool
+
+    def active(self, step: int) -> bool:
+        return step >= self.start and (self.stop is None or step < self.stop)
+
+
+class FakeRobot:
+    """A robot that follows commands exactly, with scripted deviations and faults.
+
+    ``measure()`` returns the last commanded target (the initial state before any
+    command), changed by the scripts active at the current step. ``step()`` advances
+    the step counter; a host loop calls it between ticks, as it would ``world.step()``.
+
+    Args:
+        initial: the state before the first command, shape (15,).
+    """
+
+    def __init__(self, initial: np.ndarray) -> None:
+        self.state = check_states(initial, name="initial")
+        self.t = 0
+        self.commands: list[np.ndarray] = []
+        self.holds: list[int] = []
+        self._scripts: list[_Script] = []
+        self._faults: dict[int, Exception | None] = {}
+
+    # -- scripting ------------------------------------------------------------------
+
+    def deviate(
+        self, dimension: int | str, offset: float, *, start: int = 0, stop: int | None = None
+    ) -> FakeRobot:
+        """Add ``offset`` to a dimension for steps ``start <= t < stop``."""
+        self._scripts.append(_Script(_index(dimension), float(offset), start, stop, False))
+        return self
+
+    def override(
+        self, dimension: int | str, value: float, *, start: int = 0, stop: int | None = None
+    ) -> FakeRobot:
+        """Measure ``value`` in a dimension for ``start <= t < stop``, whatever was
+        commanded (a finger stopped by an object, a force from contact)."""
+        self._scripts.append(_Script(_index(dimension), float(value), start, stop, True))
+        return self
+
+    def fail(self, *, at: int, error: Exception | None = None) -> FakeRobot:
+        """At step ``at``, make ``measure()`` raise ``error`` (or return NaN if None)."""
+        self._faults[int(at)] = error
+        return self
+
+    def clear(self) -> None:
+        """Remove every script and fault; keep the state."""
+        self._scripts.clear()
+        self._faults.clear()
+
+    # -- the Robot protocol -----------------------------------------------------------
+
+    def measure(self) -> np.ndarray:
+        """The current state with the active scripts applied."""
+        if self.t in self._faults:
+            error = self._faults[self.t]
+            if error is not None:
+                raise error
+            return np.full(STATE_DIM, np.nan)
+        x = self.state.copy()
+        for script in self._scripts:
+            if script.active(self.t):
+                if script.absolute:
+                    x[script.index] = script.value
+                else:
+                    x[script.index] += script.value
+        return x
+
+    def command(self, target: np.ndarray) -> None:
+        """Follow ``target`` exactly from the next measurement on."""
+        target = np.asarray(target, dtype=np.float64)
+        if target.shape != (STATE_DIM,):
+            raise ValueError(f"target must have shape (15,), got {target.shape}")
+        # Kept as given, not copied: measure() copies, and behaviours command rows of
+        # a model's mean, which nothing writes to.
+        self.commands.append(target)
+        self.state = target
+
+    def hold(self) -> None:
+        """Record the hold; the state stays where it is."""
+        self.holds.append(self.t)
+
+    def step(self) -> None:
+        """Advance one control period."""
+        self.t += 1
+
+
+@dataclass
+class TickResult:
+    """What :func:`tick_until_done` saw.
+
+    Attributes:
+        status: the root's final status (RUNNING if ``max_ticks`` ran out).
+        ticks: the number of ticks.
+        visited: per tick, the names of the nodes ticked, in tick order.
+    """
+
+    status: Status
+    ticks: int
+    visited: list[list[str]] = field(default_factory=list)
+
+    def ticks_of(self, name: str) -> list[int]:
+        """The indices of the ticks in which a node called ``name`` was ticked."""
+        return [i for i, names in enumerate(self.visited) if name in names]
+
+
+def tick_until_done(
+    tree: py_trees.behaviour.Behaviour | py_trees.trees.BehaviourTree,
+    *,
+    step: Callable[[], None] | None = None,
+    max_ticks: int = 100_000,
+) -> TickResult:
+    """Tick ``tree`` until its root is SUCCESS or FAILURE.
+
+    Args:
+        tree: a root behaviour or a BehaviourTree.
+        step: called after every tick, to advance the robot or simulation.
+        max_ticks: give up after this many ticks (the result is then RUNNING).
+    """
+    root = tree.root if isinstance(tree, py_trees.trees.BehaviourTree) else tree
+    visited: list[list[str]] = []
+    for _ in range(max_ticks):
+        names: list[str] = []
+        for node in root.tick():
+            if not names or names[-1] != node.name:
+                names.append(node.name)
+        visited.append(list(dict.fromkeys(names)))
+        if step is not None:
+            step()
+        if root.status in (Status.SUCCESS, Status.FAILURE):
+            break
+    return TickResult(status=root.status, ticks=len(visited), visited=visited)
+
+
+def _index(dimension: int | str) -> int:
+    if isinstance(dimension, str):
+        if dimension not in DIMENSION_NAMES:
+            raise ValueError(f"dimension must be one of {DIMENSION_NAMES}, got {dimension!r}")
+        return DIMENSION_NAMES.index(dimension)
+    if not 0 <= int(dimension) < STATE_DIM:
+        raise ValueError(f"dimension must be in [0, {STATE_DIM}), got {dimension}")
+    return int(dimension)
+
+
+def grasp_robot(model: ActionModel, condition: str) -> FakeRobot:
+    """A fake robot at ``model``'s start for a condition of :func:`grasp_task`.
+
+    "wide" follows the commands; "small" stops the fingers on a small object from step
+    :data:`SMALL_FROM` on, which the gripper modality senses.
+    """
+    if condition not in ("wide", "small"):
+        raise ValueError(f"condition must be 'wide' or 'small', got {condition!r}")
+    robot = FakeRobot(initial=model.mean[0])
+    if condition == "small":
+        robot.override("g", SMALL_OBJECT, start=SMALL_FROM)
+    return robot
+
+
+@dataclass
+class GraspTask:
+    """What :func:`grasp_task` taught.
+
+    Attributes:
+        graph: start -> s1A -> ds1 -> {s1B, s2} -> end.
+        first: the first action s1 before the extension.
+        anomaly: the anomaly s1 raised under condition "small".
+        new: the new action s2 for the small object.
+    """
+
+    graph: TaskGraph
+    first: ActionModel
+    anomaly: AnomalyRecord
+    new: ActionModel
+
+
+def grasp_task(*, seed: int = 0) -> GraspTask:
+    """Teach a synthetic grasp-and-lift task with one decision state, as CIP would.
+
+    s1 is encoded from a demonstration and a repetition with a wide object; executed on
+    a small object it raises a gripper anomaly; the new action s2 is the samples
+    measured from t_alpha to the anomaly followed by a demonstration with the small
+    object, and its repetition; the graph is extended there (Eq. 5).
+    """
+    first = ActionModel.fit(
+        list(demonstration_and_repetition(grasp_and_lift, seed=seed, width=WIDE_OBJECT))
+    )
+    robot = grasp_robot(first, "small")
+    task = TaskTree(TaskGraph.from_action(first, task_name="grasp"), robot)
+    result = tick_until_done(task, step=robot.step)
+    anomaly = task.anomaly
+    if result.status != Status.FAILURE or anomaly is None:
+        raise RuntimeError("the small object did not raise an anomaly")
+    demo = grasp_and_lift(width=SMALL_OBJECT, seed=seed + 7)
+    user = np.concatenate([anomaly.measurements[anomaly.t_alpha :], demo[anomaly.t_anomaly + 1 :]])
+    # The robot repeats the extended demonstration from t_alpha, a little slower.
+    repetition = time_warp(user, n_steps=round(1.05 * len(user)), warp=0.1, seed=seed + 8)
+    new = ActionModel.fit([user, repetition])
+    graph = task.graph
+    graph.extend("s1", anomaly, new)
+    return GraspTask(graph=graph, first=first, anomaly=anomaly, new=new)

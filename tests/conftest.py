@@ -1,0 +1,44 @@
+"""Shared fixtures: the synthetic two-branch grasp task of :func:`cip_bt.testing.grasp_task`.
+
+Condition "wide": the object is as wide as in the first demonstration.
+Condition "small": a small object; the fingers close further, which the gripper senses.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from cip_bt.graph import TaskGraph
+from cip_bt.testing import grasp_task
+
+
+@pytest.fixture(scope="session")
+def taught():
+    """The task as taught once per test session (the fixtures below hand out parts)."""
+    return grasp_task(seed=0)
+
+
+@pytest.fixture(scope="session")
+def s1_model(taught):
+    """The first action, encoded from a demonstration and a repetition (wide object)."""
+    return taught.first
+
+
+@pytest.fixture(scope="session")
+def small_anomaly(taught):
+    """The anomaly record of s1 executed on the small object."""
+    return taught.anomaly
+
+
+@pytest.fixture(scope="session")
+def s2_model(taught):
+    """The new action for the small object, from t_alpha on (Eq. 5)."""
+    return taught.new
+
+
+@pytest.fixture()
+def extended_graph(s1_model, small_anomaly, s2_model) -> TaskGraph:
+    """A fresh start -> s1A -> ds1 -> {s1B, s2} -> end for each test."""
+    graph = TaskGraph.from_action(s1_model, task_name="grasp")
+    graph.extend("s1", small_anomaly, s2_model)
+    return graph
