@@ -1,0 +1,109 @@
+"""Pictures of task graphs and behaviour trees with graphviz.
+
+Both functions write ``<path>.dot`` always and ``<path>.svg`` and ``<path>.png`` when
+the graphviz ``dot`` binary is installed; without it they say so in a warning and
+return only the .dot file.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import warnings
+from pathlib import Path
+
+import graphviz
+import py_trees
+
+from cip_bt.graph import TaskGraph
+
+FORMATS = ("svg", "png")
+"""The picture formats written next to the .dot source."""
+
+_NODE_STYLE = {
+    "start": {"shape": "circle", "style": "filled", "fillcolor": "palegreen", "width": "0.5"},
+    "end": {"shape": "doublecircle", "style": "filled", "fillcolor": "lightcoral", "width": "0.4"},
+    "decision": {"shape": "diamond", "style": "filled", "fillcolor": "gold"},
+}
+
+
+def have_dot() -> bool:
+    """Whether the graphviz ``dot`` binary is on the PATH."""
+    return shutil.which("dot") is not None
+
+
+def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
+    """The graphviz description of a task graph (Fig. 3h style).
+
+    Start, end and decision states are drawn as distinct shapes; decision states are
+    labelled with their modality and split step, actions with name and duration.
+    """
+    dot = graphviz.Digraph(
+        name=graph.name,
+        graph_attr={
+            "rankdir": "LR",
+            "label": f"{graph.name} (revision {graph.revision})",
+            "labelloc": "t",
+            "fontname": "Helvetica",
+        },
+    )
+    dot.attr("node", fontname="Helvetica", fontsize="11")
+    dot.attr("edge", fontname="Helvetica", fontsize="10")
+    for node in graph.nodes.values():
+        if node.kind == "decision":
+            label = f"{node.id}\n{node.modality}\n{node.split_action} @ {node.split_step}"
+        else:
+            label = node.id
+        dot.node(node.id, label=label, **_NODE_STYLE[node.kind])
+    for action in graph.actions.values():
+        label = f"{action.name}\n{action.duration:.2f} s ({action.n_steps} steps)"
+        dot.edge(action.source, action.target, label=label)
+    return dot
+
+
+def render_task_graph(graph: TaskGraph, path: str | Path) -> list[Path]:
+    """Draw ``graph`` to ``<path>.dot`` (and .svg, .png); return the files written."""
+    return _write(task_graph_source(graph).source, Path(path))
+
+
+def render_tree(
+    tree: py_trees.behaviour.Behaviour | py_trees.trees.BehaviourTree, path: str | Path
+) -> list[Path]:
+    """Draw a behaviour tree through ``py_trees.display``; return the files written.
+
+    Args:
+        tree: a root behaviour (for example a :class:`~cip_bt.task_tree.TaskTree` or the
+            result of :func:`~cip_bt.compiler.compile_tree`) or a BehaviourTree.
+        path: the output path without suffix.
+    """
+    root = tree.root if isinstance(tree, py_trees.trees.BehaviourTree) else tree
+    source = py_trees.display.dot_tree(root).to_string()
+    return _write(source, Path(path))
+
+
+def _write(source: str, path: Path) -> list[Path]:
+    if path.suffix in (".dot", ".svg", ".png"):
+        path = path.with_suffix("")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    dot_file = path.parent / f"{path.name}.dot"
+    dot_file.write_text(source, encoding="utf-8")
+    written = [dot_file]
+    if not have_dot():
+        warnings.warn(
+            f"graphviz 'dot' binary not found: wrote {dot_file} only "
+            "(install graphviz for .svg and .png)",
+            stacklevel=3,
+        )
+        return written
+    for fmt in FORMATS:
+        out = path.parent / f"{path.name}.{fmt}"
+        result = subprocess.run(
+            ["dot", f"-T{fmt}", str(dot_file), "-o", str(out)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        if result.returncode != 0:
+            raise RuntimeError(f"dot failed to draw {out}: {result.stderr.strip()}")
+        written.append(out)
+    return written
