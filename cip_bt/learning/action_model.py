@@ -67,6 +67,7 @@ for _row, _part in enumerate(MODALITIES.values()):
     _GROUPING[_row, _part] = 1.0
 _Q0, _Q1 = ORIENTATION.start, ORIENTATION.stop
 _PARTS = tuple(MODALITIES.values())
+_P0, _P1, _P2 = _PARTS
 
 
 class ActionModel:
@@ -268,20 +269,22 @@ class ActionModel:
         )
 
     @functools.cached_property
-    def _step_tables(self) -> tuple[list[np.ndarray], list[tuple[float, ...]]]:
-        """Per step the affine whitening ``[W_t | -W_t mean_t]`` (15, 16) and mean quaternion.
+    def _step_tables(self) -> tuple[list[np.ndarray], list[np.ndarray], list[tuple[float, ...]]]:
+        """Per step the whitening ``W_t``, the offset ``W_t mean_t`` and the mean quaternion.
 
-        Folding the mean into the matrix makes a distance one matrix-vector product.
+        With the offset precomputed a distance is one matrix-vector product and one
+        subtraction, then a hypot per modality.
         """
-        offset = np.matmul(self.whitening, self.mean[:, :, None])
-        affine = np.concatenate([self.whitening, -offset], axis=2)
-        return list(affine), [tuple(q) for q in self.mean[:, _Q0:_Q1].tolist()]
+        whitening = np.ascontiguousarray(self.whitening)
+        offset = np.einsum("nij,nj->ni", whitening, self.mean)
+        return list(whitening), list(offset), [tuple(q) for q in self.mean[:, _Q0:_Q1].tolist()]
 
     def _distances_at(self, t: int, x: np.ndarray) -> tuple[float, float, float]:
         """Validate step and sample and return the distances per modality.
 
         The fast path shared by :meth:`mahalanobis` and the monitor: plain floats for
-        the checks and the hemisphere flip, one (15, 16) matrix-vector product.
+        the checks and the hemisphere flip; the sample is copied only when its
+        quaternion must be flipped or rescaled.
         """
         step = _check_index(t, name="t", low=0, high=self.n_steps - 1)
         sample = np.asarray(x, dtype=np.float64)
@@ -298,13 +301,18 @@ class ActionModel:
                 f"x has a quaternion of norm {norm:.3f}; expected a unit quaternion "
                 f"(norm within {QUATERNION_NORM_TOLERANCE} of 1)"
             )
-        affine, mean_q = self._step_tables
+        whitening, offset, mean_q = self._step_tables
         mw, mx, my, mz = mean_q[step]
-        scale = (1.0 if qw * mw + qx * mx + qy * my + qz * mz >= 0.0 else -1.0) / norm
-        values[_Q0:_Q1] = (qw * scale, qx * scale, qy * scale, qz * scale)
-        values.append(1.0)
-        z = affine[step].dot(np.array(values)).tolist()
-        return tuple(math.hypot(*z[part]) for part in _PARTS)
+        sign = 1.0 if qw * mw + qx * mx + qy * my + qz * mz >= 0.0 else -1.0
+        # Rescaling a quaternion that is unit to rounding changes nothing that matters;
+        # a flip alone is exact, so q and -q give identical distances.
+        scale = sign if abs(norm - 1.0) <= 1e-12 else sign / norm
+        if scale != 1.0:
+            sample = sample.copy()
+            sample[_Q0:_Q1] *= scale
+        z = (whitening[step].dot(sample) - offset[step]).tolist()
+        return math.hypot(*z[_P0]), math.hypot(*z[_P1]), math.hypot(*z[_P2])
+
 
 @functools.cache
 def _thread_controller() -> ThreadpoolController:

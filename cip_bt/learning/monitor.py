@@ -27,6 +27,7 @@ DEFAULT_CONSECUTIVE = 30
 """Steps in a row over threshold that make an anomaly (the paper's e)."""
 
 _NAMES = tuple(MODALITIES)
+_INDICES = tuple(range(len(_NAMES)))
 
 
 @dataclass(frozen=True)
@@ -123,6 +124,27 @@ class AnomalyMonitor:
         distances = self.model._distances_at(t, x)
         if self.anomaly is not None:
             return self.anomaly
+        ratios, runs, starts = self._ratios, self._runs, self._starts
+        fired = -1
+        for i, distance, threshold in zip(_INDICES, distances, self._thresholds, strict=True):
+            ratio = distance / threshold
+            ratios[i] = ratio
+            if ratio <= 1.0:
+                runs[i] = 0
+                continue
+            if not runs[i]:
+                starts[i] = t
+            runs[i] += 1
+            if runs[i] >= self.consecutive and (fired < 0 or ratio > ratios[fired]):
+                fired = i
+        if fired >= 0:
+            self.anomaly = Anomaly(
+                t_thresh=starts[fired],
+                t_anomaly=t,
+                modality=_NAMES[fired],
+                ratios=dict(zip(_NAMES, ratios, strict=True)),
+            )
+        return self.anomaly
         ratios = self._ratios
         fired = None
         for i, (distance, threshold) in enumerate(zip(distances, self._thresholds, strict=True)):
