@@ -3,6 +3,44 @@
 Implements Collaborative Incremental Programming (Eiband, Willibald et al., Autonomous
 Robots 2023): actions encoded by DTW, a time-based GMM and GMR; execution monitored with
 learned Mahalanobis thresholds; a task graph grown at anomalies and compiled to py_trees.
+
+The main names are importable from here; each loads its module on first use, so
+``import cip_bt`` stays cheap (the simulation pulls in PyBullet and pinocchio).
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
 __version__ = "0.1.0"
+
+_EXPORTS = {
+    "ActionModel": "cip_bt.learning",
+    "Anomaly": "cip_bt.learning",
+    "AnomalyMonitor": "cip_bt.learning",
+    "TaskGraph": "cip_bt.graph",
+    "GraphError": "cip_bt.graph",
+    "TaskTree": "cip_bt.task_tree",
+    "compile_tree": "cip_bt.compiler",
+    "save_graph": "cip_bt.persistence",
+    "load_graph": "cip_bt.persistence",
+    "render_task_graph": "cip_bt.render",
+    "render_tree": "cip_bt.render",
+    "Robot": "cip_bt.robot",
+    "make_world": "cip_bt.sim",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'cip_bt' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_EXPORTS])
