@@ -1,0 +1,249 @@
+"""Cartesian impedance torque control of the arm, with pinocchio for the dynamics.
+
+The control law::
+
+    tau = J^T (K e + D (v_d - J qdot)) + n(q, qdot) + P (k_n (q_n - q) - d_n qdot)
+
+with ``e`` the pose error (position difference and the SO(3) logarithm of
+``R_d R^T``, both in the world frame), ``v_d`` the setpoint's velocity, ``n`` the
+gravity and Coriolis terms, and ``P = I - J^T Lambda J M^-1`` the dynamically
+consistent nullspace projector of the posture spring. The damping comes from the
+Cartesian mass matrix ``Lambda = (J M^-1 J^T)^-1``,
+``D = zeta (Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2)``, which stays stable at
+k_trans = 1200 N/m and k_rot = 100 Nm/rad where a constant damping does not.
+Torques are clipped to the joint limits.
+
+Evaluation. The law is applied at every 1 kHz physics step. At the start of each
+50 Hz tick, one pinocchio pass (``computeAllTerms`` and the gravity derivative)
+evaluates everything at the current state; within the tick the law is applied in
+its first-order expansion around that state,
+``tau = base[k] - G @ [q - q_0; qdot]``, where ``G`` holds the stiffness
+``J^T K J - dg/dq``, the damping ``J^T D J`` and the posture terms, and ``base[k]``
+follows the setpoint along the tick. The joints move less than a few hundredths of a
+radian in a tick, so the expansion differs from the full law by a small fraction of a
+newton metre (the tests bound it), while a step costs one matrix-vector product
+instead of a full dynamics pass. :meth:`ImpedanceController.exact_torque` evaluates
+the full law at one state, for checks and for the benchmark.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from cip_bt.sim.config import ImpedanceParams
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_MIN_EIGENVALUE = 1e-6
+_ARM = 7
+_DOF = 9
+
+
+class ImpedanceController:
+    """Computes arm torques from joint states and a Cartesian setpoint.
+
+    The pinocchio model holds the whole robot (7 arm joints and 2 finger joints);
+    the controller drives the arm joints, the gripper drives the fingers. Call
+    :meth:`begin_tick` once per tick with the state and the tick's setpoint motion,
+    then :meth:`step_torque` at each physics step.
+
+    Args:
+        model: pinocchio model of the robot, arm joints first, then the fingers.
+        tcp_frame: name of the controlled frame.
+        params: gains.
+        torque_limits: arm torque limits [Nm], shape (7,).
+    """
+
+    def __init__(
+        self,
+        *,
+        model: pin.Model,
+        tcp_frame: str,
+        params: ImpedanceParams,
+        torque_limits: np.ndarray,
+    ) -> None:
+        if not model.existFrame(tcp_frame):
+            raise ValueError(f"tcp_frame {tcp_frame!r} is not a frame of the robot model")
+        if model.nv != _DOF:
+            raise ValueError(f"expected a model with {_DOF} joints, got {model.nv}")
+        self.model = model
+        self.data = model.createData()
+        self.frame_id = model.getFrameId(tcp_frame)
+        self.params = params
+        self.torque_limits = np.asarray(torque_limits, dtype=np.float64)
+        self._lower = -self.torque_limits
+        self.cartesian_stiffness = np.array(
+            [params.translational_stiffness] * 3 + [params.rotational_stiffness] * 3
+        )
+        self._root_stiffness = np.sqrt(self.cartesian_stiffness)
+        self.posture = np.zeros(_ARM)
+        self.gravity_only = False
+        self.damping = np.zeros((6, 6))
+        self.projector = np.eye(_ARM)
+        self._identity = np.eye(_ARM)
+        self._lower_triangle = np.tril_indices(_ARM, -1)
+        self._gain = np.zeros((_ARM, 2 * _DOF))
+        self._reference = np.zeros(2 * _DOF)
+        self._base = np.zeros((1, _ARM))
+        self._tau = np.zeros(_ARM)
+
+    def set_gravity_only(self, enabled: bool) -> None:
+        """Zero stiffness (gravity compensation with a little damping) or impedance."""
+        self.gravity_only = bool(enabled)
+
+    # ------------------------------------------------------------ kinematics
+    def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return the TCP position (3,) and rotation matrix (3, 3) for configuration q (9,)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        placement = pin.updateFramePlacement(self.model, self.data, self.frame_id)
+        return placement.translation.copy(), placement.rotation.copy()
+
+    def frame_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Return the TCP Jacobian (6, 9) in the world-aligned frame at the TCP."""
+        return pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, _LWA)
+
+    # --------------------------------------------------------------- dynamics
+    def _terms(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
+        """One dynamics pass at (q, v): TCP position, rotation, arm Jacobian, n(q, v)."""
+        model, data = self.model, self.data
+        pin.computeAllTerms(model, data, q, v)
+        placement = pin.updateFramePlacement(model, data, self.frame_id)
+        jac = pin.getFrameJacobian(model, data, self.frame_id, _LWA)[:, :_ARM]
+        self._update_damping(jac)
+        return placement.translation.copy(), placement.rotation.copy(), jac, data.nle[:_ARM]
+
+    def _update_damping(self, jac: np.ndarray) -> None:
+        """Cartesian mass matrix, damping and nullspace projector from the last pass."""
+        mass = self.data.M[:_ARM, :_ARM].copy()
+        # Pinocchio fills the upper triangle only.
+        mass[self._lower_triangle] = mass.T[self._lower_triangle]
+        mass_inv = np.linalg.inv(mass)
+        jac_minv = jac @ mass_inv
+        w, vecs = np.linalg.eigh(jac_minv @ jac.T)
+        w = np.maximum(w, _MIN_EIGENVALUE)
+        lam = (vecs / w) @ vecs.T
+        root_lam = (vecs / np.sqrt(w)) @ vecs.T
+        root_k = self._root_stiffness
+        self.damping = self.params.damping_ratio * (
+            root_lam * root_k + root_k[:, None] * root_lam
+        )
+        self.projector = self._identity - jac.T @ (lam @ jac_minv)
+
+    def exact_torque(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        *,
+        position_d: np.ndarray,
+        rotation_d: np.ndarray,
+        velocity_d: np.ndarray,
+    ) -> np.ndarray:
+        """The full control law at one state (q (9,), v (9,)), clipped; shape (7,)."""
+        p = self.params
+        position, rotation, jac, nle = self._terms(q, v)
+        if self.gravity_only:
+            tau = nle - p.nullspace_damping * v[:_ARM]
+        else:
+            error = np.concatenate([position_d - position, pin.log3(rotation_d @ rotation.T)])
+            wrench = self.cartesian_stiffness * error + self.damping @ (
+                velocity_d - jac @ v[:_ARM]
+            )
+            posture = p.nullspace_stiffness * (self.posture - q[:_ARM])
+            posture -= p.nullspace_damping * v[:_ARM]
+            tau = jac.T @ wrench + nle + self.projector @ posture
+        return np.clip(tau, self._lower, self.torque_limits)
+
+    def begin_tick(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        *,
+        position_d: np.ndarray,
+        rotation_d: np.ndarray,
+        steps: np.ndarray,
+        velocity_d: np.ndarray,
+    ) -> None:
+        """Expand the law around the state (q (9,), v (9,)) at the start of a tick.
+
+        Args:
+            q: joint positions, arm then fingers.
+            v: joint velocities, same order.
+            position_d: the setpoint position at the start of the tick (3,).
+            rotation_d: the setpoint orientation at the start of the tick (3, 3).
+            steps: the setpoint's displacement from there at each physics step of the
+                tick, (substeps, 6) [linear; rotation vector].
+            velocity_d: the setpoint velocity (6,).
+        """
+        p = self.params
+        position, rotation, jac, nle = self._terms(q, v)
+        gain = self._gain
+        gain[:] = 0.0
+        self._reference[:_DOF] = q
+        if self.gravity_only:
+            gain[:, _DOF:_DOF + _ARM] = p.nullspace_damping * self._identity
+            self._base = np.broadcast_to(nle, (len(steps), _ARM)).copy()
+            self._base += gain @ self._reference
+            return
+        error = np.concatenate([position_d - position, pin.log3(rotation_d @ rotation.T)])
+        jac_k = jac.T * self.cartesian_stiffness
+        damping_q = jac.T @ self.damping
+        posture_k = p.nullspace_stiffness * self.projector
+        gravity_slope = pin.computeGeneralizedGravityDerivatives(self.model, self.data, q)
+        gain[:, :_ARM] = jac_k @ jac + posture_k - gravity_slope[:_ARM, :_ARM]
+        gain[:, _DOF:_DOF + _ARM] = damping_q @ jac + p.nullspace_damping * self.projector
+        constant = (
+            jac_k @ error + nle + posture_k @ (self.posture - q[:_ARM]) + damping_q @ velocity_d
+        )
+        self._base = constant + steps @ jac_k.T
+        self._base += gain @ self._reference
+
+    def step_torque(self, k: int, qv: np.ndarray) -> list[float]:
+        """Arm torques for physics step ``k`` of the tick, as a list for PyBullet.
+
+        Args:
+            k: the step's index within the tick.
+            qv: joint positions and velocities stacked, shape (18,).
+        """
+        tau = self._tau
+        # base[k] already holds + G @ [q_0; 0].
+        np.subtract(self._base[k], self._gain @ qv, out=tau)
+        np.maximum(tau, self._lower, out=tau)
+        np.minimum(tau, self.torque_limits, out=tau)
+        return tau.tolist()
+
+
+def solve_ik(
+    controller: ImpedanceController,
+    *,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    seed: np.ndarray,
+    tolerance: float = 1e-6,
+    max_iterations: int = 200,
+) -> np.ndarray:
+    """Arm joint angles (7,) that put the TCP at ``position`` and ``rotation``.
+
+    Damped least squares from ``seed`` (9,), a full configuration whose finger
+    positions are kept; the result is clipped to the joint limits.
+
+    Raises:
+        ValueError: no solution within ``max_iterations``.
+    """
+    model = controller.model
+    q = np.array(seed, dtype=np.float64)
+    lower = model.lowerPositionLimit
+    upper = model.upperPositionLimit
+    error = np.zeros(6)
+    for _ in range(max_iterations):
+        p, r = controller.forward(q)
+        error[:3] = position - p
+        error[3:] = pin.log3(rotation @ r.T)
+        if np.linalg.norm(error) < tolerance:
+            return q[:_ARM].copy()
+        jac = controller.frame_jacobian(q)[:, :_ARM]
+        step = jac.T @ np.linalg.solve(jac @ jac.T + 1e-6 * np.eye(6), error)
+        q[:_ARM] = np.clip(q[:_ARM] + step, lower[:_ARM], upper[:_ARM])
+    raise ValueError(
+        f"no joint configuration reaches position {np.round(position, 3).tolist()} "
+        f"(remaining error {np.linalg.norm(error):.2e})"
+    )

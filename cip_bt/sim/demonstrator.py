@@ -1,0 +1,321 @@
+"""The scripted kinesthetic demonstrator and the robot repetition.
+
+:func:`demonstrate` stands in for a person guiding the robot: it looks at the scene's
+ground truth and the robot's current state, plans what is left to do, and drives the
+robot through the impedance controller, tick by tick, while the measured states are
+recorded. It works from any state: from home, from where an anomaly stopped the robot
+mid-grasp, or while the held block presses onto an occupied target.
+
+The plan is phase-aware. If the object is not held: open the gripper if needed, rise
+clear of the table, move above the object, descend and close. Once held: lift,
+carry it above its goal (turning the hand when the goal's yaw needs it), lower it,
+open, retreat and return home. A seed varies speed, pauses and via points by a few
+millimetres, as a person's demonstrations vary.
+
+:func:`replay` is the robot repetition: it commands a recorded series row by row.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import pybullet as pb
+
+from cip_bt.sim.recorder import Recorder
+from cip_bt.sim.scenes import Task, object_pose
+from cip_bt.sim.world import HOME_ROTATION, World
+from cip_bt.state import (
+    GRASP_STATUS,
+    GRIPPER_WIDTH,
+    HOLDING,
+    MOVING,
+    NO_OBJECT,
+    ORIENTATION,
+    POSITION,
+    STATE_DIM,
+    check_states,
+    quat_align,
+    quat_to_matrix,
+)
+
+_GRASP_DEPTH = 0.025
+"""How far below an object's top the fingers grasp it [m]."""
+_FINGERTIP_CLEARANCE = 0.012
+"""The TCP stays this high above the surface an object rests on [m]."""
+_APPROACH_HEIGHT = 0.10
+_LIFT_HEIGHT = 0.06
+_CARRY_CLEARANCE = 0.08
+_PLACE_CLEARANCE = 0.002
+_FINAL_HEIGHT = 0.02
+_SPEED = 0.2
+_VERTICAL_SPEED = 0.12
+_FINAL_SPEED = 0.03
+_TURN_RATE = 1.0
+_MIN_DURATION = 0.6
+_GRIPPER_TIMEOUT = 2.5
+_SETTLED_TICKS = 3
+
+
+@dataclass(frozen=True)
+class Style:
+    """How one demonstration varies: a person's speed, pauses and placement offsets.
+
+    Attributes:
+        speed: overall speed factor.
+        rng: the generator for per-segment draws.
+    """
+
+    speed: float
+    rng: np.random.Generator
+
+    @classmethod
+    def draw(cls, seed: int) -> Style:
+        """The style of the demonstration with ``seed``."""
+        rng = np.random.default_rng(seed)
+        return cls(speed=float(rng.uniform(0.85, 1.2)), rng=rng)
+
+    def duration(self, *, distance: float, speed: float, angle: float = 0.0) -> float:
+        """Time for a segment of ``distance`` [m] and ``angle`` [rad]."""
+        nominal = max(distance / speed, angle / _TURN_RATE, _MIN_DURATION)
+        return nominal / (self.speed * float(self.rng.uniform(0.9, 1.1)))
+
+    def pause(self) -> float:
+        """A pause between phases [s]."""
+        return float(self.rng.uniform(0.05, 0.3))
+
+    def offset(self, scale: float) -> np.ndarray:
+        """A via-point offset (3,), uniform within +-``scale`` [m] (z halved)."""
+        return self.rng.uniform(-scale, scale, size=3) * np.array([1.0, 1.0, 0.5])
+
+
+def _rot_z(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _yaw_of(rotation: np.ndarray) -> float:
+    return math.atan2(rotation[1, 0], rotation[0, 0])
+
+
+def _wrap(angle: float, *, period: float, low: float) -> float:
+    """``angle`` moved by whole periods into [low, low + period)."""
+    return (angle - low) % period + low
+
+
+def _min_jerk(s: np.ndarray) -> np.ndarray:
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+class _Executor:
+    """Drives the robot along planned segments and records the measured states."""
+
+    def __init__(self, world: World, style: Style) -> None:
+        self.world = world
+        self.robot = world.robot
+        self.style = style
+        self.recorder = Recorder(world)
+        sample = self.robot.measure()
+        self.position = sample[POSITION].copy()
+        self.rotation = quat_to_matrix(sample[ORIENTATION])
+        self.quaternion = sample[ORIENTATION].copy()
+        self.closed = self.robot.gripper.command.close
+        self.width = self.robot.gripper.command.width
+
+    def _target(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        target = np.zeros(STATE_DIM)
+        target[POSITION] = position
+        quaternion = _quaternion(rotation)
+        self.quaternion = quat_align(quaternion, self.quaternion)
+        target[ORIENTATION] = self.quaternion
+        target[GRIPPER_WIDTH] = self.width
+        target[GRASP_STATUS] = HOLDING if self.closed else NO_OBJECT
+        return target
+
+    def tick(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        self.robot.command(self._target(position, rotation))
+        return self.recorder.step()
+
+    def move(self, position: np.ndarray, rotation: np.ndarray, *, speed: float) -> None:
+        """Move to a pose along a straight line with a minimum-jerk profile."""
+        start_p, start_r = self.position, self.rotation
+        turn = pin.log3(rotation @ start_r.T)
+        angle = float(np.linalg.norm(turn))
+        distance = float(np.linalg.norm(position - start_p))
+        duration = self.style.duration(distance=distance, speed=speed, angle=angle)
+        ticks = max(1, int(round(duration / self.world.period)))
+        profile = _min_jerk(np.arange(1, ticks + 1) / ticks)
+        for s in profile:
+            p = start_p + s * (position - start_p)
+            r = pin.exp3(s * turn) @ start_r
+            self.tick(p, r)
+        self.position = np.array(position, dtype=np.float64)
+        self.rotation = pin.exp3(turn) @ start_r
+
+    def wait(self, duration: float) -> None:
+        """Keep the pose for ``duration`` seconds."""
+        for _ in range(int(round(duration / self.world.period))):
+            self.tick(self.position, self.rotation)
+
+    def gripper(self, *, close: bool, width: float) -> float:
+        """Close or open and wait until the fingers settle; return the measured status."""
+        self.closed = close
+        self.width = width
+        status = MOVING
+        settled = 0
+        limit = int(round(_GRIPPER_TIMEOUT / self.world.period))
+        for _ in range(limit):
+            status = float(self.tick(self.position, self.rotation)[GRASP_STATUS])
+            settled = settled + 1 if status != MOVING else 0
+            if settled >= _SETTLED_TICKS:
+                break
+        return status
+
+    def settle_gripper(self) -> None:
+        """If the fingers are still moving, hold still until they stop."""
+        if self.robot.measure()[GRASP_STATUS] != MOVING:
+            return
+        self.gripper(close=self.closed, width=self.width)
+
+
+def _quaternion(rotation: np.ndarray) -> np.ndarray:
+    x, y, z, w = pin.Quaternion(rotation).coeffs()
+    return np.array([w, x, y, z])
+
+
+def is_held(world: World, task: Task) -> bool:
+    """Does the robot hold the task's object: closed, pressing, both fingers on it?"""
+    robot = world.robot
+    if not robot.gripper.command.close or robot.measure()[GRASP_STATUS] != HOLDING:
+        return False
+    for finger in world.config.finger_joints:
+        contacts = pb.getContactPoints(
+            bodyA=robot.body, bodyB=task.object_id, linkIndexA=finger,
+            physicsClientId=world.client,
+        )
+        if not contacts:
+            return False
+    return True
+
+
+def _object_top_bottom(world: World, task: Task) -> tuple[np.ndarray, float, float]:
+    pose = object_pose(world.client, task.object_id)
+    half = 0.5 * task.size[2]
+    return pose.position, pose.position[2] + half, pose.position[2] - half
+
+
+def _lower(run: _Executor, target: np.ndarray, rotation: np.ndarray) -> None:
+    """Come down to ``target``: briskly to just above it, then slowly, like a person."""
+    run.move(target + [0.0, 0.0, _FINAL_HEIGHT], rotation, speed=_VERTICAL_SPEED)
+    run.move(target, rotation, speed=_FINAL_SPEED)
+
+
+def _grasp(run: _Executor, world: World, task: Task) -> None:
+    """From a state without the object in hand: open, approach, descend, close."""
+    style = run.style
+    max_width = world.config.gripper.max_width
+    if run.closed or run.robot.measure()[GRIPPER_WIDTH] < max_width - 0.005:
+        run.gripper(close=False, width=max_width)
+        run.wait(style.pause())
+    centre, top, bottom = _object_top_bottom(world, task)
+    pose = object_pose(world.client, task.object_id)
+    grasp_z = max(top - _GRASP_DEPTH, bottom + _FINGERTIP_CLEARANCE)
+    approach_z = grasp_z + _APPROACH_HEIGHT
+    # The hand keeps its usual yaw, squared to the object's nearest edge.
+    yaw = _wrap(pose.yaw, period=math.pi / 2, low=-math.pi / 4)
+    rotation = _rot_z(yaw) @ HOME_ROTATION
+    if run.position[2] < approach_z - 0.01:
+        run.move(np.array([run.position[0], run.position[1], approach_z]), run.rotation,
+                 speed=_VERTICAL_SPEED)
+    grasp = np.array([centre[0], centre[1], grasp_z]) + style.offset(0.0015) * [1, 1, 0]
+    run.move(grasp + [0.0, 0.0, _APPROACH_HEIGHT] + style.offset(0.004), rotation,
+             speed=_SPEED)
+    _lower(run, grasp, rotation)
+    run.wait(style.pause())
+    run.gripper(close=True, width=max_width)
+    run.wait(style.pause())
+
+
+def _place(run: _Executor, world: World, task: Task) -> None:
+    """From a state with the object in hand: lift, carry, turn, lower, release, home."""
+    style = run.style
+    centre, _, _ = _object_top_bottom(world, task)
+    pose = object_pose(world.client, task.object_id)
+    measured = run.robot.measure()
+    tcp = measured[POSITION]
+    hand_yaw = _yaw_of(quat_to_matrix(measured[ORIENTATION]))
+    # Where the object sits in the hand, in the hand's yaw frame.
+    offset = _rot_z(-hand_yaw) @ (centre - tcp)
+    turn = 0.0
+    if task.goal_yaw is not None:
+        # One turning direction for every demonstration, whichever way the jitter went.
+        turn = _wrap(task.goal_yaw - pose.yaw, period=math.pi, low=-0.75 * math.pi)
+    rotation = _rot_z(turn) @ run.rotation
+    carried = _rot_z(hand_yaw + turn) @ offset
+    place = np.array([
+        task.goal[0] - carried[0],
+        task.goal[1] - carried[1],
+        task.goal[2] + 0.5 * task.size[2] - carried[2] + _PLACE_CLEARANCE,
+    ])
+    place = place + style.offset(0.002) * [1, 1, 0]
+    carry_z = max(run.position[2] + _LIFT_HEIGHT, place[2] + _CARRY_CLEARANCE)
+    run.move(np.array([run.position[0], run.position[1], carry_z]), run.rotation,
+             speed=_VERTICAL_SPEED)
+    run.move(np.array([place[0], place[1], carry_z]) + style.offset(0.004), rotation,
+             speed=_SPEED)
+    run.wait(style.pause())
+    # A person sees where the object is: make up for the load's sag under the spring.
+    place = place + (run.position - run.robot.measure()[POSITION])
+    _lower(run, place, rotation)
+    run.wait(style.pause())
+    run.gripper(close=False, width=world.config.gripper.max_width)
+    run.wait(style.pause())
+    run.move(place + [0.0, 0.0, _APPROACH_HEIGHT], rotation, speed=_VERTICAL_SPEED)
+    home = world.scene_object().home_position + style.offset(0.005)
+    run.move(home, HOME_ROTATION, speed=_SPEED)
+
+
+def demonstrate(world: World, *, seed: int) -> np.ndarray:
+    """Demonstrate the rest of the task from the robot's current state.
+
+    Args:
+        world: the world, in the state to continue from.
+        seed: varies speed, pauses and via points as a person's demonstrations vary.
+
+    Returns:
+        The measured 50 Hz state series, shape (N, 15): one sample after each tick.
+    """
+    style = Style.draw(int(seed))
+    world.robot.hold()
+    world.robot.gripper_rule.reset()
+    run = _Executor(world, style)
+    task = world.task()
+    run.settle_gripper()
+    if not is_held(world, task):
+        _grasp(run, world, task)
+    if is_held(world, task):
+        _place(run, world, task)
+    return run.recorder.series()
+
+
+def replay(world: World, targets: np.ndarray) -> np.ndarray:
+    """Command each target row in turn, one per tick, and return the measured series.
+
+    Args:
+        world: the world to run.
+        targets: (N, 15) targets, e.g. a recorded demonstration.
+
+    Returns:
+        The measured series, shape (N, 15).
+    """
+    targets = check_states(targets, name="targets")
+    if targets.ndim != 2:
+        raise ValueError(f"targets must have shape (N, {STATE_DIM}), got {targets.shape}")
+    world.robot.gripper_rule.reset()
+    recorder = Recorder(world, max_samples=len(targets))
+    for row in targets:
+        world.robot.command(row)
+        recorder.step()
+    return recorder.series()

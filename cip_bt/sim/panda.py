@@ -1,0 +1,300 @@
+"""The simulated Panda: arm under impedance control, gripper and wrist sensor.
+
+``SimRobot`` implements :class:`cip_bt.robot.Robot`. Its :meth:`SimRobot.run_tick`
+advances one 50 Hz period: at each of the 1 kHz physics steps it reads all joint
+states (arm, fingers and the sensor joint) in one call, evaluates the impedance law
+and sends the arm torques, then steps the physics. At the end of the period it forms
+the 15-D sample that :meth:`SimRobot.measure` returns until the next period.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pybullet as pb
+import pybullet_data
+
+from cip_bt.robot import CONTROL_RATE_HZ, GripperRule
+from cip_bt.sim.config import RobotConfig
+from cip_bt.sim.controller import ImpedanceController
+from cip_bt.sim.gripper import Gripper
+from cip_bt.sim.sensors import WristSensor
+from cip_bt.sim.setpoint import SetpointInterpolator
+from cip_bt.state import (
+    GRASP_STATUS,
+    GRIPPER_WIDTH,
+    ORIENTATION,
+    POSITION,
+    STATE_DIM,
+    WRENCH,
+    check_states,
+    quat_align,
+    quat_to_matrix,
+)
+
+HEMISPHERE = np.array([0.0, 1.0, 0.0, 0.0])
+"""Orientation samples after a reset are put on the hemisphere of this quaternion
+(the hand pointing down), later ones on the hemisphere of their predecessor."""
+
+
+class SimulationError(RuntimeError):
+    """The simulation blew up: NaN states or runaway joint velocities."""
+
+
+def urdf_path(config: RobotConfig) -> Path:
+    """The robot's URDF file inside ``pybullet_data``."""
+    return Path(pybullet_data.getDataPath()) / config.urdf
+
+
+def _rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
+    """Scalar-first unit quaternion of a rotation matrix."""
+    x, y, z, w = pin.Quaternion(rotation).coeffs()
+    return np.array([w, x, y, z])
+
+
+class SimRobot:
+    """The Panda in a PyBullet world; implements the ``Robot`` protocol.
+
+    Args:
+        client: PyBullet client id; the world's gravity and time step must be set.
+        config: robot description.
+
+    The robot's base stands at the world origin, on the table top (z = 0).
+    """
+
+    def __init__(self, *, client: int, config: RobotConfig) -> None:
+        self.client = client
+        self.config = config
+        self.model = pin.buildModelFromUrdf(str(urdf_path(config)))
+        if self.model.nq != 9:
+            raise ValueError(f"{config.urdf}: expected 7 arm and 2 finger joints")
+        arm = list(config.arm_joints)
+        fingers = list(config.finger_joints)
+        # Pinocchio's joint order (arm, fingers), then the sensor joint.
+        self._read = arm + fingers + [config.sensor_joint]
+        self._arm = arm
+        self._arm_count = len(arm)
+        self.controller = ImpedanceController(
+            model=self.model, tcp_frame=config.tcp_frame,
+            params=config.impedance, torque_limits=config.torque_limits,
+        )
+        self.gripper_rule = GripperRule()
+        self.interpolator = SetpointInterpolator(
+            params=config.setpoint, period=1.0 / CONTROL_RATE_HZ,
+            substeps=config.steps_per_tick,
+        )
+        self._sample = np.zeros(STATE_DIM)
+        self._q = np.zeros(9)
+        self._v = np.zeros(9)
+        self._finger_force = 0.0
+        self._states: tuple = ()
+        self._time_steps = 0
+        self.exact_control = False
+        self.body = -1
+        self.load()
+
+    def load(self) -> None:
+        """Load the robot into the client's (new) simulation; call after resetSimulation."""
+        client, config = self.client, self.config
+        self.body = pb.loadURDF(
+            str(urdf_path(config)),
+            useFixedBase=True,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client,
+        )
+        # The default velocity motors would fight the torque commands.
+        pb.setJointMotorControlArray(
+            self.body, self._arm, pb.VELOCITY_CONTROL, forces=[0.0] * self._arm_count,
+            physicsClientId=client,
+        )
+        pb.enableJointForceTorqueSensor(
+            self.body, config.sensor_joint, True, physicsClientId=client
+        )
+        self.sensor = self._make_sensor()
+        self.gripper = Gripper(
+            client=client, body=self.body, joints=config.finger_joints, params=config.gripper
+        )
+
+    # ----------------------------------------------------------------- setup
+    def _make_sensor(self) -> WristSensor:
+        """The wrist sensor, with the hand's mass and centre of mass from the URDF."""
+        c = self.client
+        hand = self.config.sensor_joint
+        links = [hand] + list(self.config.finger_joints)
+        masses = []
+        centres = []
+        for link in links:
+            info = pb.getDynamicsInfo(self.body, link, physicsClientId=c)
+            joint = pb.getJointInfo(self.body, link, physicsClientId=c)
+            offset = np.zeros(3) if link == hand else np.asarray(joint[14])
+            masses.append(info[0])
+            centres.append(offset + np.asarray(info[3]))
+        masses = np.asarray(masses)
+        com = (masses[:, None] * np.asarray(centres)).sum(axis=0) / masses.sum()
+        com[1] = 0.0  # symmetric fingers
+        link_com = np.asarray(pb.getDynamicsInfo(self.body, hand, physicsClientId=c)[3])
+        return WristSensor(
+            hand_mass=float(masses.sum()), hand_com=com, link_com=link_com,
+            cutoff_frequency=self.config.sensor_cutoff_frequency,
+            time_step=self.config.time_step,
+        )
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the last reset [s]."""
+        return self._time_steps * self.config.time_step
+
+    def reset(self, *, joints: np.ndarray, width: float) -> None:
+        """Put the arm at rest at ``joints`` (7,), the gripper open at ``width``.
+
+        The setpoint becomes the pose there; the gripper rule forgets its history.
+        """
+        joints = np.asarray(joints, dtype=np.float64)
+        if joints.shape != (self._arm_count,):
+            raise ValueError(f"joints must have shape ({self._arm_count},), got {joints.shape}")
+        for index, angle in zip(self._arm, joints, strict=True):
+            pb.resetJointState(self.body, index, float(angle), 0.0, physicsClientId=self.client)
+        pb.setJointMotorControlArray(
+            self.body, self._arm, pb.VELOCITY_CONTROL, forces=[0.0] * self._arm_count,
+            physicsClientId=self.client,
+        )
+        self.gripper.reset(width=width)
+        self.gripper_rule.reset()
+        self.controller.posture = joints.copy()
+        self.controller.set_gravity_only(False)
+        self._time_steps = 0
+        self._read_state()
+        position, rotation = self.controller.forward(self._q)
+        self.sensor.reset(rotation=rotation)
+        self.interpolator.reset(position=position, rotation=rotation)
+        self._sample[:] = 0.0
+        self._sample[ORIENTATION] = HEMISPHERE
+        self._form_sample(position=position, rotation=rotation)
+
+    # ------------------------------------------------------------- protocol
+    def measure(self) -> np.ndarray:
+        """Return the state at the end of the last 50 Hz period, shape (15,)."""
+        return self._sample.copy()
+
+    def command(self, target: np.ndarray) -> None:
+        """Set the pose goal and the gripper from a 15-D target; its wrench is ignored.
+
+        Raises:
+            ValueError: the target is not a finite (15,) sample with a unit quaternion.
+        """
+        target = check_states(target, name="target")
+        if target.ndim != 1:
+            raise ValueError(f"target must have shape ({STATE_DIM},), got {target.shape}")
+        self.interpolator.set_goal(
+            position=target[POSITION], rotation=quat_to_matrix(target[ORIENTATION])
+        )
+        self.gripper.apply(self.gripper_rule.update(target))
+
+    def hold(self) -> None:
+        """Stop at the measured pose; the gripper keeps its command."""
+        self.interpolator.reset(
+            position=self._sample[POSITION], rotation=quat_to_matrix(self._sample[ORIENTATION])
+        )
+
+    # ------------------------------------------------------------- stepping
+    def run_tick(self) -> None:
+        """Advance one 50 Hz period: the physics steps under impedance control.
+
+        Raises:
+            SimulationError: NaN states or a joint faster than the runaway speed.
+        """
+        position_d, rotation_d, steps, velocity = self.interpolator.advance()
+        controller = self.controller
+        body, client, arm, read = self.body, self.client, self._arm, self._read
+        get_states, set_motors = pb.getJointStates, pb.setJointMotorControlArray
+        simulate, torque_mode = pb.stepSimulation, pb.TORQUE_CONTROL
+        if not self.exact_control:
+            controller.begin_tick(
+                self._q, self._v, position_d=position_d, rotation_d=rotation_d,
+                steps=steps, velocity_d=velocity,
+            )
+        states = self._states
+        raws = []
+        for k in range(self.config.steps_per_tick):
+            if k:
+                states = get_states(body, read, physicsClientId=client)
+            q, v, reactions, _ = zip(*states, strict=True)
+            raws.append(reactions[9])
+            qv = np.array(q[:9] + v[:9])
+            if self.exact_control:
+                tau = self._exact_step(qv, position_d, rotation_d, steps[k], velocity)
+            else:
+                tau = controller.step_torque(k, qv)
+            set_motors(body, arm, torque_mode, forces=tau, physicsClientId=client)
+            simulate(physicsClientId=client)
+        self.sensor.update(raws)
+        self._time_steps += self.config.steps_per_tick
+        self._read_state()
+        self._check()
+        position, rotation = controller.forward(self._q)
+        self._form_sample(position=position, rotation=rotation)
+
+    def _exact_step(
+        self,
+        qv: np.ndarray,
+        position_d: np.ndarray,
+        rotation_d: np.ndarray,
+        step: np.ndarray,
+        velocity: np.ndarray,
+    ) -> list[float]:
+        """The full control law at one physics step (for checks and benchmarks)."""
+        return self.controller.exact_torque(
+            qv[:9], qv[9:], position_d=position_d + step[:3],
+            rotation_d=pin.exp3(step[3:]) @ rotation_d, velocity_d=velocity,
+        ).tolist()
+
+    def _read_state(self) -> None:
+        states = pb.getJointStates(self.body, self._read, physicsClientId=self.client)
+        # The next tick's first step reads the same state: keep it.
+        self._states = states
+        q, v, _, torques = zip(*states, strict=True)
+        self._q = np.array(q[:9])
+        self._v = np.array(v[:9])
+        self._finger_force = min(abs(torques[7]), abs(torques[8]))
+
+    def _check(self) -> None:
+        q, v = self._q, self._v
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise SimulationError(f"the simulation blew up at t = {self.time:.3f} s: NaN state")
+        fastest = float(np.max(np.abs(v[: self._arm_count])))
+        if fastest > self.config.runaway_joint_speed:
+            joint = int(np.argmax(np.abs(v[: self._arm_count])))
+            raise SimulationError(
+                f"the simulation blew up at t = {self.time:.3f} s: joint {joint} runs at "
+                f"{fastest:.1f} rad/s (limit {self.config.runaway_joint_speed} rad/s)"
+            )
+
+    def _form_sample(self, *, position: np.ndarray, rotation: np.ndarray) -> None:
+        sample = self._sample
+        previous = sample[ORIENTATION].copy()
+        sample[POSITION] = position
+        sample[ORIENTATION] = quat_align(_rotation_to_quaternion(rotation), previous)
+        sample[WRENCH] = self.sensor.external_wrench(rotation)
+        width = self._q[7] + self._q[8]
+        sample[GRIPPER_WIDTH] = width
+        sample[GRASP_STATUS] = self.gripper.update_status(
+            width=width, width_rate=self._v[7] + self._v[8], finger_force=self._finger_force
+        )
+
+    # ----------------------------------------------------------- inspection
+    @property
+    def joint_positions(self) -> np.ndarray:
+        """Arm joint angles at the end of the last period, shape (7,)."""
+        return self._q[:7].copy()
+
+    @property
+    def joint_velocities(self) -> np.ndarray:
+        """Arm joint speeds at the end of the last period, shape (7,)."""
+        return self._v[:7].copy()
+
+    @property
+    def setpoint(self) -> tuple[np.ndarray, np.ndarray]:
+        """The controller's current setpoint: position (3,) and rotation (3, 3)."""
+        return self.interpolator.position.copy(), self.interpolator.rotation.copy()

@@ -1,0 +1,53 @@
+"""Recording the 50 Hz state series of a world.
+
+The simulation runs at 1 kHz; the wrench is low-pass filtered at that rate, so taking
+the state at the end of every 50 Hz tick (every 20th physics sample) does not alias.
+A :class:`Recorder` steps the world tick by tick and keeps those samples.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cip_bt.state import STATE_DIM
+
+if TYPE_CHECKING:
+    from cip_bt.sim.world import World
+
+
+class Recorder:
+    """Steps a world and collects the measured state after each tick.
+
+    Args:
+        world: the world to step.
+        max_samples: a recording longer than this raises RuntimeError (a runaway loop).
+    """
+
+    def __init__(self, world: World, *, max_samples: int = 50 * 120) -> None:
+        self.world = world
+        self.max_samples = max_samples
+        self._samples: list[np.ndarray] = []
+
+    def __len__(self) -> int:
+        return len(self._samples)
+
+    def step(self) -> np.ndarray:
+        """Advance the world one tick and record and return the measured state."""
+        if len(self._samples) >= self.max_samples:
+            raise RuntimeError(f"recording exceeds max_samples = {self.max_samples}")
+        self.world.step()
+        sample = self.world.robot.measure()
+        self._samples.append(sample)
+        return sample
+
+    def series(self) -> np.ndarray:
+        """The recorded samples, shape (N, 15)."""
+        if not self._samples:
+            return np.zeros((0, STATE_DIM))
+        return np.array(self._samples)
+
+    def clear(self) -> None:
+        """Forget the recorded samples."""
+        self._samples = []

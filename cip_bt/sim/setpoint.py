@@ -1,0 +1,133 @@
+"""Rate-limited interpolation from commanded targets to controller setpoints.
+
+A target arrives once per 50 Hz tick. Within the tick the setpoint moves on a straight
+line (and a constant-rate rotation) towards it, at most at the configured speed. The
+speed rises and falls with the configured acceleration, so a far target (a 10 cm jump,
+a 90 degree turn) gives a smooth start and a smooth stop. The braking distance is
+measured beyond the motion of the target itself, so a target that moves smoothly
+below the speed limit is tracked one tick behind without distortion.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from cip_bt.sim.config import SetpointParams
+
+
+def _limited_speed(
+    *,
+    distance: float,
+    target_speed: float,
+    previous_speed: float,
+    max_speed: float,
+    max_acceleration: float,
+    period: float,
+) -> float:
+    """The speed of the next period towards a target ``distance`` away."""
+    braking = math.sqrt(2.0 * max_acceleration * distance) + target_speed
+    allowed = min(max_speed, previous_speed + max_acceleration * period, braking)
+    return min(distance / period, allowed)
+
+
+class SetpointInterpolator:
+    """Turns 50 Hz pose targets into per-physics-step setpoints.
+
+    Args:
+        params: speed and acceleration limits.
+        period: the tick period [s].
+        substeps: physics steps per tick.
+    """
+
+    def __init__(self, *, params: SetpointParams, period: float, substeps: int) -> None:
+        self.params = params
+        self.period = period
+        self.substeps = substeps
+        self._fractions = np.arange(1, substeps + 1, dtype=np.float64) / substeps
+        self.position = np.zeros(3)
+        self.rotation = np.eye(3)
+        self.goal_position = np.zeros(3)
+        self.goal_rotation = np.eye(3)
+        self._last_goal_position = np.zeros(3)
+        self._last_goal_rotation = np.eye(3)
+        self._speed = 0.0
+        self._angular_speed = 0.0
+
+    def reset(self, *, position: np.ndarray, rotation: np.ndarray) -> None:
+        """Stop at ``position`` (3,) and ``rotation`` (3, 3): setpoint and goal both."""
+        self.position = np.array(position, dtype=np.float64)
+        self.rotation = np.array(rotation, dtype=np.float64)
+        self.goal_position = self.position.copy()
+        self.goal_rotation = self.rotation.copy()
+        self._last_goal_position = self.position.copy()
+        self._last_goal_rotation = self.rotation.copy()
+        self._speed = 0.0
+        self._angular_speed = 0.0
+
+    def set_goal(self, *, position: np.ndarray, rotation: np.ndarray) -> None:
+        """Set the pose to move towards from the next tick on."""
+        self.goal_position = np.array(position, dtype=np.float64)
+        self.goal_rotation = np.array(rotation, dtype=np.float64)
+
+    def _limited_step(
+        self,
+        delta: np.ndarray,
+        moved: np.ndarray,
+        previous: float,
+        max_speed: float,
+        max_acceleration: float,
+    ) -> tuple[np.ndarray, float]:
+        """The step along ``delta`` for one tick, and its speed.
+
+        ``moved`` is how far the goal itself moved since the last tick.
+        """
+        period = self.period
+        distance = float(np.linalg.norm(delta))
+        speed = _limited_speed(
+            distance=distance,
+            target_speed=float(np.linalg.norm(moved)) / period,
+            previous_speed=previous,
+            max_speed=max_speed,
+            max_acceleration=max_acceleration,
+            period=period,
+        )
+        if distance == 0.0:
+            return np.zeros(3), speed
+        return delta * (speed * period / distance), speed
+
+    def advance(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Move one tick towards the goal.
+
+        Returns:
+            ``position`` (3,) and ``rotation`` (3, 3): the setpoint at the start of the
+            tick; ``steps`` (substeps, 6): the displacement from there at each physics
+            step, [linear; rotation vector in the world frame]; ``velocity`` (6,): the
+            setpoint velocity [linear; angular].
+        """
+        p = self.params
+        delta = self.goal_position - self.position
+        moved = self.goal_position - self._last_goal_position
+        step, speed = self._limited_step(
+            delta, moved, self._speed, p.max_linear_speed, p.max_linear_acceleration
+        )
+        rotvec = pin.log3(self.goal_rotation @ self.rotation.T)
+        turned = pin.log3(self.goal_rotation @ self._last_goal_rotation.T)
+        turn, rate = self._limited_step(
+            rotvec, turned, self._angular_speed, p.max_angular_speed,
+            p.max_angular_acceleration,
+        )
+        angle = float(np.linalg.norm(rotvec))
+        steps = self._fractions[:, None] * np.concatenate([step, turn])
+        position, rotation = self.position, self.rotation
+        self.position = position + step
+        if angle > 0.0:
+            self.rotation = pin.exp3(turn) @ rotation
+        self._speed = speed
+        self._angular_speed = rate
+        self._last_goal_position = self.goal_position
+        self._last_goal_rotation = self.goal_rotation
+        velocity = np.concatenate([step, turn]) / self.period
+        return position, rotation, steps, velocity

@@ -1,0 +1,214 @@
+"""A PyBullet world: the table, a scene's objects and the Panda under impedance control.
+
+``make_world(scene)`` builds it; ``world.step()`` advances one 50 Hz tick (20 physics
+steps at 1 kHz); ``world.reset(condition, seed)`` restores the scene, its objects and
+the robot's home configuration. Every reset, the first one included, restores the
+same saved physics state and then places the objects from the seed, so a seed gives
+bitwise the same run whatever ran before. Changing the condition rebuilds the world.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+import pybullet_data
+
+from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.sim.config import DEFAULT_ROBOT, RobotConfig, load_robot_config
+from cip_bt.sim.controller import solve_ik
+from cip_bt.sim.panda import SimRobot
+from cip_bt.sim.scenes import SCENES, Scene, Task
+
+HOME_ROTATION = np.diag([1.0, -1.0, -1.0])
+"""The hand pointing down, fingers closing along the world y axis."""
+
+HOME_SEED = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, np.pi / 4, 0.04, 0.04])
+"""Where the search for the home configuration starts: elbow up, wrist turned."""
+
+
+class World:
+    """A scene in PyBullet with the simulated Panda; use :func:`make_world` to build one.
+
+    Attributes:
+        robot: the simulated robot (implements :class:`cip_bt.robot.Robot`).
+        client: the PyBullet client id.
+        gui: whether the world is shown in a window.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        *,
+        condition: str,
+        seed: int,
+        gui: bool,
+        config: RobotConfig,
+    ) -> None:
+        self._scene = scene
+        self.config = config
+        self.gui = gui
+        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        if self.client < 0:
+            raise RuntimeError("could not connect to PyBullet (is a display available?)")
+        self._closed = False
+        self._condition = condition
+        self._seed = int(seed)
+        self._snapshot = -1
+        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
+        self._configure()
+        self.robot = SimRobot(client=self.client, config=config)
+        self._build()
+        self.home_joints = solve_ik(
+            self.robot.controller, position=scene.home_position, rotation=HOME_ROTATION,
+            seed=HOME_SEED,
+        )
+        self._start()
+
+    # ---------------------------------------------------------------- public
+    @property
+    def scene(self) -> str:
+        """The scene's name."""
+        return self._scene.name
+
+    @property
+    def conditions(self) -> tuple[str, ...]:
+        """The scene's condition names; the first is the nominal one."""
+        return self._scene.conditions
+
+    @property
+    def condition(self) -> str:
+        """The current condition."""
+        return self._condition
+
+    @property
+    def seed(self) -> int:
+        """The seed of the current run."""
+        return self._seed
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the last reset [s]."""
+        return self.robot.time
+
+    @property
+    def period(self) -> float:
+        """The tick period [s]."""
+        return 1.0 / CONTROL_RATE_HZ
+
+    def step(self) -> None:
+        """Advance one 50 Hz tick under the last command.
+
+        Raises:
+            SimulationError: the simulation blew up.
+        """
+        self._check_open()
+        self.robot.run_tick()
+
+    def reset(self, condition: str | None = None, seed: int | None = None) -> None:
+        """Restore the scene, its objects and the robot's home configuration.
+
+        Args:
+            condition: the condition to set up; None keeps the current one.
+            seed: the seed of the objects' placement; None keeps the current one.
+
+        Raises:
+            ValueError: an unknown condition (the message lists the valid ones).
+        """
+        self._check_open()
+        new = self._scene.check_condition(condition or self._condition)
+        if seed is not None:
+            self._seed = int(seed)
+        if new != self._condition:
+            self._condition = new
+            self._build()
+        self._start()
+
+    def success(self) -> bool:
+        """Do the objects' final poses fulfil the task of the current condition?"""
+        self._check_open()
+        return self._scene.success(self._condition)
+
+    def task(self) -> Task:
+        """The ground truth of the current condition (what the user knows)."""
+        return self._scene.task(self._condition)
+
+    def scene_object(self) -> Scene:
+        """The scene instance (fixtures, object ids, geometry)."""
+        return self._scene
+
+    def close(self) -> None:
+        """Disconnect from PyBullet; further calls raise RuntimeError."""
+        if not self._closed:
+            pb.disconnect(physicsClientId=self.client)
+            self._closed = True
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
+
+    # --------------------------------------------------------------- private
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("the world is closed")
+
+    def _configure(self) -> None:
+        c = self.client
+        pb.setGravity(0.0, 0.0, -9.81, physicsClientId=c)
+        pb.setTimeStep(self.config.time_step, physicsClientId=c)
+        pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=c)
+
+    def _build(self) -> None:
+        """Rebuild everything for the current condition and save the initial state."""
+        c = self.client
+        if self._snapshot >= 0:
+            pb.resetSimulation(physicsClientId=c)
+            self._configure()
+            self.robot.load()
+        if self.gui:
+            pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0, physicsClientId=c)
+        self._scene.build(c, self._condition)
+        if self.gui:
+            pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1, physicsClientId=c)
+        self._snapshot = pb.saveState(physicsClientId=c)
+
+    def _start(self) -> None:
+        """Restore the saved state, place the objects from the seed, send the robot home."""
+        pb.restoreState(stateId=self._snapshot, physicsClientId=self.client)
+        self._scene.place(self._condition, np.random.default_rng(self._seed))
+        self.robot.reset(joints=self.home_joints, width=self.config.gripper.max_width)
+
+
+def make_world(
+    scene: str,
+    *,
+    condition: str | None = None,
+    seed: int = 0,
+    gui: bool = False,
+    robot: str | None = None,
+) -> World:
+    """Build a world for one of the :data:`~cip_bt.sim.scenes.SCENES`.
+
+    Args:
+        scene: the scene name.
+        condition: one of the scene's conditions; None for the nominal (first) one.
+        seed: the seed of the objects' placement.
+        gui: show the world in a PyBullet window.
+        robot: path of a robot description; the bundled ``robots/panda.yaml`` if None.
+
+    Raises:
+        ValueError: an unknown scene or condition (the message lists the valid ones).
+    """
+    if scene not in SCENES:
+        raise ValueError(f"unknown scene {scene!r}; valid scenes: {', '.join(SCENES)}")
+    instance = SCENES[scene]()
+    chosen = instance.check_condition(condition)
+    config = load_robot_config(robot if robot is not None else DEFAULT_ROBOT)
+    return World(instance, condition=chosen, seed=seed, gui=gui, config=config)
