@@ -2,10 +2,14 @@
 
 The control law::
 
-    tau = J^T (K e + D (v_d - J qdot)) + n(q, qdot) + P (k_n (q_n - q) - d_n qdot)
+    tau = J^T (Lambda a_d + K e + D (v_d - J qdot)) + n(q, qdot)
+          + P (k_n (q_n - q) - d_n qdot)
 
 with ``e`` the pose error (position difference and the SO(3) logarithm of
-``R_d R^T``, both in the world frame), ``v_d`` the setpoint's velocity, ``n`` the
+``R_d R^T``, both in the world frame), ``v_d`` and ``a_d`` the setpoint's velocity
+and acceleration (the inertial feedforward makes the error dynamics
+``Lambda e'' + D e' + K e = -F_ext``: the arm follows a moving setpoint like a spring
+pulled along, not lagging by its own inertia), ``n`` the
 gravity and Coriolis terms, and ``P = I - J^T Lambda J M^-1`` the dynamically
 consistent nullspace projector of the posture spring. The damping comes from the
 Cartesian mass matrix ``Lambda = (J M^-1 J^T)^-1``,
@@ -80,6 +84,7 @@ class ImpedanceController:
         self.gravity_only = False
         self.damping = np.zeros((6, 6))
         self.projector = np.eye(_ARM)
+        self.cartesian_mass = np.eye(6)
         self._identity = np.eye(_ARM)
         self._lower_triangle = np.tril_indices(_ARM, -1)
         self._gain = np.zeros((_ARM, 2 * _DOF))
@@ -128,6 +133,7 @@ class ImpedanceController:
             root_lam * root_k + root_k[:, None] * root_lam
         )
         self.projector = self._identity - jac.T @ (lam @ jac_minv)
+        self.cartesian_mass = lam
 
     def exact_torque(
         self,
@@ -137,6 +143,7 @@ class ImpedanceController:
         position_d: np.ndarray,
         rotation_d: np.ndarray,
         velocity_d: np.ndarray,
+        acceleration_d: np.ndarray,
     ) -> np.ndarray:
         """The full control law at one state (q (9,), v (9,)), clipped; shape (7,)."""
         p = self.params
@@ -145,8 +152,10 @@ class ImpedanceController:
             tau = nle - p.nullspace_damping * v[:_ARM]
         else:
             error = np.concatenate([position_d - position, pin.log3(rotation_d @ rotation.T)])
-            wrench = self.cartesian_stiffness * error + self.damping @ (
-                velocity_d - jac @ v[:_ARM]
+            wrench = (
+                self.cartesian_mass @ acceleration_d
+                + self.cartesian_stiffness * error
+                + self.damping @ (velocity_d - jac @ v[:_ARM])
             )
             posture = p.nullspace_stiffness * (self.posture - q[:_ARM])
             posture -= p.nullspace_damping * v[:_ARM]
@@ -162,6 +171,7 @@ class ImpedanceController:
         rotation_d: np.ndarray,
         steps: np.ndarray,
         velocity_d: np.ndarray,
+        acceleration_d: np.ndarray,
     ) -> None:
         """Expand the law around the state (q (9,), v (9,)) at the start of a tick.
 
@@ -173,6 +183,7 @@ class ImpedanceController:
             steps: the setpoint's displacement from there at each physics step of the
                 tick, (substeps, 6) [linear; rotation vector].
             velocity_d: the setpoint velocity (6,).
+            acceleration_d: the setpoint acceleration (6,).
         """
         p = self.params
         position, rotation, jac, nle = self._terms(q, v)
@@ -192,7 +203,10 @@ class ImpedanceController:
         gain[:, :_ARM] = jac_k @ jac + posture_k - gravity_slope[:_ARM, :_ARM]
         gain[:, _DOF:_DOF + _ARM] = damping_q @ jac + p.nullspace_damping * self.projector
         constant = (
-            jac_k @ error + nle + posture_k @ (self.posture - q[:_ARM]) + damping_q @ velocity_d
+            jac_k @ error
+            + nle
+            + posture_k @ (self.posture - q[:_ARM])
+            + jac.T @ (self.damping @ velocity_d + self.cartesian_mass @ acceleration_d)
         )
         self._base = constant + steps @ jac_k.T
         self._base += gain @ self._reference

@@ -117,6 +117,7 @@ class _Executor:
         self.robot = world.robot
         self.style = style
         self.recorder = Recorder(world)
+        self.targets: list[np.ndarray] = []
         sample = self.robot.measure()
         self.position = sample[POSITION].copy()
         self.rotation = quat_to_matrix(sample[ORIENTATION])
@@ -135,7 +136,9 @@ class _Executor:
         return target
 
     def tick(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-        self.robot.command(self._target(position, rotation))
+        target = self._target(position, rotation)
+        self.targets.append(target)
+        self.robot.command(target)
         return self.recorder.step()
 
     def move(self, position: np.ndarray, rotation: np.ndarray, *, speed: float) -> None:
@@ -287,6 +290,17 @@ def demonstrate(world: World, *, seed: int) -> np.ndarray:
     Returns:
         The measured 50 Hz state series, shape (N, 15): one sample after each tick.
     """
+    measured, _ = demonstrate_with_plan(world, seed=seed)
+    return measured
+
+
+def demonstrate_with_plan(world: World, *, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Like :func:`demonstrate`, and also return the targets that were commanded.
+
+    Returns:
+        ``(measured, targets)``, both (N, 15): row k of ``targets`` was commanded
+        before tick k, row k of ``measured`` was measured after it.
+    """
     style = Style.draw(int(seed))
     world.robot.hold()
     world.robot.gripper_rule.reset()
@@ -297,7 +311,8 @@ def demonstrate(world: World, *, seed: int) -> np.ndarray:
         _grasp(run, world, task)
     if is_held(world, task):
         _place(run, world, task)
-    return run.recorder.series()
+    targets = np.array(run.targets) if run.targets else np.zeros((0, STATE_DIM))
+    return run.recorder.series(), targets
 
 
 def replay(world: World, targets: np.ndarray) -> np.ndarray:

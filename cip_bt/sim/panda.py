@@ -205,7 +205,7 @@ class SimRobot:
         Raises:
             SimulationError: NaN states or a joint faster than the runaway speed.
         """
-        position_d, rotation_d, steps, velocity = self.interpolator.advance()
+        position_d, rotation_d, steps, velocity, acceleration = self.interpolator.advance()
         controller = self.controller
         body, client, arm, read = self.body, self.client, self._arm, self._read
         get_states, set_motors = pb.getJointStates, pb.setJointMotorControlArray
@@ -213,7 +213,7 @@ class SimRobot:
         if not self.exact_control:
             controller.begin_tick(
                 self._q, self._v, position_d=position_d, rotation_d=rotation_d,
-                steps=steps, velocity_d=velocity,
+                steps=steps, velocity_d=velocity, acceleration_d=acceleration,
             )
         states = self._states
         raws = []
@@ -224,7 +224,9 @@ class SimRobot:
             raws.append(reactions[9])
             qv = np.array(q[:9] + v[:9])
             if self.exact_control:
-                tau = self._exact_step(qv, position_d, rotation_d, steps[k], velocity)
+                tau = self._exact_step(
+                    qv, position_d, rotation_d, steps[k], velocity, acceleration
+                )
             else:
                 tau = controller.step_torque(k, qv)
             set_motors(body, arm, torque_mode, forces=tau, physicsClientId=client)
@@ -243,11 +245,13 @@ class SimRobot:
         rotation_d: np.ndarray,
         step: np.ndarray,
         velocity: np.ndarray,
+        acceleration: np.ndarray,
     ) -> list[float]:
         """The full control law at one physics step (for checks and benchmarks)."""
         return self.controller.exact_torque(
             qv[:9], qv[9:], position_d=position_d + step[:3],
             rotation_d=pin.exp3(step[3:]) @ rotation_d, velocity_d=velocity,
+            acceleration_d=acceleration,
         ).tolist()
 
     def _read_state(self) -> None:

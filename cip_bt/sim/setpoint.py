@@ -55,6 +55,7 @@ class SetpointInterpolator:
         self._last_goal_rotation = np.eye(3)
         self._speed = 0.0
         self._angular_speed = 0.0
+        self._velocity = np.zeros(6)
 
     def reset(self, *, position: np.ndarray, rotation: np.ndarray) -> None:
         """Stop at ``position`` (3,) and ``rotation`` (3, 3): setpoint and goal both."""
@@ -66,6 +67,7 @@ class SetpointInterpolator:
         self._last_goal_rotation = self.rotation.copy()
         self._speed = 0.0
         self._angular_speed = 0.0
+        self._velocity = np.zeros(6)
 
     def set_goal(self, *, position: np.ndarray, rotation: np.ndarray) -> None:
         """Set the pose to move towards from the next tick on."""
@@ -98,14 +100,15 @@ class SetpointInterpolator:
             return np.zeros(3), speed
         return delta * (speed * period / distance), speed
 
-    def advance(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def advance(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Move one tick towards the goal.
 
         Returns:
             ``position`` (3,) and ``rotation`` (3, 3): the setpoint at the start of the
             tick; ``steps`` (substeps, 6): the displacement from there at each physics
-            step, [linear; rotation vector in the world frame]; ``velocity`` (6,): the
-            setpoint velocity [linear; angular].
+            step, [linear; rotation vector in the world frame]; ``velocity`` (6,) and
+            ``acceleration`` (6,): the setpoint's velocity in this tick and its change
+            from the last tick, per second [linear; angular].
         """
         p = self.params
         delta = self.goal_position - self.position
@@ -130,4 +133,6 @@ class SetpointInterpolator:
         self._last_goal_position = self.goal_position
         self._last_goal_rotation = self.goal_rotation
         velocity = np.concatenate([step, turn]) / self.period
-        return position, rotation, steps, velocity
+        acceleration = (velocity - self._velocity) / self.period
+        self._velocity = velocity
+        return position, rotation, steps, velocity, acceleration
