@@ -9,6 +9,8 @@ bitwise the same run whatever ran before. Changing the condition rebuilds the wo
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pybullet as pb
 import pybullet_data
@@ -33,6 +35,8 @@ class World:
         robot: the simulated robot (implements :class:`cip_bt.robot.Robot`).
         client: the PyBullet client id.
         gui: whether the world is shown in a window.
+        realtime: if True, :meth:`step` waits so that simulated time keeps pace with
+            the wall clock (for watching in the GUI); False runs as fast as it can.
     """
 
     def __init__(
@@ -47,6 +51,8 @@ class World:
         self._scene = scene
         self.config = config
         self.gui = gui
+        self.realtime = False
+        self._pace_origin: tuple[float, float] | None = None
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.client < 0:
             raise RuntimeError("could not connect to PyBullet (is a display available?)")
@@ -103,6 +109,20 @@ class World:
         """
         self._check_open()
         self.robot.run_tick()
+        if self.realtime:
+            self._pace()
+        else:
+            self._pace_origin = None
+
+    def _pace(self) -> None:
+        """Sleep until the wall clock catches up with the simulated time."""
+        now = time.perf_counter()
+        if self._pace_origin is None:
+            self._pace_origin = (now, self.time)
+        wall, sim = self._pace_origin
+        lag = wall + (self.time - sim) - now
+        if lag > 0.0:
+            time.sleep(lag)
 
     def reset(self, condition: str | None = None, seed: int | None = None) -> None:
         """Restore the scene, its objects and the robot's home configuration.
@@ -115,6 +135,7 @@ class World:
             ValueError: an unknown condition (the message lists the valid ones).
         """
         self._check_open()
+        self._pace_origin = None
         new = self._scene.check_condition(condition or self._condition)
         if seed is not None:
             self._seed = int(seed)
@@ -176,6 +197,10 @@ class World:
             pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0, physicsClientId=c)
         self._scene.build(c, self._condition)
         if self.gui:
+            pb.resetDebugVisualizerCamera(
+                cameraDistance=1.1, cameraYaw=60.0, cameraPitch=-35.0,
+                cameraTargetPosition=[0.4, 0.0, 0.1], physicsClientId=c,
+            )
             pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1, physicsClientId=c)
         self._snapshot = pb.saveState(physicsClientId=c)
 
