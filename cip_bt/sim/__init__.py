@@ -10,10 +10,11 @@ implements :class:`cip_bt.robot.Robot`; ``world.step()`` advances one 50 Hz tick
 from __future__ import annotations
 
 from cip_bt.sim.config import RobotConfig, load_robot_config
-from cip_bt.sim.demonstrator import demonstrate, replay
+from cip_bt.sim.demonstrator import demonstrate, demonstrate_with_plan, replay
 from cip_bt.sim.panda import SimRobot, SimulationError
 from cip_bt.sim.recorder import Recorder
 from cip_bt.sim.scenes import SCENES, Scene, Task
+from cip_bt.sim.teach import teach
 from cip_bt.sim.world import World, make_world
 
 __all__ = [
@@ -26,7 +27,9 @@ __all__ = [
     "Task",
     "World",
     "demonstrate",
+    "demonstrate_with_plan",
     "load_robot_config",
     "make_world",
     "replay",
+    "teach",
 ]

@@ -18,14 +18,16 @@ k_trans = 1200 N/m and k_rot = 100 Nm/rad where a constant damping does not.
 Torques are clipped to the joint limits.
 
 Evaluation. The law is applied at every 1 kHz physics step. At the start of each
-50 Hz tick, one pinocchio pass (``computeAllTerms`` and the gravity derivative)
+50 Hz tick, one pinocchio pass (``computeAllTerms`` and the RNEA derivatives)
 evaluates everything at the current state; within the tick the law is applied in
 its first-order expansion around that state,
 ``tau = base[k] - G @ [q - q_0; qdot]``, where ``G`` holds the stiffness
-``J^T K J - dg/dq``, the damping ``J^T D J`` and the posture terms, and ``base[k]``
-follows the setpoint along the tick. The joints move less than a few hundredths of a
-radian in a tick, so the expansion differs from the full law by a small fraction of a
-newton metre (the tests bound it), while a step costs one matrix-vector product
+``J^T K J``, the damping ``J^T D J``, the posture terms and the derivatives of
+``n(q, qdot)``, and ``base[k]`` follows the setpoint along the tick. The joints move
+less than a few hundredths of a radian in a tick, so the expansion differs from the
+full law by a fraction of a newton metre (the tests bound it along a fast
+demonstration: at most 0.6 Nm, 0.03 Nm on average), while a step costs one
+matrix-vector product
 instead of a full dynamics pass. :meth:`ImpedanceController.exact_torque` evaluates
 the full law at one state, for checks and for the benchmark.
 """
@@ -199,12 +201,16 @@ class ImpedanceController:
         jac_k = jac.T * self.cartesian_stiffness
         damping_q = jac.T @ self.damping
         posture_k = p.nullspace_stiffness * self.projector
-        gravity_slope = pin.computeGeneralizedGravityDerivatives(self.model, self.data, q)
-        gain[:, :_ARM] = jac_k @ jac + posture_k - gravity_slope[:_ARM, :_ARM]
-        gain[:, _DOF:_DOF + _ARM] = damping_q @ jac + p.nullspace_damping * self.projector
+        # First-order change of n(q, qdot) = C(q, qdot) qdot + g(q) over the tick.
+        pin.computeRNEADerivatives(self.model, self.data, q, v, np.zeros(_DOF))
+        n_q = self.data.dtau_dq[:_ARM, :_ARM]
+        n_v = self.data.dtau_dv[:_ARM, :_ARM]
+        gain[:, :_ARM] = jac_k @ jac + posture_k - n_q
+        gain[:, _DOF:_DOF + _ARM] = damping_q @ jac + p.nullspace_damping * self.projector - n_v
         constant = (
             jac_k @ error
             + nle
+            - n_v @ v[:_ARM]
             + posture_k @ (self.posture - q[:_ARM])
             + jac.T @ (self.damping @ velocity_d + self.cartesian_mass @ acceleration_d)
         )

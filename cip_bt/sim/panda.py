@@ -92,6 +92,7 @@ class SimRobot:
         self._states: tuple = ()
         self._time_steps = 0
         self.exact_control = False
+        self._stepped = False
         self.body = -1
         self.load()
 
@@ -166,6 +167,8 @@ class SimRobot:
         self.controller.set_gravity_only(False)
         self._time_steps = 0
         self._read_state()
+        # Joint reactions are those of the last step before the reset until the next.
+        self._stepped = False
         position, rotation = self.controller.forward(self._q)
         self.sensor.reset(rotation=rotation)
         self.interpolator.reset(position=position, rotation=rotation)
@@ -221,7 +224,8 @@ class SimRobot:
             if k:
                 states = get_states(body, read, physicsClientId=client)
             q, v, reactions, _ = zip(*states, strict=True)
-            raws.append(reactions[9])
+            raws.append(reactions[9] if self._stepped else tuple(self.sensor.filtered))
+            self._stepped = True
             qv = np.array(q[:9] + v[:9])
             if self.exact_control:
                 tau = self._exact_step(

@@ -132,6 +132,7 @@ class Scene:
 
     def __init__(self) -> None:
         self.client = -1
+        self._movables: dict[str, dict] = {}
 
     def check_condition(self, condition: str | None) -> str:
         """Return ``condition`` (the nominal one for None) if valid, else raise ValueError."""
@@ -145,8 +146,12 @@ class Scene:
         return condition
 
     def build(self, client: int, condition: str) -> None:
-        """Create the fixtures and objects for ``condition`` in ``client``."""
-        raise NotImplementedError
+        """Create the fixtures and objects for ``condition`` in ``client``.
+
+        Subclasses start with ``super().build(client, condition)``.
+        """
+        self.client = client
+        self._movables = {}
 
     def place(self, condition: str, rng: np.random.Generator) -> None:
         """Put the objects at their start poses, jittered by ``rng``."""
@@ -164,7 +169,28 @@ class Scene:
         """The bodies that can move, for checks and inspection."""
         raise NotImplementedError
 
+    def renew_objects(self) -> None:
+        """Remove the movable objects and create them afresh (at a parking pose).
+
+        A fresh body carries no contact history, so a run after a reset does not depend
+        on what ran before; :meth:`place` then puts the new bodies at their start.
+        """
+        for name, spec in self._movables.items():
+            pb.removeBody(getattr(self, name), physicsClientId=self.client)
+            setattr(self, name, _box(self.client, **spec))
+
     # Shared helpers.
+    def _movable(
+        self, name: str, *, size: tuple[float, float, float], mass: float,
+        color: tuple[float, float, float, float],
+    ) -> int:
+        """Create a movable box, remembered under attribute ``name`` for renewal."""
+        spec = {"size": size, "position": (0.0, 0.0, 1.0), "mass": mass, "color": color}
+        self._movables[name] = spec
+        body = _box(self.client, **spec)
+        setattr(self, name, body)
+        return body
+
     def _table(self) -> None:
         c = self.client
         _box(c, size=(1.2, 1.4, 0.04), position=(0.3, 0.0, -0.02), mass=0.0,
@@ -207,7 +233,7 @@ class BoxSorting(Scene):
     tolerance = 0.03
 
     def build(self, client: int, condition: str) -> None:
-        self.client = client
+        super().build(client, condition)
         self._table()
         _box(client, size=(0.7, 0.14, self.conveyor_top),
              position=(0.45, self.pick[1], 0.5 * self.conveyor_top), mass=0.0,
@@ -221,8 +247,8 @@ class BoxSorting(Scene):
                   size=(self.depth + 0.01, w + 0.01), color=(0.1, 0.1, 0.1, 1.0))
         geometry, weight = condition.split("-")
         self.size = np.array([self.depth, self.widths[geometry], self.height])
-        self.box = _box(client, size=tuple(self.size), position=(0.0, 0.0, 1.0),
-                        mass=self.masses[weight], color=(0.85, 0.55, 0.2, 1.0))
+        self._movable("box", size=tuple(self.size), mass=self.masses[weight],
+                      color=(0.85, 0.55, 0.2, 1.0))
 
     def place(self, condition: str, rng: np.random.Generator) -> None:
         dxy, dyaw = _jitter(rng)
@@ -253,9 +279,9 @@ class _BlockScene(Scene):
     def block_mass(self) -> float:
         return float(np.prod(self.block_size) * ALUMINIUM_DENSITY)
 
-    def _block(self, *, color: tuple[float, float, float, float]) -> int:
-        return _box(self.client, size=tuple(self.block_size), position=(0.0, 0.0, 1.0),
-                    mass=self.block_mass, color=color)
+    def _block(self, name: str, *, color: tuple[float, float, float, float]) -> int:
+        return self._movable(name, size=tuple(self.block_size), mass=self.block_mass,
+                             color=color)
 
     def _start_mark(self) -> None:
         _mark(self.client, center=(self.start[0], self.start[1]), z=0.0,
@@ -279,14 +305,14 @@ class Reorientation(_BlockScene):
     yaw_tolerance = math.radians(15.0)
 
     def build(self, client: int, condition: str) -> None:
-        self.client = client
+        super().build(client, condition)
         self._table()
         self._start_mark()
         _mark(client, center=(self.target[0], self.target[1]), z=0.0,
               size=(0.09, 0.06), color=(0.3, 0.3, 0.3, 1.0))
         _mark(client, center=(self.target[0], self.target[1]), z=0.001,
               size=(0.12, 0.004), color=(0.9, 0.1, 0.1, 1.0))
-        self.block = self._block(color=(0.75, 0.77, 0.8, 1.0))
+        self._block("block", color=(0.75, 0.77, 0.8, 1.0))
 
     def place(self, condition: str, rng: np.random.Generator) -> None:
         dxy, dyaw = _jitter(rng)
@@ -323,16 +349,16 @@ class ContactSorting(_BlockScene):
     tolerance = 0.025
 
     def build(self, client: int, condition: str) -> None:
-        self.client = client
+        super().build(client, condition)
         self._table()
         self._start_mark()
         for spot in self.targets.values():
             _mark(client, center=(spot[0], spot[1]), z=0.0, size=(0.085, 0.055),
                   color=(0.3, 0.3, 0.3, 1.0))
-        self.block = self._block(color=(0.75, 0.77, 0.8, 1.0))
-        self.occupant = (
-            self._block(color=(0.35, 0.6, 0.35, 1.0)) if condition == "occupied" else None
-        )
+        self._block("block", color=(0.75, 0.77, 0.8, 1.0))
+        self.occupant: int | None = None
+        if condition == "occupied":
+            self._block("occupant", color=(0.35, 0.6, 0.35, 1.0))
 
     def place(self, condition: str, rng: np.random.Generator) -> None:
         dxy, dyaw = _jitter(rng)

@@ -28,7 +28,11 @@ def _limited_speed(
     period: float,
 ) -> float:
     """The speed of the next period towards a target ``distance`` away."""
-    braking = math.sqrt(2.0 * max_acceleration * distance) + target_speed
+    # The fastest speed from which steps of falling speed (by a T each) still stop
+    # within the distance: a T^2 n (n + 1) / 2 <= distance at speed n a T.
+    unit = max_acceleration * period
+    steps = math.sqrt(0.25 + 2.0 * distance / (unit * period)) - 0.5
+    braking = unit * steps + target_speed
     allowed = min(max_speed, previous_speed + max_acceleration * period, braking)
     return min(distance / period, allowed)
 

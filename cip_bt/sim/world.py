@@ -2,9 +2,10 @@
 
 ``make_world(scene)`` builds it; ``world.step()`` advances one 50 Hz tick (20 physics
 steps at 1 kHz); ``world.reset(condition, seed)`` restores the scene, its objects and
-the robot's home configuration. Every reset, the first one included, restores the
-same saved physics state and then places the objects from the seed, so a seed gives
-bitwise the same run whatever ran before. Changing the condition rebuilds the world.
+the robot's home configuration. Every reset, the first one included, creates the
+movable objects afresh (no contact history survives), places them from the seed and
+puts the robot at rest at home, so a seed gives bitwise the same run whatever ran
+before. Changing the condition rebuilds the world.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ class World:
         self._closed = False
         self._condition = condition
         self._seed = int(seed)
-        self._snapshot = -1
+        self._built = False
         pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
         self._configure()
         self.robot = SimRobot(client=self.client, config=config)
@@ -187,9 +188,9 @@ class World:
         pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=c)
 
     def _build(self) -> None:
-        """Rebuild everything for the current condition and save the initial state."""
+        """Rebuild everything for the current condition."""
         c = self.client
-        if self._snapshot >= 0:
+        if self._built:
             pb.resetSimulation(physicsClientId=c)
             self._configure()
             self.robot.load()
@@ -202,11 +203,11 @@ class World:
                 cameraTargetPosition=[0.4, 0.0, 0.1], physicsClientId=c,
             )
             pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1, physicsClientId=c)
-        self._snapshot = pb.saveState(physicsClientId=c)
+        self._built = True
 
     def _start(self) -> None:
-        """Restore the saved state, place the objects from the seed, send the robot home."""
-        pb.restoreState(stateId=self._snapshot, physicsClientId=self.client)
+        """Renew and place the objects from the seed, put the robot at rest at home."""
+        self._scene.renew_objects()
         self._scene.place(self._condition, np.random.default_rng(self._seed))
         self.robot.reset(joints=self.home_joints, width=self.config.gripper.max_width)
 

@@ -1,0 +1,145 @@
+"""Tests of the world: names, reset and seeds, determinism, faults, the Robot protocol."""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from cip_bt.robot import Robot
+from cip_bt.sim import SCENES, SimulationError, make_world, teach
+from cip_bt.sim.scenes import object_pose
+from cip_bt.state import STATE_DIM
+
+CONDITIONS = {
+    "box-sorting": ("wide-light", "wide-heavy", "small-light", "small-heavy"),
+    "reorientation": ("aligned", "rotated"),
+    "contact-sorting": ("free", "occupied"),
+}
+
+
+def test_scenes_and_conditions_are_as_published():
+    assert set(SCENES) == set(CONDITIONS)
+    for scene, conditions in CONDITIONS.items():
+        with make_world(scene) as world:
+            assert world.scene == scene
+            assert world.conditions == conditions
+            assert world.condition == conditions[0]
+
+
+def test_unknown_names_list_the_valid_ones():
+    with pytest.raises(ValueError, match="valid scenes: box-sorting, reorientation"):
+        make_world("sorting")
+    with pytest.raises(ValueError, match="valid conditions: aligned, rotated"):
+        make_world("reorientation", condition="upside-down")
+    with make_world("contact-sorting") as world, pytest.raises(
+        ValueError, match="valid conditions: free, occupied"
+    ):
+        world.reset("full")
+
+
+def test_the_robot_implements_the_protocol_and_measures_15_values():
+    with make_world("box-sorting") as world:
+        assert isinstance(world.robot, Robot)
+        sample = world.robot.measure()
+        assert sample.shape == (STATE_DIM,)
+        assert sample[14] == -1.0
+        assert sample[13] == pytest.approx(0.08, abs=1e-3)
+        np.testing.assert_allclose(sample[:3], [0.45, 0.0, 0.30], atol=1e-6)
+
+
+def test_command_rejects_bad_targets():
+    with make_world("box-sorting") as world:
+        with pytest.raises(ValueError, match="target must have shape"):
+            world.robot.command(np.zeros(14))
+        bad = world.robot.measure()
+        bad[0] = np.nan
+        with pytest.raises(ValueError, match="NaN"):
+            world.robot.command(bad)
+
+
+def _run(world, ticks=40):
+    target = world.robot.measure()
+    target[0] += 0.05
+    samples = []
+    for _ in range(ticks):
+        world.robot.command(target)
+        world.step()
+        samples.append(world.robot.measure())
+    return np.array(samples)
+
+
+def test_reset_with_a_seed_is_bitwise_deterministic():
+    with make_world("box-sorting", seed=4) as world:
+        first = _run(world)
+        world.reset(seed=9)
+        _run(world)
+        world.reset("small-heavy")
+        _run(world)
+        world.reset("wide-light", seed=4)
+        again = _run(world)
+    with make_world("box-sorting", seed=4) as fresh:
+        other = _run(fresh)
+    assert np.array_equal(first, again)
+    assert np.array_equal(first, other)
+
+
+def test_the_seed_jitters_the_start_pose_by_a_few_millimetres():
+    with make_world("reorientation", seed=0) as world:
+        body = world.task().object_id
+        first = object_pose(world.client, body)
+        world.reset(seed=1)
+        second = object_pose(world.client, body)
+        world.reset(seed=0)
+        again = object_pose(world.client, body)
+    shift = np.linalg.norm(first.position[:2] - second.position[:2])
+    assert 0.0 < shift < 0.01
+    np.testing.assert_array_equal(first.position, again.position)
+
+
+def test_reset_keeps_condition_and_seed_when_not_given():
+    with make_world("reorientation", condition="rotated", seed=3) as world:
+        world.reset()
+        assert world.condition == "rotated"
+        assert world.seed == 3
+        assert world.time == 0.0
+
+
+def test_a_blow_up_raises_simulation_error():
+    with make_world("box-sorting") as world:
+        pb.resetJointState(world.robot.body, 3, -1.0, targetVelocity=50.0,
+                           physicsClientId=world.client)
+        world.robot._read_state()
+        with pytest.raises(SimulationError, match="rad/s"):
+            world.step()
+
+
+def test_a_closed_world_refuses_to_step():
+    world = make_world("box-sorting")
+    world.close()
+    world.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        world.step()
+
+
+def test_teach_mode_needs_the_gui():
+    with make_world("box-sorting") as world, pytest.raises(RuntimeError, match="gui=True"):
+        teach(world)
+
+
+def test_success_looks_at_the_objects_only():
+    with make_world("box-sorting", condition="small-light") as world:
+        assert not world.success()
+        scene = world.scene_object()
+        spot = scene.spots["small"]
+        pb.resetBasePositionAndOrientation(
+            scene.box, [spot[0], spot[1], scene.storage_top + 0.5 * scene.height],
+            [0, 0, 0, 1], physicsClientId=world.client,
+        )
+        assert world.success()
+        wide = scene.spots["wide"]
+        pb.resetBasePositionAndOrientation(
+            scene.box, [wide[0], wide[1], scene.storage_top + 0.5 * scene.height],
+            [0, 0, 0, 1], physicsClientId=world.client,
+        )
+        assert not world.success()
