@@ -91,6 +91,7 @@ class RobotConfig:
         sensor_cutoff_frequency: wrench low-pass cutoff [Hz].
         time_step: physics step [s].
         steps_per_tick: physics steps per 50 Hz tick.
+        solver_iterations: constraint solver iterations per physics step.
     """
 
     urdf: str
@@ -106,6 +107,7 @@ class RobotConfig:
     sensor_cutoff_frequency: float
     time_step: float
     steps_per_tick: int
+    solver_iterations: int
 
 
 def _section(raw: dict[str, Any], key: str, path: Path) -> dict[str, Any]:
@@ -162,6 +164,11 @@ def load_robot_config(path: str | Path = DEFAULT_ROBOT) -> RobotConfig:
     steps = int(physics.get("steps_per_tick", 0))
     if steps < 1:
         raise ValueError(f"{path}: field physics.steps_per_tick must be >= 1, got {steps}")
+    iterations = int(physics.get("solver_iterations", 0))
+    if iterations < 1:
+        raise ValueError(
+            f"{path}: field physics.solver_iterations must be >= 1, got {iterations}"
+        )
     for key in ("urdf", "tcp_frame", "sensor_joint"):
         if key not in raw:
             raise ValueError(f"{path}: field {key!r} is missing")
@@ -179,4 +186,5 @@ def load_robot_config(path: str | Path = DEFAULT_ROBOT) -> RobotConfig:
         sensor_cutoff_frequency=_positive(sensor, "cutoff_frequency", path, "sensor"),
         time_step=_positive(physics, "time_step", path, "physics"),
         steps_per_tick=steps,
+        solver_iterations=iterations,
     )

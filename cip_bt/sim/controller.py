@@ -21,7 +21,7 @@ Evaluation. The law is applied at every 1 kHz physics step. At the start of each
 50 Hz tick, one pinocchio pass (``computeAllTerms`` and the RNEA derivatives)
 evaluates everything at the current state; within the tick the law is applied in
 its first-order expansion around that state,
-``tau = base[k] - G @ [q - q_0; qdot]``, where ``G`` holds the stiffness
+``tau = base[k] - G @ [q - q_0; qdot]`` (arm joints), where ``G`` holds the stiffness
 ``J^T K J``, the damping ``J^T D J``, the posture terms and the derivatives of
 ``n(q, qdot)``, and ``base[k]`` follows the setpoint along the tick. The joints move
 less than a few hundredths of a radian in a tick, so the expansion differs from the
@@ -89,8 +89,9 @@ class ImpedanceController:
         self.cartesian_mass = np.eye(6)
         self._identity = np.eye(_ARM)
         self._lower_triangle = np.tril_indices(_ARM, -1)
-        self._gain = np.zeros((_ARM, 2 * _DOF))
-        self._reference = np.zeros(2 * _DOF)
+        # Acts on the arm's [q; qdot] (14,); the fingers' motion within a tick is ignored.
+        self._gain = np.zeros((_ARM, 2 * _ARM))
+        self._reference = np.zeros(2 * _ARM)
         self._base = np.zeros((1, _ARM))
         self._tau = np.zeros(_ARM)
 
@@ -191,9 +192,9 @@ class ImpedanceController:
         position, rotation, jac, nle = self._terms(q, v)
         gain = self._gain
         gain[:] = 0.0
-        self._reference[:_DOF] = q
+        self._reference[:_ARM] = q[:_ARM]
         if self.gravity_only:
-            gain[:, _DOF:_DOF + _ARM] = p.nullspace_damping * self._identity
+            gain[:, _ARM:] = p.nullspace_damping * self._identity
             self._base = np.broadcast_to(nle, (len(steps), _ARM)).copy()
             self._base += gain @ self._reference
             return
@@ -206,7 +207,7 @@ class ImpedanceController:
         n_q = self.data.dtau_dq[:_ARM, :_ARM]
         n_v = self.data.dtau_dv[:_ARM, :_ARM]
         gain[:, :_ARM] = jac_k @ jac + posture_k - n_q
-        gain[:, _DOF:_DOF + _ARM] = damping_q @ jac + p.nullspace_damping * self.projector - n_v
+        gain[:, _ARM:] = damping_q @ jac + p.nullspace_damping * self.projector - n_v
         constant = (
             jac_k @ error
             + nle
@@ -222,7 +223,7 @@ class ImpedanceController:
 
         Args:
             k: the step's index within the tick.
-            qv: joint positions and velocities stacked, shape (18,).
+            qv: the arm's joint positions and velocities stacked, shape (14,).
         """
         tau = self._tau
         # base[k] already holds + G @ [q_0; 0].

@@ -72,8 +72,10 @@ class SimRobot:
             raise ValueError(f"{config.urdf}: expected 7 arm and 2 finger joints")
         arm = list(config.arm_joints)
         fingers = list(config.finger_joints)
-        # Pinocchio's joint order (arm, fingers), then the sensor joint.
+        # Pinocchio's joint order (arm, fingers), then the sensor joint; within a tick
+        # only the arm and the sensor are read.
         self._read = arm + fingers + [config.sensor_joint]
+        self._read_fast = arm + [config.sensor_joint]
         self._arm = arm
         self._arm_count = len(arm)
         self.controller = ImpedanceController(
@@ -89,7 +91,7 @@ class SimRobot:
         self._q = np.zeros(9)
         self._v = np.zeros(9)
         self._finger_force = 0.0
-        self._states: tuple = ()
+        self._reaction: tuple[float, ...] = (0.0,) * 6
         self._time_steps = 0
         self.exact_control = False
         self._stepped = False
@@ -210,7 +212,7 @@ class SimRobot:
         """
         position_d, rotation_d, steps, velocity, acceleration = self.interpolator.advance()
         controller = self.controller
-        body, client, arm, read = self.body, self.client, self._arm, self._read
+        body, client, arm, read = self.body, self.client, self._arm, self._read_fast
         get_states, set_motors = pb.getJointStates, pb.setJointMotorControlArray
         simulate, torque_mode = pb.stepSimulation, pb.TORQUE_CONTROL
         if not self.exact_control:
@@ -218,15 +220,16 @@ class SimRobot:
                 self._q, self._v, position_d=position_d, rotation_d=rotation_d,
                 steps=steps, velocity_d=velocity, acceleration_d=acceleration,
             )
-        states = self._states
-        raws = []
+        # The first step sees the state read at the end of the last tick.
+        qv = np.concatenate([self._q[:7], self._v[:7]])
+        raws = [self._reaction if self._stepped else tuple(self.sensor.filtered)]
+        self._stepped = True
         for k in range(self.config.steps_per_tick):
             if k:
-                states = get_states(body, read, physicsClientId=client)
-            q, v, reactions, _ = zip(*states, strict=True)
-            raws.append(reactions[9] if self._stepped else tuple(self.sensor.filtered))
-            self._stepped = True
-            qv = np.array(q[:9] + v[:9])
+                q, v, reactions, _ = zip(*get_states(body, read, physicsClientId=client),
+                                         strict=True)
+                raws.append(reactions[7])
+                qv = np.array(q[:7] + v[:7])
             if self.exact_control:
                 tau = self._exact_step(
                     qv, position_d, rotation_d, steps[k], velocity, acceleration
@@ -252,17 +255,19 @@ class SimRobot:
         acceleration: np.ndarray,
     ) -> list[float]:
         """The full control law at one physics step (for checks and benchmarks)."""
+        q = np.concatenate([qv[:7], self._q[7:]])
+        v = np.concatenate([qv[7:], self._v[7:]])
         return self.controller.exact_torque(
-            qv[:9], qv[9:], position_d=position_d + step[:3],
+            q, v, position_d=position_d + step[:3],
             rotation_d=pin.exp3(step[3:]) @ rotation_d, velocity_d=velocity,
             acceleration_d=acceleration,
         ).tolist()
 
     def _read_state(self) -> None:
         states = pb.getJointStates(self.body, self._read, physicsClientId=self.client)
-        # The next tick's first step reads the same state: keep it.
-        self._states = states
-        q, v, _, torques = zip(*states, strict=True)
+        q, v, reactions, torques = zip(*states, strict=True)
+        # The next tick's first step sees this same state.
+        self._reaction = reactions[9]
         self._q = np.array(q[:9])
         self._v = np.array(v[:9])
         self._finger_force = min(abs(torques[7]), abs(torques[8]))

@@ -185,7 +185,11 @@ class World:
         c = self.client
         pb.setGravity(0.0, 0.0, -9.81, physicsClientId=c)
         pb.setTimeStep(self.config.time_step, physicsClientId=c)
-        pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=c)
+        pb.setPhysicsEngineParameter(
+            deterministicOverlappingPairs=1,
+            numSolverIterations=self.config.solver_iterations,
+            physicsClientId=c,
+        )
 
     def _build(self) -> None:
         """Rebuild everything for the current condition."""

@@ -72,8 +72,10 @@ def test_expansion_within_a_tick_matches_the_full_law():
             saved = {name: np.copy(getattr(controller, name)) for name in
                      ("damping", "projector", "cartesian_mass")}
             move = tick["steps"][k]
+            fingers = world.robot
             exact = controller.exact_torque(
-                qv[:9], qv[9:], position_d=tick["position_d"] + move[:3],
+                np.r_[qv[:7], fingers._q[7:]], np.r_[qv[7:], fingers._v[7:]],
+                position_d=tick["position_d"] + move[:3],
                 rotation_d=pin.exp3(move[3:]) @ tick["rotation_d"],
                 velocity_d=tick["velocity_d"], acceleration_d=tick["acceleration_d"],
             )
