@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 import pybullet as pb
 
+from cip_bt.sim.panda import rotation_to_quaternion
 from cip_bt.sim.recorder import Recorder
 from cip_bt.sim.scenes import Task, object_pose
 from cip_bt.sim.world import HOME_ROTATION, World
@@ -128,7 +129,7 @@ class _Executor:
     def _target(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         target = np.zeros(STATE_DIM)
         target[POSITION] = position
-        quaternion = _quaternion(rotation)
+        quaternion = rotation_to_quaternion(rotation)
         self.quaternion = quat_align(quaternion, self.quaternion)
         target[ORIENTATION] = self.quaternion
         target[GRIPPER_WIDTH] = self.width
@@ -181,11 +182,6 @@ class _Executor:
         if self.robot.measure()[GRASP_STATUS] != MOVING:
             return
         self.gripper(close=self.closed, width=self.width)
-
-
-def _quaternion(rotation: np.ndarray) -> np.ndarray:
-    x, y, z, w = pin.Quaternion(rotation).coeffs()
-    return np.array([w, x, y, z])
 
 
 def is_held(world: World, task: Task) -> bool:

@@ -1,10 +1,11 @@
 """The simulated Panda: arm under impedance control, gripper and wrist sensor.
 
 ``SimRobot`` implements :class:`cip_bt.robot.Robot`. Its :meth:`SimRobot.run_tick`
-advances one 50 Hz period: at each of the 1 kHz physics steps it reads all joint
-states (arm, fingers and the sensor joint) in one call, evaluates the impedance law
-and sends the arm torques, then steps the physics. At the end of the period it forms
-the 15-D sample that :meth:`SimRobot.measure` returns until the next period.
+advances one 50 Hz period: it expands the impedance law around the current state,
+then at each of the 1 kHz physics steps reads the arm's joint states and the wrist
+sensor in one call, evaluates the law, sends the arm torques and steps the physics.
+At the end of the period it reads every joint once more and forms the 15-D sample
+that :meth:`SimRobot.measure` returns until the next period.
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ def urdf_path(config: RobotConfig) -> Path:
     return Path(pybullet_data.getDataPath()) / config.urdf
 
 
-def _rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
+def rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
     """Scalar-first unit quaternion of a rotation matrix."""
     x, y, z, w = pin.Quaternion(rotation).coeffs()
     return np.array([w, x, y, z])
@@ -57,11 +58,22 @@ def _rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
 class SimRobot:
     """The Panda in a PyBullet world; implements the ``Robot`` protocol.
 
+    The robot's base stands at the world origin, on the table top (z = 0).
+
     Args:
         client: PyBullet client id; the world's gravity and time step must be set.
         config: robot description.
 
-    The robot's base stands at the world origin, on the table top (z = 0).
+    Attributes:
+        body: the PyBullet body id.
+        model: the pinocchio model (7 arm joints, then 2 finger joints).
+        controller: the impedance controller.
+        interpolator: turns commanded targets into per-step setpoints.
+        gripper: the fingers' drive and the grasp status.
+        gripper_rule: turns targets' (g, h) into gripper commands (shared by all robots).
+        sensor: the wrist force-torque sensor.
+        exact_control: evaluate the full control law at every step instead of its
+            per-tick expansion (about 2.5 times slower; for checks and benchmarks).
     """
 
     def __init__(self, *, client: int, config: RobotConfig) -> None:
@@ -288,7 +300,7 @@ class SimRobot:
         sample = self._sample
         previous = sample[ORIENTATION].copy()
         sample[POSITION] = position
-        sample[ORIENTATION] = quat_align(_rotation_to_quaternion(rotation), previous)
+        sample[ORIENTATION] = quat_align(rotation_to_quaternion(rotation), previous)
         sample[WRENCH] = self.sensor.external_wrench(rotation)
         width = self._q[7] + self._q[8]
         sample[GRIPPER_WIDTH] = width

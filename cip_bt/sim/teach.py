@@ -49,7 +49,7 @@ def teach(world: World, *, max_duration: float = 120.0, realtime: bool = True) -
     if max_duration <= 0.0:
         raise ValueError(f"max_duration must be positive, got {max_duration}")
     robot = world.robot
-    recorder = Recorder(world, max_samples=int(max_duration / world.period) + 1)
+    recorder = Recorder(world, max_samples=max(1, round(max_duration / world.period)))
     closed = robot.gripper.command.close
     max_width = world.config.gripper.max_width
     paced = world.realtime

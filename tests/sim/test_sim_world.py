@@ -143,3 +143,19 @@ def test_success_looks_at_the_objects_only():
             [0, 0, 0, 1], physicsClientId=world.client,
         )
         assert not world.success()
+
+
+def test_the_gui_paths_and_teach_mode_run_without_a_display(monkeypatch):
+    """Headless, a GUI world connects like a DIRECT one; teach mode then floats the arm."""
+    import cip_bt.sim.world as world_module
+
+    connect = pb.connect
+    monkeypatch.setattr(world_module.pb, "connect", lambda mode: connect(pb.DIRECT))
+    with make_world("reorientation", gui=True) as world:
+        series = teach(world, max_duration=1.0, realtime=False)
+        assert series.shape == (50, STATE_DIM)
+        # Gravity compensated with zero stiffness: left alone, the arm stays put.
+        assert np.max(np.abs(series[:, :3] - series[0, :3])) < 0.005
+        assert not world.robot.controller.gravity_only
+        world.reset("rotated")
+        assert world.condition == "rotated"
