@@ -21,6 +21,13 @@ impedance:
   # Joint posture spring acting in the nullspace of the end-effector task.
   nullspace_stiffness: 10.0
   nullspace_damping: 2.0
+  # Damping of every joint, like a real arm's joint friction: it keeps the internal
+  # motion near a wrist singularity in check.
+  joint_damping: 1.0
+  # Caps of the spring's pose error: a far or unreachable setpoint pulls with at
+  # most 1200 N/m * 0.08 m = 96 N and 100 Nm/rad * 0.5 rad = 50 Nm.
+  max_position_error: 0.08
+  max_rotation_error: 0.5
 
 # Joint torque limits of the arm [Nm] (the Panda's data sheet).
 torque_limits: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]

@@ -26,6 +26,9 @@ class ImpedanceParams:
         damping_ratio: zeta of the damping law built from the Cartesian mass matrix.
         nullspace_stiffness: joint posture spring [Nm/rad].
         nullspace_damping: joint posture damper [Nms/rad].
+        joint_damping: damping of every arm joint, not projected [Nms/rad].
+        max_position_error: the spring's position error is capped at this [m].
+        max_rotation_error: the spring's rotation error is capped at this [rad].
     """
 
     translational_stiffness: float
@@ -33,6 +36,9 @@ class ImpedanceParams:
     damping_ratio: float
     nullspace_stiffness: float
     nullspace_damping: float
+    joint_damping: float
+    max_position_error: float
+    max_rotation_error: float
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 The control law::
 
     tau = J^T (Lambda a_d + K e + D (v_d - J qdot)) + n(q, qdot)
-          + P (k_n (q_n - q) - d_n qdot)
+          + P (k_n (q_n - q) - d_n qdot) - d_j qdot
 
 with ``e`` the pose error (position difference and the SO(3) logarithm of
 ``R_d R^T``, both in the world frame), ``v_d`` and ``a_d`` the setpoint's velocity
@@ -11,11 +11,16 @@ and acceleration (the inertial feedforward makes the error dynamics
 ``Lambda e'' + D e' + K e = -F_ext``: the arm follows a moving setpoint like a spring
 pulled along, not lagging by its own inertia), ``n`` the
 gravity and Coriolis terms, and ``P = I - J^T Lambda J M^-1`` the dynamically
-consistent nullspace projector of the posture spring. The damping comes from the
+consistent nullspace projector of the posture spring, and ``d_j`` a small joint
+damping (like a real arm's joint friction) that keeps the internal motion of a
+near-singular wrist in check, where the projected terms vanish. The damping comes
+from the
 Cartesian mass matrix ``Lambda = (J M^-1 J^T)^-1``,
 ``D = zeta (Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2)``, which stays stable at
 k_trans = 1200 N/m and k_rot = 100 Nm/rad where a constant damping does not.
-Torques are clipped to the joint limits.
+The spring's pose error is capped (``max_position_error``, ``max_rotation_error``),
+so an unreachable or far setpoint pulls with a bounded force instead of a torque
+that throws the arm around; torques are clipped to the joint limits.
 
 Evaluation. The law is applied at every 1 kHz physics step. At the start of each
 50 Hz tick, one pinocchio pass (``computeAllTerms`` and the RNEA derivatives)
@@ -40,7 +45,9 @@ import pinocchio as pin
 from cip_bt.sim.config import ImpedanceParams
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_MIN_EIGENVALUE = 1e-6
+# Floor of the eigenvalues of J M^-1 J^T [1/kg, 1/(kg m^2)]: caps the Cartesian mass
+# near singularities at 100 kg (100 kg m^2), where it would otherwise explode.
+_MIN_EIGENVALUE = 1e-2
 _ARM = 7
 _DOF = 9
 
@@ -94,6 +101,12 @@ class ImpedanceController:
         self._reference = np.zeros(2 * _ARM)
         self._base = np.zeros((1, _ARM))
         self._tau = np.zeros(_ARM)
+
+    def _saturation(self, error: np.ndarray) -> np.ndarray:
+        return _saturation(
+            error, max_position=self.params.max_position_error,
+            max_rotation=self.params.max_rotation_error,
+        )
 
     def set_gravity_only(self, enabled: bool) -> None:
         """Zero stiffness (gravity compensation with a little damping) or impedance."""
@@ -155,6 +168,7 @@ class ImpedanceController:
             tau = nle - p.nullspace_damping * v[:_ARM]
         else:
             error = np.concatenate([position_d - position, pin.log3(rotation_d @ rotation.T)])
+            error *= self._saturation(error)
             wrench = (
                 self.cartesian_mass @ acceleration_d
                 + self.cartesian_stiffness * error
@@ -162,7 +176,9 @@ class ImpedanceController:
             )
             posture = p.nullspace_stiffness * (self.posture - q[:_ARM])
             posture -= p.nullspace_damping * v[:_ARM]
-            tau = jac.T @ wrench + nle + self.projector @ posture
+            tau = (
+                jac.T @ wrench + nle + self.projector @ posture - p.joint_damping * v[:_ARM]
+            )
         return np.clip(tau, self._lower, self.torque_limits)
 
     def begin_tick(
@@ -199,7 +215,8 @@ class ImpedanceController:
             self._base += gain @ self._reference
             return
         error = np.concatenate([position_d - position, pin.log3(rotation_d @ rotation.T)])
-        jac_k = jac.T * self.cartesian_stiffness
+        # A saturated spring pulls with constant force: scale the stiffness for the tick.
+        jac_k = jac.T * (self.cartesian_stiffness * self._saturation(error))
         damping_q = jac.T @ self.damping
         posture_k = p.nullspace_stiffness * self.projector
         # First-order change of n(q, qdot) = C(q, qdot) qdot + g(q) over the tick.
@@ -207,7 +224,12 @@ class ImpedanceController:
         n_q = self.data.dtau_dq[:_ARM, :_ARM]
         n_v = self.data.dtau_dv[:_ARM, :_ARM]
         gain[:, :_ARM] = jac_k @ jac + posture_k - n_q
-        gain[:, _ARM:] = damping_q @ jac + p.nullspace_damping * self.projector - n_v
+        gain[:, _ARM:] = (
+            damping_q @ jac
+            + p.nullspace_damping * self.projector
+            + p.joint_damping * self._identity
+            - n_v
+        )
         constant = (
             jac_k @ error
             + nle
@@ -231,6 +253,18 @@ class ImpedanceController:
         np.maximum(tau, self._lower, out=tau)
         np.minimum(tau, self.torque_limits, out=tau)
         return tau.tolist()
+
+
+def _saturation(error: np.ndarray, *, max_position: float, max_rotation: float) -> np.ndarray:
+    """Per-component stiffness scale (6,) that caps the spring's pose error."""
+    scale = np.ones(6)
+    distance = float(np.linalg.norm(error[:3]))
+    angle = float(np.linalg.norm(error[3:]))
+    if distance > max_position:
+        scale[:3] = max_position / distance
+    if angle > max_rotation:
+        scale[3:] = max_rotation / angle
+    return scale
 
 
 def solve_ik(

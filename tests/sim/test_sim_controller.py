@@ -168,3 +168,22 @@ def test_quasi_static_tracking_error_on_demonstrator_paths(demo, scene, conditio
     measured, targets, _ = demo(scene, condition, 0)
     error = np.linalg.norm(measured[:, :3] - targets[:, :3], axis=1)
     assert error.max() <= 0.01
+
+
+@pytest.mark.parametrize(
+    "position", [(1.4, -0.3, 0.6), (0.6, 1.0, 0.9), (0.35, 0.3, 1.2)]
+)
+def test_an_unreachable_target_is_approached_calmly_and_left_again(world, position):
+    world.reset()
+    home = world.robot.measure()
+    target = home.copy()
+    target[:3] = position
+    target[3:7] = quat_multiply(quat_from_axis_angle(np.array([1.0, 1.0, 0.0]), 1.0), home[3:7])
+    for _ in range(150):
+        world.robot.command(target)
+        world.step()
+    assert np.max(np.abs(world.robot.joint_velocities)) < 0.5
+    for _ in range(200):
+        world.robot.command(home)
+        world.step()
+    assert np.linalg.norm(world.robot.measure()[:3] - home[:3]) < 0.002
