@@ -23,7 +23,8 @@ so an unreachable or far setpoint pulls with a bounded force instead of a torque
 that throws the arm around; torques are clipped to the joint limits.
 
 Evaluation. The law is applied at every 1 kHz physics step. At the start of each
-50 Hz tick, one pinocchio pass (``computeAllTerms`` and the RNEA derivatives)
+50 Hz tick, one pinocchio pass (``computeRNEADerivatives``: kinematics, Jacobians,
+mass matrix, gravity and Coriolis terms and their derivatives)
 evaluates everything at the current state; within the tick the law is applied in
 its first-order expansion around that state,
 ``tau = base[k] - G @ [q - q_0; qdot]`` (arm joints), where ``G`` holds the stiffness
@@ -101,6 +102,7 @@ class ImpedanceController:
         self._reference = np.zeros(2 * _ARM)
         self._base = np.zeros((1, _ARM))
         self._tau = np.zeros(_ARM)
+        self._zero_acceleration = np.zeros(_DOF)
 
     def _saturation(self, error: np.ndarray) -> np.ndarray:
         return _saturation(
@@ -125,13 +127,17 @@ class ImpedanceController:
 
     # --------------------------------------------------------------- dynamics
     def _terms(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
-        """One dynamics pass at (q, v): TCP position, rotation, arm Jacobian, n(q, v)."""
+        """One dynamics pass at (q, v): TCP position, rotation, arm Jacobian, n(q, v).
+
+        The RNEA derivatives at zero acceleration also leave the kinematics, the joint
+        Jacobians, the mass matrix (upper triangle) and ``n(q, v)`` in ``data``.
+        """
         model, data = self.model, self.data
-        pin.computeAllTerms(model, data, q, v)
+        pin.computeRNEADerivatives(model, data, q, v, self._zero_acceleration)
         placement = pin.updateFramePlacement(model, data, self.frame_id)
         jac = pin.getFrameJacobian(model, data, self.frame_id, _LWA)[:, :_ARM]
         self._update_damping(jac)
-        return placement.translation.copy(), placement.rotation.copy(), jac, data.nle[:_ARM]
+        return placement.translation.copy(), placement.rotation.copy(), jac, data.tau[:_ARM]
 
     def _update_damping(self, jac: np.ndarray) -> None:
         """Cartesian mass matrix, damping and nullspace projector from the last pass."""
@@ -220,7 +226,6 @@ class ImpedanceController:
         damping_q = jac.T @ self.damping
         posture_k = p.nullspace_stiffness * self.projector
         # First-order change of n(q, qdot) = C(q, qdot) qdot + g(q) over the tick.
-        pin.computeRNEADerivatives(self.model, self.data, q, v, np.zeros(_DOF))
         n_q = self.data.dtau_dq[:_ARM, :_ARM]
         n_v = self.data.dtau_dv[:_ARM, :_ARM]
         gain[:, :_ARM] = jac_k @ jac + posture_k - n_q
