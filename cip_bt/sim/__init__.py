@@ -4,7 +4,9 @@ and scripted kinesthetic demonstrations.
 ``make_world(scene, condition=..., seed=...)`` builds a :class:`World`; its ``robot``
 implements :class:`cip_bt.robot.Robot`; ``world.step()`` advances one 50 Hz tick.
 :func:`demonstrate` records a scripted demonstration from the robot's current state;
-:func:`replay` repeats a recorded series on the robot.
+:func:`replay` repeats a recorded series on the robot; :func:`teach` records a
+person's demonstration in the GUI; a :class:`Recorder` collects the 50 Hz series.
+``python -m cip_bt.sim SCENE`` opens a scene in the GUI.
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
 """Recording the 50 Hz state series of a world.
 
-The simulation runs at 1 kHz; the wrench is low-pass filtered at that rate, so taking
-the state at the end of every 50 Hz tick (every 20th physics sample) does not alias.
-A :class:`Recorder` steps the world tick by tick and keeps those samples.
+The simulation runs at 1 kHz. The robot's 50 Hz sample is the state at the end of
+each tick, i.e. every 20th physics sample; the wrench in it is low-pass filtered at
+1 kHz first (15 Hz cutoff), so little above the 25 Hz Nyquist frequency folds into
+it. A :class:`Recorder` steps the world tick by tick and keeps those samples.
 """
 
 from __future__ import annotations
