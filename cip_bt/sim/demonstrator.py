@@ -9,7 +9,8 @@ mid-grasp, or while the held block presses onto an occupied target.
 The plan is phase-aware. If the object is not held: open the gripper if needed, rise
 clear of the table, move above the object, descend and close. Once held: lift,
 carry it above its goal (turning the hand when the goal's yaw needs it), lower it,
-open, retreat and return home. A seed varies speed, pauses and via points by a few
+open, retreat and return home. If the object already lies at its goal, only the
+retreat is left. A seed varies speed, pauses and via points by a few
 millimetres, as a person's demonstrations vary.
 
 :func:`replay` is the robot repetition: it commands a recorded series row by row.
@@ -271,8 +272,19 @@ def _place(run: _Executor, world: World, task: Task) -> None:
     run.wait(style.pause())
     run.gripper(close=False, width=world.config.gripper.max_width)
     run.wait(style.pause())
-    run.move(place + [0.0, 0.0, _APPROACH_HEIGHT], rotation, speed=_VERTICAL_SPEED)
-    home = world.scene_object().home_position + style.offset(0.005)
+    _retreat(run, world)
+
+
+def _retreat(run: _Executor, world: World) -> None:
+    """The task is done: open if needed, rise clear of the object, return home."""
+    max_width = world.config.gripper.max_width
+    if run.closed:
+        run.gripper(close=False, width=max_width)
+        run.wait(run.style.pause())
+    rise = min(_APPROACH_HEIGHT, max(0.0, world.scene_object().home_position[2] - run.position[2]))
+    if rise > 0.01:
+        run.move(run.position + [0.0, 0.0, rise], run.rotation, speed=_VERTICAL_SPEED)
+    home = world.scene_object().home_position + run.style.offset(0.005)
     run.move(home, HOME_ROTATION, speed=_SPEED)
 
 
@@ -303,10 +315,13 @@ def demonstrate_with_plan(world: World, *, seed: int) -> tuple[np.ndarray, np.nd
     run = _Executor(world, style)
     task = world.task()
     run.settle_gripper()
-    if not is_held(world, task):
-        _grasp(run, world, task)
-    if is_held(world, task):
-        _place(run, world, task)
+    if not is_held(world, task) and world.success():
+        _retreat(run, world)
+    else:
+        if not is_held(world, task):
+            _grasp(run, world, task)
+        if is_held(world, task):
+            _place(run, world, task)
     targets = np.array(run.targets) if run.targets else np.zeros((0, STATE_DIM))
     return run.recorder.series(), targets
 

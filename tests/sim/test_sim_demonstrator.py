@@ -102,3 +102,19 @@ def test_replay_rejects_a_bad_series():
     with make_world("box-sorting") as world:
         with pytest.raises(ValueError, match=r"targets must have shape \(N, 15\)"):
             replay(world, world.robot.measure())
+
+
+@pytest.mark.slow
+def test_after_the_task_is_done_only_the_retreat_is_left(demo):
+    nominal = demo("box-sorting", "wide-light", 0)[0]
+    released = int(np.flatnonzero(nominal[:, 14] == HOLDING)[-1]) + 20
+    with make_world("box-sorting", condition="wide-light", seed=0) as world:
+        for row in nominal[:released]:
+            world.robot.command(row)
+            world.step()
+        world.robot.hold()
+        assert world.success()
+        rest = demonstrate(world, seed=3)
+        assert world.success()
+    assert np.all(rest[:, 14] != HOLDING)
+    np.testing.assert_allclose(rest[-1, :3], [0.45, 0.0, 0.30], atol=0.015)
