@@ -138,6 +138,7 @@ class _Executor:
         return target
 
     def tick(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """Command one pose (with the current gripper command), step, return the sample."""
         target = self._target(position, rotation)
         self.targets.append(target)
         self.robot.command(target)

@@ -123,7 +123,9 @@ class Scene:
     """A scene: its fixtures and objects in one PyBullet client.
 
     Subclasses set ``name`` and ``conditions`` (the first is the nominal one) and
-    implement :meth:`build`, :meth:`place`, :meth:`task` and :meth:`success`.
+    implement :meth:`build`, :meth:`place`, :meth:`task` and :meth:`success`; objects
+    that move are created with ``_movable`` so that :meth:`renew_objects` can renew
+    them at each reset.
     """
 
     name: str = ""
@@ -163,10 +165,6 @@ class Scene:
 
     def success(self, condition: str) -> bool:
         """Do the objects' poses fulfil the task?"""
-        raise NotImplementedError
-
-    def movable_objects(self) -> tuple[int, ...]:
-        """The bodies that can move, for checks and inspection."""
         raise NotImplementedError
 
     def renew_objects(self) -> None:
@@ -265,9 +263,6 @@ class BoxSorting(Scene):
         pose = object_pose(self.client, self.box)
         return _rests_at(pose, size=self.size, goal=task.goal, tolerance=self.tolerance)
 
-    def movable_objects(self) -> tuple[int, ...]:
-        return (self.box,)
-
 
 class _BlockScene(Scene):
     """Shared by the two user-study tasks: the 6.8 x 4 x 2 cm aluminium block."""
@@ -277,6 +272,7 @@ class _BlockScene(Scene):
 
     @property
     def block_mass(self) -> float:
+        """The block's mass from the density of aluminium [kg]."""
         return float(np.prod(self.block_size) * ALUMINIUM_DENSITY)
 
     def _block(self, name: str, *, color: tuple[float, float, float, float]) -> int:
@@ -330,9 +326,6 @@ class Reorientation(_BlockScene):
             return False
         return _rests_at(pose, size=self.block_size, goal=task.goal, tolerance=self.tolerance)
 
-    def movable_objects(self) -> tuple[int, ...]:
-        return (self.block,)
-
 
 class ContactSorting(_BlockScene):
     """Task 2 of the user study (Sect. 6.4, Figs. 7, 11-12).
@@ -382,11 +375,6 @@ class ContactSorting(_BlockScene):
         kept = _rests_at(object_pose(self.client, self.occupant), size=self.block_size,
                          goal=np.array([*self.targets["I"], 0.0]), tolerance=self.tolerance)
         return placed and kept
-
-    def movable_objects(self) -> tuple[int, ...]:
-        if self.occupant is None:
-            return (self.block,)
-        return (self.block, self.occupant)
 
 
 SCENES: dict[str, type[Scene]] = {
