@@ -10,6 +10,8 @@ before. Changing the condition rebuilds the world.
 
 from __future__ import annotations
 
+import os
+import sys
 import time
 
 import numpy as np
@@ -51,6 +53,8 @@ class World:
     ) -> None:
         self._scene = scene
         self.config = config
+        if gui:
+            _check_display()
         self.gui = gui
         self.realtime = False
         self._pace_origin: tuple[float, float] | None = None
@@ -216,6 +220,16 @@ class World:
         self.robot.reset(joints=self.home_joints, width=self.config.gripper.max_width)
 
 
+def _check_display() -> None:
+    """Raise RuntimeError if a GUI cannot open: PyBullet would end the process instead."""
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise RuntimeError(
+            "gui=True needs a display, but neither DISPLAY nor WAYLAND_DISPLAY is set"
+        )
+
+
 def make_world(
     scene: str,
     *,
@@ -235,9 +249,12 @@ def make_world(
 
     Raises:
         ValueError: an unknown scene or condition (the message lists the valid ones).
+        RuntimeError: ``gui=True`` without a display.
     """
     if scene not in SCENES:
         raise ValueError(f"unknown scene {scene!r}; valid scenes: {', '.join(SCENES)}")
+    if gui:
+        _check_display()
     instance = SCENES[scene]()
     chosen = instance.check_condition(condition)
     config = load_robot_config(robot if robot is not None else DEFAULT_ROBOT)

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pybullet as pb
 import pytest
 
+import cip_bt.sim.world as world_module
 from cip_bt.robot import Robot
 from cip_bt.sim import SCENES, SimulationError, make_world, teach
 from cip_bt.sim.scenes import object_pose
@@ -147,10 +150,9 @@ def test_success_looks_at_the_objects_only():
 
 def test_the_gui_paths_and_teach_mode_run_without_a_display(monkeypatch):
     """Headless, a GUI world connects like a DIRECT one; teach mode then floats the arm."""
-    import cip_bt.sim.world as world_module
-
     connect = pb.connect
     monkeypatch.setattr(world_module.pb, "connect", lambda mode: connect(pb.DIRECT))
+    monkeypatch.setenv("DISPLAY", ":0")
     with make_world("reorientation", gui=True) as world:
         series = teach(world, max_duration=1.0, realtime=False)
         assert series.shape == (50, STATE_DIM)
@@ -159,3 +161,12 @@ def test_the_gui_paths_and_teach_mode_run_without_a_display(monkeypatch):
         assert not world.robot.controller.gravity_only
         world.reset("rotated")
         assert world.condition == "rotated"
+
+
+def test_a_gui_without_a_display_is_refused_before_pybullet_would_exit(monkeypatch):
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the display check applies to Linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="needs a display"):
+        make_world("box-sorting", gui=True)
