@@ -17,9 +17,11 @@ import argparse
 import time
 from dataclasses import dataclass
 
+import numpy as np
 import pybullet as pb
 
-from cip_bt.sim import SCENES, demonstrate, make_world
+from cip_bt.sim import SCENES, demonstrate, demonstrate_with_plan, make_world, replay
+from cip_bt.state import HOLDING
 
 
 @dataclass
@@ -160,6 +162,57 @@ def main(argv: list[str] | None = None) -> None:
         "control law evaluated at every step instead of its per-tick expansion."
     )
     _durations()
+    _sensing()
+
+
+def _carried_fz(measured: np.ndarray, targets: np.ndarray) -> float:
+    """Mean f_z while the box is held high and the commanded motion stands still."""
+    speed = np.r_[np.inf, np.linalg.norm(np.diff(targets[:, :3], axis=0), axis=1) / 0.02]
+    still = (measured[:, 14] == HOLDING) & (measured[:, 2] > 0.13) & (speed < 0.005)
+    return float(measured[still, 9].mean())
+
+
+def _held_width(measured: np.ndarray) -> float:
+    return float(np.median(measured[measured[:, 14] == HOLDING, 13]))
+
+
+def _demo(scene: str, condition: str) -> tuple[np.ndarray, np.ndarray]:
+    with make_world(scene, condition=condition, seed=0) as world:
+        return demonstrate_with_plan(world, seed=0)
+
+
+def _sensing() -> None:
+    """Print what the method senses: load, width, contact and tracking figures."""
+    print("\nsensing (seed 0):")
+    runs = {c: _demo("box-sorting", c) for c in ("wide-light", "wide-heavy", "small-light")}
+    light = _carried_fz(*runs["wide-light"])
+    heavy = _carried_fz(*runs["wide-heavy"])
+    print(f"  f_z holding the light / heavy box: {light:.2f} / {heavy:.2f} N; difference "
+          f"{light - heavy:.2f} N (0.5 kg x g = {0.5 * 9.81:.2f} N)")
+    wide = _held_width(runs["wide-light"][0])
+    small = _held_width(runs["small-light"][0])
+    print(f"  finger distance on the wide / small box: {wide * 100:.2f} / {small * 100:.2f} cm;"
+          f" difference {(wide - small) * 100:.2f} cm (widths differ by 2.00 cm)")
+    aligned = _held_width(_demo("reorientation", "aligned")[0])
+    rotated = _held_width(_demo("reorientation", "rotated")[0])
+    print(f"  finger distance on the aligned / rotated block: {aligned * 100:.2f} / "
+          f"{rotated * 100:.2f} cm (4.0 / 6.8 cm)")
+    nominal, _ = _demo("contact-sorting", "free")
+    with make_world("contact-sorting", condition="occupied", seed=0) as world:
+        pressed = replay(world, nominal)
+    holding = nominal[:, 14] == HOLDING
+    print(f"  max f_z lowering the held block onto target I, free / occupied: "
+          f"{nominal[holding, 9].max():.2f} / {pressed[holding, 9].max():.2f} N")
+    errors = []
+    for scene in SCENES:
+        with make_world(scene) as world:
+            for condition in world.conditions:
+                world.reset(condition, seed=0)
+                measured, targets = demonstrate_with_plan(world, seed=0)
+                errors.append(np.linalg.norm(measured[:, :3] - targets[:, :3], axis=1).max())
+    print(f"  tracking error on the demonstrator's paths, max over all conditions: "
+          f"{max(errors) * 1000:.1f} mm (with the heavy box's static sag of "
+          f"{0.75 * 9.81 / 1200 * 1000:.1f} mm)")
 
 
 def _durations() -> None:

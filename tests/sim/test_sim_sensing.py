@@ -85,8 +85,10 @@ def test_a_small_box_changes_the_finger_distance_by_the_width_difference(demo):
 def test_the_rotated_block_is_grasped_over_its_long_edge(demo):
     aligned = _held_width(demo("reorientation", "aligned", 0)[0])
     rotated = _held_width(demo("reorientation", "rotated", 0)[0])
-    assert aligned == pytest.approx(0.040, abs=0.002)
-    assert rotated == pytest.approx(0.068, abs=0.002)
+    # The fingers' collision margins make the reading 1-2 mm wider than the object.
+    assert 0.040 <= aligned <= 0.0425
+    assert 0.068 <= rotated <= 0.0705
+    assert rotated - aligned == pytest.approx(0.028, abs=0.002)
 
 
 @pytest.mark.slow
