@@ -53,6 +53,10 @@ gripper:
   moving_speed: 0.004
   # Open-width commands that change the width less than this [m] are ignored.
   width_deadband: 0.002
+  # Once holding, the status stays "object held" until the width moves this far [m]
+  # from where the fingers stopped (a slip) or the gripper opens: like a real gripper's
+  # object-detected flag, it does not flicker while the held object rocks in the fingers.
+  slip_width: 0.004
 
 sensor:
   # First-order low-pass of the wrist wrench at the physics rate [Hz].

@@ -69,6 +69,8 @@ class GripperParams:
         empty_width: closed narrower than this [m], the gripper holds nothing.
         moving_speed: width rate [m/s] above which the gripper counts as moving.
         width_deadband: smaller changes of the open width [m] are not commanded.
+        slip_width: once holding, the status stays HOLDING until the width leaves the
+            grasp width by more than this [m] (the object slipped) or the gripper opens.
     """
 
     max_width: float
@@ -77,6 +79,7 @@ class GripperParams:
     empty_width: float
     moving_speed: float
     width_deadband: float
+    slip_width: float
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,10 @@ The grasp status h (see :mod:`cip_bt.state`) follows the fingers: MOVING while t
 changes, HOLDING once the fingers stand still on an object while pressing, NO_OBJECT
 when the gripper stands open or has closed on nothing. Standing still means two
 consecutive 50 Hz samples below the moving speed, so the instant a command starts
-the fingers moving never reads as a grasp.
+the fingers moving never reads as a grasp. Once HOLDING, the status stays so while the
+gripper is closed and the width stays within ``slip_width`` of where the fingers
+stopped: an object rocking in the fingers while it is carried and turned moves them a
+little, and a flickering h would read as a release to anyone replaying the series.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ class Gripper:
         self.command: GripperCommand = GripperCommand(close=False, width=params.max_width)
         self.status = NO_OBJECT
         self._still = 0
+        self._held_width = 0.0
         gear = pb.createConstraint(
             body, joints[0], body, joints[1],
             jointType=pb.JOINT_GEAR, jointAxis=[1, 0, 0],
@@ -80,6 +84,13 @@ class Gripper:
     def update_status(self, *, width: float, width_rate: float, finger_force: float) -> float:
         """Update and return h from the fingers' width [m], its rate [m/s] and force [N]."""
         p = self.params
+        if (
+            self.status == HOLDING
+            and self.command.close
+            and width > p.empty_width
+            and abs(width - self._held_width) <= p.slip_width
+        ):
+            return self.status
         if abs(width_rate) > p.moving_speed:
             self._still = 0
         elif self._still < _STILL_SAMPLES:
@@ -92,6 +103,7 @@ class Gripper:
             and finger_force >= _PRESSING_FRACTION * p.grasp_force
         ):
             self.status = HOLDING
+            self._held_width = width
         else:
             self.status = NO_OBJECT
         return self.status

@@ -97,6 +97,21 @@ def test_grasp_status_runs_through_grasp_and_release(demo):
     assert _runs(measured[:, 14]) == [NO_OBJECT, MOVING, HOLDING, MOVING, NO_OBJECT]
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_grasp_status_holds_steady_while_a_turned_block_rocks_in_the_fingers(demo, seed):
+    # Carried over its long edge and turned, the block moves the fingers a little; h
+    # must not flicker, or a replay of the series would read it as a release.
+    measured, _, _ = demo("reorientation", "rotated", seed)
+    assert _runs(measured[:, 14]) == [NO_OBJECT, MOVING, HOLDING, MOVING, NO_OBJECT]
+    with make_world("reorientation", condition="rotated", seed=seed) as world:
+        repeated = replay(world, measured)
+        for _ in range(25):
+            world.step()
+        assert _runs(repeated[:, 14]) == [NO_OBJECT, MOVING, HOLDING, MOVING, NO_OBJECT]
+        assert world.success()
+
+
 def test_closing_on_nothing_ends_with_no_object():
     with make_world("box-sorting") as world:
         target = world.robot.measure()
