@@ -4,8 +4,8 @@ The story of Fig. 6e-h of the paper, on synthetic 50 Hz data: a model fitted on 
 demonstration and its robot repetition (0.5 kg box) accepts a fresh execution, senses
 a heavier box as a wrench anomaly, is refined with that execution, and then accepts the
 heavier box while a far heavier one still fires. Every figure printed is computed.
-A threshold is never below 3 (``MIN_THRESHOLD``); the largest training distance it
-comes from is printed beside it.
+A threshold is never below its modality's least value (``MIN_THRESHOLDS``, a chi-square
+quantile); the largest training distance is printed beside it.
 
 Run: ``PYTHONPATH=. python examples/learning_synthetic.py``.
 """

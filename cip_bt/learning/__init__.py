@@ -6,7 +6,7 @@ execution of the model step by step. Only numpy, scipy, scikit-learn and
 :mod:`cip_bt.state` are used.
 """
 
-from cip_bt.learning.action_model import MIN_THRESHOLD, ActionModel, min_trial_steps
+from cip_bt.learning.action_model import MIN_THRESHOLDS, ActionModel, min_trial_steps
 from cip_bt.learning.align import align, align_to, check_trial, check_trials, dtw_path
 from cip_bt.learning.gmm import TimeGMM, fit_time_gmm, gmr
 from cip_bt.learning.monitor import DEFAULT_CONSECUTIVE, Anomaly, AnomalyMonitor
@@ -15,7 +15,7 @@ from cip_bt.learning.noise import DEFAULT_NOISE_FLOOR
 __all__ = [
     "DEFAULT_CONSECUTIVE",
     "DEFAULT_NOISE_FLOOR",
-    "MIN_THRESHOLD",
+    "MIN_THRESHOLDS",
     "ActionModel",
     "Anomaly",
     "AnomalyMonitor",

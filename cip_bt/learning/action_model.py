@@ -14,8 +14,9 @@ changes) never make a covariance singular or a distance infinite:
   :mod:`cip_bt.learning.noise` for the default sensor-resolution floors);
 * z-normalisation before DTW and EM divides by at least the noise floor, and EM adds
   scikit-learn's ``reg_covar`` (1e-6) in the z-scored space;
-* a threshold is never below :data:`MIN_THRESHOLD`: a modality in which all trials
-  agree exactly would otherwise get epsilon = 0, and sensor noise alone would fire.
+* a threshold is never below the modality's :data:`MIN_THRESHOLDS`: a modality in
+  which all trials agree exactly would otherwise get epsilon = 0, and sensor noise
+  alone would fire.
 
 Fitting runs BLAS and OpenMP on :data:`FIT_THREADS` thread(s): for problems this small
 extra threads only add overhead, and when a simulation or a controller keeps a core busy
@@ -37,6 +38,7 @@ import operator
 from collections.abc import Mapping, Sequence
 
 import numpy as np
+from scipy.stats import chi2
 from threadpoolctl import ThreadpoolController
 
 from cip_bt.learning.align import align, align_to, check_trial, check_trials
@@ -52,8 +54,23 @@ from cip_bt.state import (
     quat_continuous,
 )
 
-MIN_THRESHOLD = 3.0
-"""The least anomaly threshold epsilon of any modality (in Mahalanobis units)."""
+MIN_THRESHOLD_PROBABILITY = 1e-3
+"""The chance per step that a sample of the learned distribution itself exceeds the least
+threshold of its modality."""
+
+MIN_THRESHOLDS: dict[str, float] = {
+    name: float(math.sqrt(chi2.ppf(1.0 - MIN_THRESHOLD_PROBABILITY, part.stop - part.start)))
+    for name, part in MODALITIES.items()
+}
+"""The least anomaly threshold epsilon of each modality, in Mahalanobis units.
+
+For a sample of the learned Gaussian the squared distance of a modality with k
+dimensions follows a chi-square law with k degrees of freedom; these are its
+``1 - MIN_THRESHOLD_PROBABILITY`` quantiles (pose 4.93, wrench 4.70, gripper 3.72).
+Eq. 4 takes the largest distance of the training trials; with two nearly identical
+trials that maximum can fall below what the model's own spread produces, and sensor
+noise alone would then fire. The floor grows with the number of dimensions because a
+seven-dimensional pose deviates further than a two-dimensional gripper by chance."""
 
 FIT_THREADS: int | None = 1
 """BLAS and OpenMP threads used while fitting and refining; None keeps the defaults."""
@@ -368,7 +385,7 @@ def _thresholds(
     """Eqs. 3-4: per modality the largest distance over all steps of all trials."""
     largest = _distances(mean, whitening, np.stack(trials)).max(axis=(0, 1))
     return {
-        name: max(float(value), MIN_THRESHOLD)
+        name: max(float(value), MIN_THRESHOLDS[name])
         for name, value in zip(_NAMES, largest, strict=True)
     }
 

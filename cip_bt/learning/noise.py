@@ -14,15 +14,18 @@ than their resolution, so learning never believes a spread below it:
   dimension that only carries sensor noise is not blown up to unit variance.
 
 The default values are one standard deviation of what the sensors of a torque-controlled
-arm with a wrist force-torque sensor and a parallel gripper can resolve:
+arm with a wrist force-torque sensor and a parallel gripper can reproduce from one
+execution to the next:
 
 ==================  ===========  =================================================
 dimension           floor        reasoning
 ==================  ===========  =================================================
 position            1 mm         repeatability of re-placed objects and of tracking
 quaternion          2e-3         per component; a rotation of about 0.23 degrees
-force               0.3 N        noise of a wrist force-torque sensor / estimate
-torque              0.03 Nm      the same sensor at a lever of about 10 cm
+force               1 N          a wrist sensor on a moving arm: the hand's inertia
+                                 and the fingers' contact forces when they close
+                                 vary by about a newton between executions
+torque              0.1 Nm       the same at a lever of about 10 cm
 finger distance     1 mm         gripper width reading and grasp repeatability
 grasp status h      0.05         h is discrete (-1, 0, 1): a change is 20 floors
 ==================  ===========  =================================================
@@ -35,7 +38,7 @@ import numpy as np
 from cip_bt.state import STATE_DIM
 
 DEFAULT_NOISE_FLOOR: np.ndarray = np.array(
-    [1e-3] * 3 + [2e-3] * 4 + [0.3] * 3 + [0.03] * 3 + [1e-3, 0.05]
+    [1e-3] * 3 + [2e-3] * 4 + [1.0] * 3 + [0.1] * 3 + [1e-3, 0.05]
 )
 """Per-dimension sensor-resolution standard deviation, shape (15,), in state units."""
 DEFAULT_NOISE_FLOOR.setflags(write=False)

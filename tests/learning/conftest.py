@@ -18,3 +18,10 @@ def lift_trials() -> tuple[np.ndarray, np.ndarray]:
 def lift_model(lift_trials) -> ActionModel:
     """The model of the grasp-and-lift action; tests must not modify it."""
     return ActionModel.fit(list(lift_trials))
+
+
+@pytest.fixture(scope="session")
+def coarse_model(lift_trials) -> ActionModel:
+    """The same action with one component per three seconds: the mean cuts the corners of
+    the grasp, so the gripper threshold is set by the trials rather than by its floor."""
+    return ActionModel.fit(list(lift_trials), components_per_second=1 / 3)

@@ -10,7 +10,7 @@ import pytest
 from cip_bt import state
 from cip_bt.learning import (
     DEFAULT_NOISE_FLOOR,
-    MIN_THRESHOLD,
+    MIN_THRESHOLDS,
     ActionModel,
     AnomalyMonitor,
     synthetic,
@@ -79,11 +79,23 @@ def test_mahalanobis_is_equation_2_per_modality(lift_model):
     assert series[t, 0] == pytest.approx(distances["pose"], rel=1e-9)
 
 
-def test_thresholds_are_the_largest_training_distance(lift_model):
-    largest = np.max([lift_model.mahalanobis_series(t).max(axis=0) for t in lift_model.trials], 0)
+@pytest.mark.parametrize("fixture", ["lift_model", "coarse_model"])
+def test_thresholds_are_the_largest_training_distance(request, fixture):
+    model = request.getfixturevalue(fixture)
+    largest = np.max([model.mahalanobis_series(t).max(axis=0) for t in model.trials], 0)
     for name, value in zip(NAMES, largest, strict=True):
-        assert lift_model.thresholds[name] == pytest.approx(max(value, MIN_THRESHOLD), rel=1e-12)
-    assert largest.max() > MIN_THRESHOLD  # at least one modality is set by the data
+        assert model.thresholds[name] == pytest.approx(max(value, MIN_THRESHOLDS[name]), rel=1e-12)
+    if fixture == "coarse_model":  # here the data set the gripper's threshold
+        assert largest[2] > MIN_THRESHOLDS["gripper"]
+
+
+def test_least_thresholds_are_chi_square_quantiles():
+    from scipy.stats import chi2
+
+    for name, part in state.MODALITIES.items():
+        k = part.stop - part.start
+        assert chi2.sf(MIN_THRESHOLDS[name] ** 2, k) == pytest.approx(1e-3, rel=1e-9)
+    assert MIN_THRESHOLDS["pose"] > MIN_THRESHOLDS["wrench"] > MIN_THRESHOLDS["gripper"]
 
 
 def test_training_trials_never_trigger_the_monitor(lift_model, lift_trials):
@@ -121,15 +133,15 @@ def test_constant_dimensions_stay_finite_and_at_the_noise_floor():
     trials = [synthetic.reach(seed=0, noise=0.0), synthetic.reach(seed=1, noise=0.0, warp=0.2)]
     model = ActionModel.fit(trials)
     assert np.isfinite(model.cov).all() and np.isfinite(model.whitening).all()
-    assert model.thresholds["gripper"] == MIN_THRESHOLD
-    assert model.thresholds["wrench"] == MIN_THRESHOLD
+    assert model.thresholds["gripper"] == MIN_THRESHOLDS["gripper"]
+    assert model.thresholds["wrench"] == MIN_THRESHOLDS["wrench"]
     std = model.std
     assert std[:, 7:15] == pytest.approx(np.broadcast_to(DEFAULT_NOISE_FLOOR[7:15], (151, 8)),
                                          rel=1e-3)
     x = model.mean[60].copy()
     x[state.GRIPPER_WIDTH] += 1e-3  # one floor: 1 mm
     assert model.mahalanobis(60, x)["gripper"] == pytest.approx(1.0, rel=1e-3)
-    x[state.FORCE.start] += 0.6  # two floors of 0.3 N
+    x[state.FORCE.start] += 2.0 * DEFAULT_NOISE_FLOOR[state.FORCE.start]  # two floors
     assert model.mahalanobis(60, x)["wrench"] == pytest.approx(2.0, rel=1e-3)
 
 
@@ -149,7 +161,8 @@ def test_custom_noise_floor_is_used():
     assert model.std[:, 14] == pytest.approx(np.full(151, 0.1), rel=1e-3)
 
 
-def test_split_keeps_shapes_and_recomputes_thresholds(lift_model):
+def test_split_keeps_shapes_and_recomputes_thresholds(coarse_model):
+    lift_model = coarse_model
     head, tail = lift_model.split(130)
     assert (head.n_steps, tail.n_steps) == (130, lift_model.n_steps - 130)
     assert np.array_equal(head.mean, lift_model.mean[:130])
@@ -158,7 +171,7 @@ def test_split_keeps_shapes_and_recomputes_thresholds(lift_model):
     for part in (head, tail):
         largest = np.max([part.mahalanobis_series(t).max(axis=0) for t in part.trials], 0)
         assert [part.thresholds[n] for n in NAMES] == pytest.approx(
-            np.maximum(largest, MIN_THRESHOLD), rel=1e-12
+            np.maximum(largest, [MIN_THRESHOLDS[n] for n in NAMES]), rel=1e-12
         )
     for name in NAMES:
         assert max(head.thresholds[name], tail.thresholds[name]) == pytest.approx(
