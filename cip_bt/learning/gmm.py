@@ -6,6 +6,14 @@ EM runs on z-scored columns (pooled statistics, standard deviations floored at t
 sensor noise floor) so that metres, newtons and the step index are equally well
 conditioned; the learned means and covariances are transformed back to physical units.
 
+The time column is weighted by :data:`TIME_WEIGHT` (its z-score multiplied by the
+square root of the state's dimension), so that in k-means time counts as much as the
+whole state. With all 16 columns weighted alike, k-means grouped samples by where the
+robot was, and a cluster could join the start and the end of a task (both at home):
+its linear regression on time then cut across the motion in between, and the mean
+left every trial by 2 cm where all of them agreed to half a millimetre. EM itself is
+invariant to the scaling; it changes only where k-means starts it.
+
 GMR conditions the mixture on n for all steps and components at once: responsibilities
 in the log domain (logsumexp), each component's conditional mean linear in n and its
 conditional covariance constant, and the mixture collapsed to one Gaussian per step by
@@ -54,14 +62,21 @@ def time_data(trials: Sequence[np.ndarray]) -> np.ndarray:
     return np.concatenate([np.hstack([steps, trial]) for trial in trials], axis=0)
 
 
-def standardise(data: np.ndarray, std_floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Column means and floored standard deviations of ``data`` (M*N, 16).
+TIME_WEIGHT = float(np.sqrt(15.0))
+"""How much more the z-scored time column weighs than one state column in EM's space."""
 
-    ``std_floor`` (15,) applies to the state columns; the time column is floored at one
-    step.
+
+def standardise(data: np.ndarray, std_floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Column means and scales of ``data`` (M*N, 16) for EM's space.
+
+    The scales are the standard deviations, floored by ``std_floor`` (15,) for the state
+    columns and at one step for the time column, whose scale is then divided by
+    :data:`TIME_WEIGHT`.
     """
     floor = np.concatenate([[1.0], std_floor])
-    return data.mean(axis=0), np.maximum(data.std(axis=0), floor)
+    scale = np.maximum(data.std(axis=0), floor)
+    scale[0] /= TIME_WEIGHT
+    return data.mean(axis=0), scale
 
 
 def fit_time_gmm(

@@ -22,6 +22,7 @@ def lift_model(lift_trials) -> ActionModel:
 
 @pytest.fixture(scope="session")
 def coarse_model(lift_trials) -> ActionModel:
-    """The same action with one component per three seconds: the mean cuts the corners of
-    the grasp, so the gripper threshold is set by the trials rather than by its floor."""
-    return ActionModel.fit(list(lift_trials), components_per_second=1 / 3)
+    """The same action as one Gaussian (one component per five seconds of a six-second
+    action): the mean is a straight line in time through the grasp, so the trials set
+    the gripper threshold rather than its floor."""
+    return ActionModel.fit(list(lift_trials), components_per_second=1 / 5)

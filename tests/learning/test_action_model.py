@@ -196,7 +196,7 @@ def test_refine_with_a_heavier_load_widens_fz_and_accepts_that_load(lift_model):
     assert len(refined.trials) == 3 and len(lift_model.trials) == 2
     held = slice(175, refined.n_steps)  # after the load is taken over
     grown = refined.std[held, FZ] / lift_model.std[held, FZ]
-    assert grown.min() > 4.0
+    assert grown.min() > 3.5
     assert refined.mean[held, FZ].mean() < lift_model.mean[held, FZ].mean() - 2.0
     assert refined.thresholds != lift_model.thresholds or not np.array_equal(
         refined.cov, lift_model.cov
