@@ -8,7 +8,7 @@ Shape of a compiled tree:
 * a decision state becomes a :class:`~cip_bt.behaviours.DecisionSelector` over the
   sequences of its outgoing actions, comparing in units of the sensors' resolution
   (the models' noise floor; see the selector's documentation);
-* an end state becomes a ``Success`` leaf.
+* an end state becomes a ``Success`` leaf named ``end after <action>``.
 
 The tree is always derived from the graph and never edited by hand: after an edit,
 compile again (:class:`~cip_bt.task_tree.TaskTree` does so by itself).
@@ -58,11 +58,12 @@ def compile_tree(
     for action in graph.actions.values():
         outgoing[action.source].append(action)
 
-    def node_subtree(node_id: str) -> py_trees.behaviour.Behaviour:
+    def node_subtree(node_id: str, after: str = "") -> py_trees.behaviour.Behaviour:
         node = graph.nodes[node_id]
         leaving = outgoing[node_id]
         if node.kind == "end":
-            return py_trees.behaviours.Success(name=node_id)
+            # One leaf per path into the (shared) end state, each named uniquely.
+            return py_trees.behaviours.Success(name=f"{node_id} after {after}")
         if node.kind == "decision":
             return DecisionSelector(
                 node_id,
@@ -86,7 +87,9 @@ def compile_tree(
             monitoring=switches[action.name],
         )
         return py_trees.composites.Sequence(
-            name=action.name, memory=True, children=[guard, node_subtree(action.target)]
+            name=action.name,
+            memory=True,
+            children=[guard, node_subtree(action.target, after=action.name)],
         )
 
     return node_subtree(graph.start.id)
@@ -107,7 +110,13 @@ def compile_action(
     With ``start_step`` and ``monitoring=False`` it resumes an action after an
     anomaly without watching it, as auto-refine does (Sect. 4.3).
     """
-    tracker = TrackAction(action.name, model=action.model, robot=robot, start_step=start_step)
+    tracker = TrackAction(
+        f"track {action.name}",
+        action=action.name,
+        model=action.model,
+        robot=robot,
+        start_step=start_step,
+    )
     return AnomalyGuard(
         f"guard {action.name}",
         child=tracker,

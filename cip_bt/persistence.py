@@ -26,6 +26,7 @@ import yaml
 
 from cip_bt.graph import NODE_KINDS, Action, Edit, GraphError, Node, TaskGraph
 from cip_bt.learning import ActionModel
+from cip_bt.records import plain
 
 SCHEMA_VERSION = 1
 """The version of the graph.yaml layout this code writes and reads."""
@@ -60,7 +61,7 @@ def save_graph(graph: TaskGraph, folder: str | Path) -> Path:
         "actions": [_action_dict(a) for a in graph.actions.values()],
         "edits": [_edit_dict(e) for e in graph.edits],
     }
-    text = yaml.safe_dump(_plain(document), sort_keys=False, allow_unicode=True)
+    text = yaml.safe_dump(plain(document), sort_keys=False, allow_unicode=True)
     _atomic_write(folder / MODELS_FILE, models)
     _atomic_write(folder / GRAPH_FILE, text.encode("utf-8"))
     return folder
@@ -262,22 +263,13 @@ def _edit_dict(edit: Edit) -> dict[str, Any]:
     }
 
 
-def _plain(value: Any) -> Any:
-    """Numpy scalars and tuples to YAML-safe plain values."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
 def _atomic_write(path: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        # mkstemp makes the file private; a saved graph gets the usual permissions.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()

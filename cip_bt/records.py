@@ -13,6 +13,19 @@ from typing import Any
 import numpy as np
 
 
+def plain(value: Any) -> Any:
+    """``value`` with numpy scalars and arrays, tuples and keys made plain for YAML/JSON."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
 def split_step(t_thresh: int, *, consecutive: int, alpha: float) -> int:
     """The step where a decision state goes, Eq. 5: ``t_alpha = t_thresh + alpha * e``.
 

@@ -78,6 +78,11 @@ def render_tree(
     """
     root = tree.root if isinstance(tree, py_trees.trees.BehaviourTree) else tree
     source = py_trees.display.dot_tree(root).to_string()
+    # py_trees marks memory composites with a unicode glyph most dot fonts lack.
+    for key in ("memory", "synchronised"):
+        source = source.replace(
+            py_trees.display.unicode_symbols[key], py_trees.display.ascii_symbols[key]
+        )
     return _write(source, Path(path))
 
 

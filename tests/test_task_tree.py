@@ -24,7 +24,7 @@ def test_single_action_succeeds_in_n_ticks(s1_model):
     assert result.ticks == s1_model.n_steps
     assert task.anomaly is None and task.fault is None and robot.holds == []
     # every tick visits the action's guard and tracker; the last one reaches "end"
-    assert result.ticks_of("end") == [s1_model.n_steps - 1]
+    assert result.ticks_of("end after s1") == [s1_model.n_steps - 1]
 
 
 @pytest.mark.parametrize(("condition", "branch"), [("wide", "s1B"), ("small", "s2")])

@@ -81,7 +81,7 @@ class AnomalyGuard(py_trees.decorators.Decorator):
         else:
             hold_quietly(tracker.robot)
         self.anomaly = AnomalyRecord(
-            action=tracker.name,
+            action=tracker.action,
             t_thresh=int(found.t_thresh),
             t_anomaly=int(found.t_anomaly),
             t_alpha=split_step(

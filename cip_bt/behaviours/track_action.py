@@ -25,7 +25,8 @@ class TrackAction(py_trees.behaviour.Behaviour):
     makes it hold the robot and FAIL, with the reason in :attr:`fault` and the feedback.
 
     Args:
-        name: the behaviour's name (the action's name by default in compiled trees).
+        name: the behaviour's name (``track <action>`` in compiled trees).
+        action: the name of the action in the task graph; the behaviour's name if None.
         model: the action's encoding; its ``mean`` is tracked.
         robot: what is commanded and measured.
         start_step: the step to start from, to resume an action (auto-refine).
@@ -37,9 +38,11 @@ class TrackAction(py_trees.behaviour.Behaviour):
         *,
         model: ActionModel,
         robot: Robot,
+        action: str | None = None,
         start_step: int = 0,
     ) -> None:
         super().__init__(name=name)
+        self.action = name if action is None else action
         if not 0 <= start_step < model.n_steps:
             raise ValueError(f"start_step must be in [0, {model.n_steps}), got {start_step}")
         self.model = model
