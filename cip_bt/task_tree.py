@@ -34,6 +34,8 @@ class TaskTree(py_trees.decorators.Decorator):
         namespace: blackboard namespace of this task's records; a fresh
             ``/cip_bt/task<k>`` by default, so two tasks never share keys.
         name: the behaviour's name; the graph's name by default.
+        monitoring: False runs every action without anomaly detection (as when a user,
+            not the robot, decides where decision states go).
     """
 
     def __init__(
@@ -43,11 +45,13 @@ class TaskTree(py_trees.decorators.Decorator):
         *,
         namespace: str | None = None,
         name: str | None = None,
+        monitoring: bool = True,
     ) -> None:
         self.graph = graph
         self.robot = robot
+        self.monitoring = bool(monitoring)
         self.board = TaskBoard(namespace or unique_namespace())
-        root = compile_tree(graph, robot, board=self.board)
+        root = compile_tree(graph, robot, board=self.board, monitoring=self.monitoring)
         super().__init__(name=name or graph.name, child=root)
         self.compiled_revision = graph.revision
 
@@ -81,7 +85,7 @@ class TaskTree(py_trees.decorators.Decorator):
         """Compile the graph now and replace the child (not while RUNNING)."""
         if self.status == Status.RUNNING:
             raise RuntimeError(f"{self.name}: cannot recompile while the task is running")
-        root = compile_tree(self.graph, self.robot, board=self.board)
+        root = compile_tree(self.graph, self.robot, board=self.board, monitoring=self.monitoring)
         old = self.decorated
         if old.status != Status.INVALID:
             old.stop(Status.INVALID)

@@ -1,0 +1,349 @@
+"""Collaborative incremental programming (CIP, Sect. 4.3): the teaching session.
+
+The user demonstrates once; the robot repeats the demonstration; both encode the first
+action; the graph start -> s1 -> end compiles to a tree. Then executions follow, and
+whenever the robot senses an anomaly it stops and asks its teacher:
+
+* graph extension: the teacher demonstrates from where the robot stopped; the samples
+  measured in [t_alpha, t_anomaly] are put in front; the scene is restored, the robot is
+  brought back to its state at t_alpha (by running the graph up to there) and repeats
+  the extended demonstration; both encode the new action, and a decision state is
+  inserted at t_alpha (Eq. 5);
+* refinement: the rest of the action comes from the teacher (user-refine) or from the
+  robot finishing it with monitoring off (auto-refine); prefixed with the samples of this
+  execution before the anomaly, it is encoded with the action's earlier trials.
+
+The task tree regenerates after each edit by itself (:class:`~cip_bt.task_tree.TaskTree`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from py_trees.common import Status
+
+from cip_bt.behaviours import TaskBoard
+from cip_bt.compiler import compile_action
+from cip_bt.graph import TaskGraph
+from cip_bt.learning import ActionModel
+from cip_bt.records import AnomalyRecord
+from cip_bt.task_tree import TaskTree
+from cip_bt.teaching.execution import Execution, execute
+from cip_bt.teaching.log import SessionLog
+from cip_bt.teaching.teacher import Choice, Teacher
+
+if TYPE_CHECKING:
+    from cip_bt.sim import World
+
+
+class SessionError(RuntimeError):
+    """A teaching step that cannot go on (for example, the robot could not be brought
+    back to the state where a decision state goes)."""
+
+
+class CipSession:
+    """A CIP teaching session in a simulated world.
+
+    Args:
+        world: the world; its robot executes and is demonstrated on.
+        teacher: who demonstrates and answers at anomalies.
+        seed: seeds the scene placements of the runs and the encodings.
+        task_name: the graph's name; the scene's name by default.
+        echo: called with each log line (``print`` gives a transcript).
+        parameters: ``consecutive`` (e) and ``alpha`` of the graph.
+        components_per_second: GMM components per second of each new action. The
+            paper uses 1 for kinesthetic demonstrations of about 20 s; the scripted
+            demonstrator does the box-sorting task in about 10 s, so 2 keeps the
+            paper's number of components per motion. With 1 the mean cut corners by up
+            to 2.5 cm at the grasp and knocked boxes (2 of 6 seeds of the box-sorting
+            experiment failed).
+
+    Attributes:
+        graph: the task graph (None until :meth:`teach`).
+        tree: the task's :class:`~cip_bt.task_tree.TaskTree`.
+        log: every interaction, in order.
+        executions: every execution of the tree, in order.
+        anomalies: every anomaly, with the model of its action at that time.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        teacher: Teacher,
+        *,
+        seed: int = 0,
+        task_name: str | None = None,
+        echo: Callable[[str], None] | None = None,
+        parameters: dict[str, float] | None = None,
+        components_per_second: float = 2.0,
+    ) -> None:
+        self.world = world
+        self.components_per_second = float(components_per_second)
+        self.teacher = teacher
+        self.seed = int(seed)
+        self.task_name = task_name or world.scene
+        self.parameters = parameters
+        self.log = SessionLog(echo=echo)
+        self.graph: TaskGraph | None = None
+        self.tree: TaskTree | None = None
+        self.executions: list[Execution] = []
+        self.anomalies: list[tuple[AnomalyRecord, ActionModel]] = []
+        self._runs = 0
+
+    # -- the session ------------------------------------------------------------------
+
+    def next_seed(self) -> int:
+        """A fresh placement seed for the next run of this session."""
+        self._runs += 1
+        return self.seed * 10_000 + self._runs
+
+    def teach(self, condition: str | None = None) -> TaskGraph:
+        """The initial demonstration, its repetition and the first action (Fig. 3a-b)."""
+        world = self.world
+        world.reset(condition, self.next_seed())
+        demonstration = self.demonstrate("initial demonstration")
+        model = self.repeat_and_encode(demonstration, name="s1")
+        self.graph = TaskGraph.from_action(
+            model, task_name=self.task_name, parameters=self.parameters
+        )
+        self.tree = TaskTree(self.graph, world.robot, namespace=f"/cip_bt/{self.task_name}")
+        self.log_edit()
+        return self.graph
+
+    def run(self, condition: str, *, seed: int | None = None, learn: bool = True) -> Execution:
+        """Execute the task once on ``condition``; at an anomaly, ask and learn.
+
+        Args:
+            condition: the scene's condition.
+            seed: the scene's placement; a fresh one by default.
+            learn: False executes only (an evaluation run).
+        """
+        tree = self._require_tree()
+        world = self.world
+        world.reset(condition, self.next_seed() if seed is None else seed)
+        execution = execute(tree, world)
+        self.executions.append(execution)
+        self.log.add("run", execution.describe(), **execution.to_dict())
+        if execution.anomaly is not None:
+            model = self._require_graph().action(execution.anomaly.action).model
+            self.anomalies.append((execution.anomaly, model))
+            anomaly = execution.anomaly
+            ratios = ", ".join(f"{k} {v:.2f}" for k, v in anomaly.ratios.items())
+            self.log.add(
+                "anomaly",
+                f'  the robot asks "new action, or refine {anomaly.action}?" '
+                f"(over threshold since step {anomaly.t_thresh}; D/epsilon {ratios})",
+                **anomaly.to_dict(),
+            )
+            if learn:
+                self.handle(execution.anomaly)
+        return execution
+
+    def teach_until_clean(self, conditions: Sequence[str], *, max_rounds: int = 4) -> int:
+        """Run every condition in turn, learning at anomalies, until a round has none.
+
+        Returns:
+            The number of rounds run.
+
+        Raises:
+            SessionError: still anomalies after ``max_rounds`` rounds.
+        """
+        for round_number in range(1, max_rounds + 1):
+            runs = [self.run(condition) for condition in conditions]
+            if all(r.anomaly is None and r.fault is None for r in runs):
+                return round_number
+        raise SessionError(f"still anomalies after {max_rounds} rounds of {list(conditions)}")
+
+    def evaluate(self, conditions: Sequence[str], *, repeats: int = 1) -> list[Execution]:
+        """Execute each condition ``repeats`` times with fresh placements, learning nothing."""
+        results = []
+        for condition in conditions:
+            for _ in range(repeats):
+                execution = self.run(condition, learn=False)
+                self.log.add(
+                    "evaluation",
+                    f"  evaluation {condition}: "
+                    f"{'success' if execution.success else 'FAILED'}",
+                    quiet=True,
+                    condition=condition,
+                    success=bool(execution.success),
+                    anomaly=execution.anomaly is not None,
+                )
+                results.append(execution)
+        return results
+
+    # -- at an anomaly ----------------------------------------------------------------
+
+    def handle(self, anomaly: AnomalyRecord) -> Choice:
+        """Ask the teacher what to do about ``anomaly`` and do it."""
+        choice = Choice(
+            self.teacher.choose(anomaly, world=self.world, graph=self._require_graph())
+        )
+        self.log.add("choice", f"  the user answers: {choice.value}", choice=choice.value)
+        if choice == Choice.EXTEND:
+            self.extend(anomaly)
+        elif choice == Choice.REFINE_AUTO:
+            self.refine_auto(anomaly)
+        elif choice == Choice.REFINE_USER:
+            self.refine_user(anomaly)
+        return choice
+
+    def extend(self, anomaly: AnomalyRecord) -> str:
+        """Graph extension (Sect. 4.3); returns the new decision state's id."""
+        graph = self._require_graph()
+        world = self.world
+        seed = world.seed
+        rest = self.demonstrate("demonstration of a new action from where the robot stopped")
+        user = np.concatenate([anomaly.measurements[anomaly.t_alpha :], rest])
+        self.teacher.restore(world)
+        world.reset(world.condition, seed)
+        back = execute(self._require_tree(), world, stop_at=(anomaly.action, anomaly.t_alpha))
+        if back.anomaly is not None or back.fault is not None:
+            raise SessionError(
+                f"could not bring the robot back to {anomaly.action} step {anomaly.t_alpha}: "
+                + back.describe()
+            )
+        model = self.repeat_and_encode(user, name="the new action")
+        decision = graph.extend(anomaly.action, anomaly, model)
+        self.log_edit()
+        return decision
+
+    def refine_auto(self, anomaly: AnomalyRecord) -> None:
+        """Auto-refine: the robot finishes the action unmonitored; re-encode with that."""
+        graph = self._require_graph()
+        action = graph.action(anomaly.action)
+        start = anomaly.t_anomaly + 1
+        rest = np.zeros((0, anomaly.measurements.shape[1]))
+        if start < action.n_steps:
+            guard = compile_action(
+                action,
+                self.world.robot,
+                board=TaskBoard(f"/cip_bt/{self.task_name}/refine"),
+                alpha=graph.alpha,
+                consecutive=graph.consecutive,
+                start_step=start,
+                monitoring=False,
+            )
+            while True:
+                guard.tick_once()
+                if guard.status != Status.RUNNING:
+                    break
+                self.world.step()
+            if guard.status != Status.SUCCESS:
+                raise SessionError(f"auto-refine of {action.name} failed: {guard.feedback_message}")
+            rest = guard.tracker.measurements()
+        self._refine(action.name, np.concatenate([anomaly.measurements, rest]), anomaly, "robot")
+
+    def refine_user(self, anomaly: AnomalyRecord) -> None:
+        """User-refine: the teacher demonstrates the rest; re-encode with that.
+
+        The demonstration shows the rest of the task, so this is offered for actions
+        that end the task.
+        """
+        graph = self._require_graph()
+        action = graph.action(anomaly.action)
+        if graph.nodes[action.target].kind != "end":
+            raise SessionError(
+                f"user-refine needs an action that ends the task; {action.name} leads to "
+                f"{action.target}: choose auto-refine or extend"
+            )
+        rest = self.demonstrate(f"demonstration of the rest of {action.name}")
+        self._refine(action.name, np.concatenate([anomaly.measurements, rest]), anomaly, "user")
+
+    # -- pieces -----------------------------------------------------------------------
+
+    def demonstrate(self, what: str) -> np.ndarray:
+        """Ask the teacher for a demonstration from the robot's current state."""
+        series = self.teacher.demonstrate(self.world)
+        self.log.add(
+            "demonstration",
+            f"  the user gives the {what} ({len(series) / 50:.1f} s)",
+            what=what,
+            n_steps=len(series),
+        )
+        return series
+
+    def repeat_and_encode(self, demonstration: np.ndarray, *, name: str) -> ActionModel:
+        """Restore the scene, let the robot repeat, encode both trials (Sect. 4.1).
+
+        For the first demonstration the scene is restored and the robot starts at home;
+        for an extension the caller has already brought the robot to t_alpha.
+        """
+        from cip_bt.sim import replay
+
+        world = self.world
+        if name == "s1":
+            self.teacher.restore(world)
+        repetition = replay(world, demonstration)
+        self.log.add(
+            "repetition",
+            f"  the robot repeats it ({len(repetition) / 50:.1f} s)",
+            n_steps=len(repetition),
+        )
+        model = ActionModel.fit(
+            [demonstration, repetition],
+            seed=self.seed,
+            components_per_second=self.components_per_second,
+        )
+        eps = ", ".join(f"{k} {v:.2f}" for k, v in model.thresholds.items())
+        self.log.add(
+            "encoding",
+            f"  encoded {name}: {model.n_steps} steps, thresholds {eps}",
+            n_steps=model.n_steps,
+            thresholds=dict(model.thresholds),
+        )
+        return model
+
+    def log_edit(self) -> None:
+        """Log the graph's latest edit and its new shape."""
+        graph = self._require_graph()
+        edit = graph.edits[-1]
+        paths = " | ".join(" -> ".join(p) for p in graph.paths())
+        self.log.add(
+            "edit",
+            f"  graph revision {graph.revision}: {edit.summary}; paths: {paths}",
+            revision=graph.revision,
+            edit=edit.kind,
+            summary=edit.summary,
+        )
+
+    def summary(self) -> dict[str, Any]:
+        """Counts of the session's interactions."""
+        return {
+            "demonstrations": self.log.count("demonstration"),
+            "repetitions": self.log.count("repetition"),
+            "runs": self.log.count("run"),
+            "anomalies": self.log.count("anomaly"),
+            "choices": [e.data["choice"] for e in self.log.of("choice")],
+            "edits": self.log.count("edit"),
+        }
+
+    def _refine(self, action: str, trial: np.ndarray, anomaly: AnomalyRecord, by: str) -> None:
+        graph = self._require_graph()
+        before = graph.action(action).model
+        graph.refine(action, trial, anomaly=anomaly)
+        after = graph.action(action).model
+        self.log.add(
+            "refinement",
+            f"  {action} refined with the {by}'s completion ({len(trial) / 50:.1f} s); "
+            f"thresholds {_changes(before.thresholds, after.thresholds)}",
+            action=action,
+            by=by,
+        )
+        self.log_edit()
+
+    def _require_graph(self) -> TaskGraph:
+        if self.graph is None:
+            raise SessionError("nothing taught yet: call teach() first")
+        return self.graph
+
+    def _require_tree(self) -> TaskTree:
+        self._require_graph()
+        assert self.tree is not None
+        return self.tree
+
+
+def _changes(before: dict[str, float], after: dict[str, float]) -> str:
+    return ", ".join(f"{k} {before[k]:.2f} -> {after[k]:.2f}" for k in before)

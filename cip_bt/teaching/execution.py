@@ -1,0 +1,163 @@
+"""Running a compiled task in a simulated world, tick by tick, as a host loop would."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import py_trees
+from py_trees.common import Status
+
+from cip_bt.behaviours import TrackAction
+from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
+from cip_bt.task_tree import TaskTree
+
+if TYPE_CHECKING:
+    from cip_bt.sim import World
+
+SETTLE_TICKS = 25
+"""Ticks the world runs on after the task ends, so that released objects come to rest
+before the scene's success check."""
+
+MAX_TICKS = 50 * 120
+"""No execution runs longer than two minutes of simulated time."""
+
+
+@dataclass
+class Execution:
+    """What one execution of a task did.
+
+    Attributes:
+        condition: the scene's condition.
+        seed: the seed of the scene's placement.
+        status: the task's final status (SUCCESS, FAILURE, or RUNNING if stopped early).
+        success: the scene's success check after the run (the only judge of success).
+        ticks: 50 Hz ticks until the task ended.
+        anomaly: the anomaly that stopped the task, or None.
+        fault: the fault that stopped the task, or None.
+        decisions: the decisions taken, in order.
+        details: what else the method reports (e.g. SBP's switches), as plain values.
+    """
+
+    condition: str
+    seed: int
+    status: Status
+    success: bool
+    ticks: int
+    anomaly: AnomalyRecord | None = None
+    fault: FaultRecord | None = None
+    decisions: list[DecisionRecord] = field(default_factory=list)
+    details: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def path(self) -> list[str]:
+        """The branches chosen, e.g. ``["s2"]``."""
+        return [d.chosen for d in self.decisions]
+
+    def describe(self) -> str:
+        """One line for the transcript."""
+        if self.anomaly is not None:
+            a = self.anomaly
+            outcome = f"stopped in {a.action} at step {a.t_anomaly}: {a.modality} anomaly"
+        elif self.fault is not None:
+            outcome = f"fault in {self.fault.node}: {self.fault.reason}"
+        else:
+            outcome = f"task {self.status.name.lower()}"
+        chosen = ", ".join(f"{d.decision} -> {d.chosen}" for d in self.decisions)
+        route = f" via {chosen}" if chosen else ""
+        goal = "goal reached" if self.success else "goal not reached"
+        return f"{self.condition}: {outcome}{route} after {self.ticks / 50:.1f} s; {goal}"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for JSON."""
+        return {
+            "condition": self.condition,
+            "seed": self.seed,
+            "status": self.status.name,
+            "success": bool(self.success),
+            "ticks": self.ticks,
+            "anomaly": self.anomaly.to_dict() if self.anomaly else None,
+            "fault": self.fault.to_dict() if self.fault else None,
+            "decisions": [d.to_dict() for d in self.decisions],
+            **self.details,
+        }
+
+
+def find_tracker(tree: TaskTree, action: str) -> TrackAction:
+    """The tracker of ``action`` in the tree's compiled subtree."""
+    for node in tree.decorated.iterate():
+        if isinstance(node, TrackAction) and node.action == action:
+            return node
+    raise ValueError(f"the compiled task has no action {action!r}")
+
+
+def tick_in_world(
+    root: py_trees.behaviour.Behaviour,
+    world: World,
+    *,
+    until: Callable[[], bool] | None = None,
+) -> tuple[Status, int]:
+    """Tick ``root`` with ``world.step()`` between ticks until it ends (or ``until()``).
+
+    A run still going after :data:`MAX_TICKS` or stopped by ``until`` is stopped
+    (INVALID), which holds the robot. Returns the status before stopping and the ticks.
+    """
+    ticks = 0
+    while ticks < MAX_TICKS:
+        root.tick_once()
+        ticks += 1
+        if root.status != Status.RUNNING or (until is not None and until()):
+            break
+        world.step()
+    status = root.status
+    if status == Status.RUNNING:
+        root.stop(Status.INVALID)
+    return status, ticks
+
+
+def settle(world: World) -> None:
+    """Hold the robot for :data:`SETTLE_TICKS` so released objects come to rest."""
+    world.robot.hold()
+    for _ in range(SETTLE_TICKS):
+        world.step()
+
+
+def execute(
+    tree: TaskTree,
+    world: World,
+    *,
+    stop_at: tuple[str, int] | None = None,
+) -> Execution:
+    """Execute a task graph's tree in ``world``, already reset to the run's condition.
+
+    Args:
+        tree: the task.
+        world: the simulated world its robot lives in.
+        stop_at: ``(action, step)``: stop right after that action has measured that
+            step (to bring the robot back to a state of an earlier run); the status is
+            then RUNNING and the robot is held there. Otherwise the world settles after
+            the task ends, before the success check.
+    """
+    if tree.compiled_revision != tree.graph.revision and tree.status != Status.RUNNING:
+        tree.recompile()
+    until = None
+    if stop_at is not None:
+        tracker = find_tracker(tree, stop_at[0])
+
+        def until() -> bool:
+            return tracker.last_step == stop_at[1]
+
+    status, ticks = tick_in_world(tree, world, until=until)
+    if status != Status.RUNNING:
+        settle(world)
+    return Execution(
+        condition=world.condition,
+        seed=world.seed,
+        status=status,
+        success=world.success(),
+        ticks=ticks,
+        anomaly=tree.anomaly,
+        fault=tree.fault,
+        decisions=tree.trace,
+    )
