@@ -4,4 +4,4 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup-env.sh"
 cd "$root"
-exec .venv/bin/python examples/learning_synthetic.py "$@"
+exec .venv/bin/cip-bt demo "$@"

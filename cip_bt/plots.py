@@ -1,0 +1,128 @@
+"""Plots of actions and executions, in the style of Fig. 6 of the paper.
+
+* :func:`plot_action`: per chosen dimension, the mean with a band of +- 2 sigma and the
+  trials over it (Fig. 6b, f, j).
+* :func:`plot_execution`: commanded (the mean) against measured, and the distance to
+  threshold ratio D/epsilon per modality, with the first crossing t_thresh and the
+  anomaly t_anomaly marked (Fig. 6e, i).
+
+Figures are drawn with matplotlib's object interface on the Agg canvas, so plotting
+needs no display and leaves pyplot's global state alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from cip_bt.learning import ActionModel
+from cip_bt.records import AnomalyRecord
+from cip_bt.state import DIMENSION_NAMES, MODALITIES
+
+DEFAULT_DIMENSIONS = ("z", "fz", "g")
+"""Height, vertical force and finger distance: where box sorting shows its anomalies."""
+
+_UNITS = {"x": "m", "y": "m", "z": "m", "fx": "N", "fy": "N", "fz": "N",
+          "tx": "Nm", "ty": "Nm", "tz": "Nm", "g": "m", "h": ""}
+
+
+def _indices(dimensions: Sequence[str]) -> list[int]:
+    unknown = [d for d in dimensions if d not in DIMENSION_NAMES]
+    if unknown:
+        raise ValueError(f"dimensions must be among {DIMENSION_NAMES}, got {unknown}")
+    return [DIMENSION_NAMES.index(d) for d in dimensions]
+
+
+def _label(index: int) -> str:
+    name = DIMENSION_NAMES[index]
+    unit = _UNITS.get(name, "")
+    return f"{name} [{unit}]" if unit else name
+
+
+def _save(figure: Figure, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    FigureCanvasAgg(figure)
+    figure.savefig(path, dpi=110)
+    return path
+
+
+def plot_action(
+    model: ActionModel,
+    path: str | Path,
+    *,
+    dimensions: Sequence[str] = DEFAULT_DIMENSIONS,
+    title: str = "",
+) -> Path:
+    """Mean +- 2 sigma of ``dimensions`` with the aligned trials; returns the file."""
+    indices = _indices(dimensions)
+    seconds = np.arange(model.n_steps) / model.rate_hz
+    std = model.std
+    figure = Figure(figsize=(7.0, 1.9 * len(indices) + 0.6))
+    axes = figure.subplots(len(indices), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, index in zip(axes, indices, strict=True):
+        mean = model.mean[:, index]
+        ax.fill_between(seconds, mean - 2 * std[:, index], mean + 2 * std[:, index],
+                        color="tab:blue", alpha=0.2, linewidth=0, label="mean +- 2 sigma")
+        for k, trial in enumerate(model.trials):
+            ax.plot(seconds, trial[:, index], color="0.45", linewidth=0.8,
+                    label="trials" if k == 0 else None)
+        ax.plot(seconds, mean, color="tab:blue", linewidth=1.6, label="mean")
+        ax.set_ylabel(_label(index))
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    figure.suptitle(title or f"action: {model.n_steps} steps, {len(model.trials)} trials")
+    figure.tight_layout()
+    return _save(figure, path)
+
+
+def plot_execution(
+    model: ActionModel,
+    anomaly: AnomalyRecord,
+    path: str | Path,
+    *,
+    dimensions: Sequence[str] = DEFAULT_DIMENSIONS,
+) -> Path:
+    """Commanded against measured up to the anomaly, and D/epsilon per modality."""
+    indices = _indices(dimensions)
+    measured = anomaly.measurements
+    steps = len(measured)
+    seconds = np.arange(steps) / model.rate_hz
+    ratios = model.mahalanobis_series(np.vstack([measured, model.mean[steps:]]))[:steps]
+    ratios = ratios / np.array([model.thresholds[m] for m in MODALITIES])
+    figure = Figure(figsize=(7.0, 1.9 * (len(indices) + 1) + 0.6))
+    axes = figure.subplots(len(indices) + 1, 1, sharex=True, squeeze=False)[:, 0]
+    marks = (
+        (anomaly.t_thresh, "t_thresh", "tab:orange"),
+        (anomaly.t_anomaly, "t_anomaly", "tab:red"),
+    )
+    for ax, index in zip(axes[:-1], indices, strict=True):
+        ax.plot(seconds, model.mean[:steps, index], color="tab:blue", label="commanded (mean)")
+        ax.plot(seconds, measured[:, index], color="black", linewidth=1.0, label="measured")
+        ax.set_ylabel(_label(index))
+        ax.grid(alpha=0.3)
+    ratio_ax = axes[-1]
+    for k, name in enumerate(MODALITIES):
+        ratio_ax.plot(seconds, ratios[:, k], label=name)
+    ratio_ax.axhline(1.0, color="0.3", linestyle="--", linewidth=1.0, label="threshold")
+    ratio_ax.set_ylabel("D / epsilon")
+    ratio_ax.set_ylim(0.0, float(np.clip(ratios.max() * 1.1, 2.0, 10.0)))
+    ratio_ax.grid(alpha=0.3)
+    for ax in axes:
+        for step, name, colour in marks:
+            ax.axvline(step / model.rate_hz, color=colour, linewidth=1.0,
+                       label=name if ax is axes[0] else None)
+    axes[0].legend(loc="best", fontsize=8)
+    ratio_ax.legend(loc="best", fontsize=8)
+    ratio_ax.set_xlabel("time [s]")
+    figure.suptitle(
+        f"{anomaly.action}: {anomaly.modality} anomaly at step {anomaly.t_anomaly} "
+        f"(over threshold from step {anomaly.t_thresh})"
+    )
+    figure.tight_layout()
+    return _save(figure, path)

@@ -1,0 +1,46 @@
+"""The task graphs shipped in trees/ stay loadable, current and runnable."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from cip_bt.graph import TaskGraph
+from cip_bt.persistence import SCHEMA_VERSION, save_graph
+
+TREES = Path(__file__).resolve().parents[1] / "trees"
+SHIPPED = sorted(p for p in TREES.iterdir() if (p / "graph.yaml").exists())
+
+
+def test_box_sorting_ships():
+    assert "box-sorting" in [p.name for p in SHIPPED]
+
+
+@pytest.mark.parametrize("folder", SHIPPED, ids=lambda p: p.name)
+def test_shipped_graph_loads_with_the_current_schema(folder, tmp_path):
+    document = yaml.safe_load((folder / "graph.yaml").read_text())
+    assert document["schema_version"] == SCHEMA_VERSION
+    graph = TaskGraph.load(folder)
+    assert graph.name == folder.name and graph.decisions
+    # saving it again writes the same structure: the files are in step with the code
+    save_graph(graph, tmp_path)
+    again = yaml.safe_load((tmp_path / "graph.yaml").read_text())
+    for key in ("nodes", "actions", "parameters", "revision"):
+        assert again[key] == document[key], key
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("folder", SHIPPED, ids=lambda p: p.name)
+def test_shipped_graph_solves_every_condition(folder):
+    from cip_bt.sim import make_world
+    from cip_bt.task_tree import TaskTree
+    from cip_bt.teaching import execute
+
+    graph = TaskGraph.load(folder)
+    with make_world(folder.name, seed=123) as world:
+        for condition in world.conditions:
+            world.reset(condition, 123)
+            run = execute(TaskTree(graph, world.robot), world)
+            assert run.success and run.anomaly is None, run.describe()
