@@ -88,6 +88,14 @@ class Style:
         """A pause between phases [s]."""
         return float(self.rng.uniform(0.05, 0.3))
 
+    def settle(self) -> float:
+        """The wait after setting an object down, before letting go of it [s].
+
+        A person waits until the object rests; an action learned from it keeps the object
+        pressed there as long, which is what lets the robot feel an occupied target.
+        """
+        return float(self.rng.uniform(0.4, 0.8))
+
     def offset(self, scale: float) -> np.ndarray:
         """A via-point offset (3,), uniform within +-``scale`` [m] (z halved)."""
         return self.rng.uniform(-scale, scale, size=3) * np.array([1.0, 1.0, 0.5])
@@ -270,7 +278,7 @@ def _place(run: _Executor, world: World, task: Task) -> None:
     # A person sees where the object is: make up for the load's sag under the spring.
     place = place + (run.position - run.robot.measure()[POSITION])
     _lower(run, place, rotation)
-    run.wait(style.pause())
+    run.wait(style.settle())
     run.gripper(close=False, width=world.config.gripper.max_width)
     run.wait(style.pause())
     _retreat(run, world)
