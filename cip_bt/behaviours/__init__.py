@@ -3,6 +3,16 @@
 from cip_bt.behaviours.anomaly_guard import AnomalyGuard
 from cip_bt.behaviours.board import TaskBoard, unique_namespace
 from cip_bt.behaviours.decision_selector import DecisionSelector
+from cip_bt.behaviours.solution_pool import SolutionPool, Transition, entry_point
 from cip_bt.behaviours.track_action import TrackAction
 
-__all__ = ["AnomalyGuard", "DecisionSelector", "TaskBoard", "TrackAction", "unique_namespace"]
+__all__ = [
+    "AnomalyGuard",
+    "DecisionSelector",
+    "SolutionPool",
+    "TaskBoard",
+    "TrackAction",
+    "Transition",
+    "entry_point",
+    "unique_namespace",
+]

@@ -1,0 +1,220 @@
+"""``SolutionPool``: sequential batch programming's execution (SBP, Sect. 2.3, 6.2).
+
+The robot tracks the nominal solution while monitoring it. On an anomaly it switches to
+the state, among all steps of all other solutions, nearest to the current measurement
+in Mahalanobis distance (the confidence bound of each solution), moves there (the
+controller interpolates the jump) and continues that solution from that step. There are
+no decision states: any step of any solution can be an entry point, which is what makes
+the method prone to perceptual aliasing.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from cip_bt.behaviours.track_action import hold_quietly
+from cip_bt.learning import ActionModel, AnomalyMonitor
+from cip_bt.records import FaultRecord
+from cip_bt.robot import Robot
+from cip_bt.state import ORIENTATION, POSITION, STATE_DIM, quat_angle
+
+ARRIVAL_POSITION = 0.005
+"""The robot has reached an entry state when it is this close [m] ..."""
+ARRIVAL_ANGLE = math.radians(3.0)
+"""... and turned to within this angle of it."""
+MAX_TRANSITION_TICKS = 150
+"""A transition to an entry state that takes longer than 3 s fails."""
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A switch to another solution at an anomaly.
+
+    Attributes:
+        from_solution: index of the solution that was executing.
+        from_step: its step at the anomaly.
+        modality: the modality of the anomaly.
+        to_solution: index of the solution switched to.
+        to_step: the entry step in it.
+        distance: the Mahalanobis distance of the measurement to the entry state.
+    """
+
+    from_solution: int
+    from_step: int
+    modality: str
+    to_solution: int
+    to_step: int
+    distance: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for JSON."""
+        return {
+            "from_solution": self.from_solution,
+            "from_step": self.from_step,
+            "modality": self.modality,
+            "to_solution": self.to_solution,
+            "to_step": self.to_step,
+            "distance": float(self.distance),
+        }
+
+
+def entry_point(
+    solutions: Sequence[ActionModel], x: np.ndarray, *, exclude: Sequence[int] = ()
+) -> tuple[int, int, float]:
+    """The (solution, step) nearest to ``x`` in Mahalanobis distance, and the distance.
+
+    The distance at a step is the square root of the sum of the squared per-modality
+    distances (Eq. 2), i.e. the Mahalanobis distance under the step's block-diagonal
+    covariance; solutions in ``exclude`` are not considered.
+    """
+    best = (-1, -1, math.inf)
+    for index, model in enumerate(solutions):
+        if index in exclude:
+            continue
+        series = np.broadcast_to(np.asarray(x, dtype=np.float64), (model.n_steps, STATE_DIM))
+        distances = np.sqrt((model.mahalanobis_series(series) ** 2).sum(axis=1))
+        step = int(np.argmin(distances))
+        if distances[step] < best[2]:
+            best = (index, step, float(distances[step]))
+    if best[0] < 0:
+        raise ValueError("no solution to switch to")
+    return best
+
+
+class SolutionPool(py_trees.behaviour.Behaviour):
+    """Execute a solution pool: track, monitor, switch at anomalies (SBP).
+
+    RUNNING while a solution is tracked or an entry state approached; SUCCESS when a
+    solution reaches its last step; FAILURE when an anomaly leaves no solution to
+    switch to, after ``max_switches`` switches, when a transition does not arrive, or
+    on a fault. The robot is held in every failure; :attr:`reason` says why,
+    :attr:`fault` holds robot faults, :attr:`transitions` every switch made.
+
+    Args:
+        name: the behaviour's name.
+        solutions: the encoded solutions; the first is the nominal one.
+        robot: what is commanded and measured.
+        consecutive: e, the anomaly run length.
+        max_switches: how many switches one execution may make.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        solutions: Sequence[ActionModel],
+        robot: Robot,
+        consecutive: int = 30,
+        max_switches: int = 2,
+    ) -> None:
+        super().__init__(name=name)
+        if not solutions:
+            raise ValueError("solutions must hold at least one solution")
+        self.solutions = list(solutions)
+        self.robot = robot
+        self.max_switches = int(max_switches)
+        self.monitors = [AnomalyMonitor(m, consecutive=consecutive) for m in self.solutions]
+        self.current = 0
+        self.step = 0
+        self.transitions: list[Transition] = []
+        self.fault: FaultRecord | None = None
+        self.anomaly = None
+        self.reason = ""
+        self._approach: np.ndarray | None = None
+        self._approach_ticks = 0
+        self._visited: set[int] = set()
+
+    def initialise(self) -> None:
+        """Start the nominal solution from its first step."""
+        self.current = 0
+        self.step = 0
+        self.transitions = []
+        self.fault = None
+        self.anomaly = None
+        self.reason = ""
+        self._approach = None
+        self._visited = {0}
+        for monitor in self.monitors:
+            monitor.reset()
+        self.feedback_message = "tracking solution 0"
+
+    def update(self) -> Status:
+        """One control period: approach an entry state, or track and monitor."""
+        try:
+            x = np.asarray(self.robot.measure(), dtype=np.float64)
+        except Exception as exc:
+            return self._fail(f"robot.measure() raised {type(exc).__name__}: {exc}", fault=True)
+        if x.shape != (STATE_DIM,) or not np.isfinite(x).all():
+            return self._fail(
+                "robot.measure() returned a sample that is not 15 finite numbers", fault=True
+            )
+        if self._approach is not None:
+            return self._approach_entry(x)
+        model = self.solutions[self.current]
+        found = self.monitors[self.current].update(self.step, x)
+        if found is not None:
+            return self._switch(found, x)
+        last = self.step >= model.n_steps - 1
+        self.robot.command(model.mean[self.step if last else self.step + 1])
+        if last:
+            self.feedback_message = f"solution {self.current} done"
+            return Status.SUCCESS
+        self.step += 1
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        """Hold the robot when interrupted."""
+        if new_status == Status.INVALID and self.status == Status.RUNNING:
+            hold_quietly(self.robot)
+
+    def _switch(self, found, x: np.ndarray) -> Status:
+        self.anomaly = found
+        if len(self.transitions) >= self.max_switches:
+            return self._fail(f"anomaly ({found.modality}) after {len(self.transitions)} switches")
+        try:
+            solution, step, distance = entry_point(self.solutions, x, exclude=sorted(self._visited))
+        except ValueError:
+            return self._fail(f"{found.modality} anomaly and no other solution to switch to")
+        self.transitions.append(
+            Transition(self.current, self.step, found.modality, solution, step, distance)
+        )
+        self._visited.add(solution)
+        self.current, self.step = solution, step
+        self.monitors[solution].reset()
+        self._approach = self.solutions[solution].mean[step]
+        self._approach_ticks = 0
+        self.robot.command(self._approach)
+        self.feedback_message = (
+            f"{found.modality} anomaly: switching to solution {solution} at step {step}"
+        )
+        return Status.RUNNING
+
+    def _approach_entry(self, x: np.ndarray) -> Status:
+        target = self._approach
+        assert target is not None
+        self._approach_ticks += 1
+        near = np.linalg.norm(x[POSITION] - target[POSITION]) <= ARRIVAL_POSITION
+        turned = quat_angle(x[ORIENTATION], target[ORIENTATION]) <= ARRIVAL_ANGLE
+        if near and turned:
+            self._approach = None
+            self.feedback_message = f"tracking solution {self.current} from step {self.step}"
+            return Status.RUNNING
+        if self._approach_ticks >= MAX_TRANSITION_TICKS:
+            return self._fail("the entry state of the alternative solution was not reached")
+        self.robot.command(target)
+        return Status.RUNNING
+
+    def _fail(self, reason: str, *, fault: bool = False) -> Status:
+        problem = hold_quietly(self.robot)
+        self.reason = f"{reason} {problem}".strip()
+        if fault:
+            self.fault = FaultRecord(node=self.name, step=self.step, reason=self.reason)
+        self.feedback_message = self.reason
+        return Status.FAILURE

@@ -1,0 +1,80 @@
+"""SBP's entry-point choice and the solution pool, on synthetic data (no simulation)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from py_trees.common import Status
+
+from cip_bt.behaviours import SolutionPool, entry_point
+from cip_bt.learning import ActionModel
+from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift
+from cip_bt.teaching.sbp import phase_of
+from cip_bt.testing import SMALL_FROM, SMALL_OBJECT, WIDE_OBJECT, FakeRobot, tick_until_done
+
+
+@pytest.fixture(scope="module")
+def pool():
+    """Two solutions: lifting a wide object, and lifting a small one (lifted 4 cm higher)."""
+    wide = ActionModel.fit(list(demonstration_and_repetition(grasp_and_lift, width=WIDE_OBJECT)))
+    small_trials = [
+        t.copy()
+        for t in demonstration_and_repetition(grasp_and_lift, seed=5, width=SMALL_OBJECT)
+    ]
+    for trial in small_trials:
+        trial[:, 2] += np.linspace(0.0, 0.04, len(trial))
+    return [wide, ActionModel.fit(small_trials)]
+
+
+def test_entry_point_is_the_nearest_state_of_another_solution(pool):
+    wide, small = pool
+    for step in (60, 150, 210):  # moving: every step is a different state
+        x = small.mean[step].copy()
+        x[0] += 0.001  # a millimetre off
+        solution, entry, distance = entry_point(pool, x, exclude=[0])
+        assert solution == 1
+        assert abs(entry - step) <= 3
+        assert distance < 1.0
+    # among all solutions, a state of the first is its own nearest
+    assert entry_point(pool, wide.mean[200])[:2] == (0, 200)
+    with pytest.raises(ValueError, match="no solution to switch to"):
+        entry_point(pool, wide.mean[0], exclude=[0, 1])
+
+
+def test_entry_point_weighs_by_confidence(pool):
+    wide, small = pool
+    x = small.mean[250].copy()
+    distances = [np.sqrt((m.mahalanobis_series(np.tile(x, (m.n_steps, 1))) ** 2).sum(1))
+                 for m in pool]
+    solution, entry, distance = entry_point(pool, x)
+    assert distance == pytest.approx(min(d.min() for d in distances))
+
+
+def test_pool_switches_at_the_anomaly_and_finishes_the_alternative(pool):
+    wide, small = pool
+    robot = FakeRobot(initial=wide.mean[0]).override("g", SMALL_OBJECT, start=SMALL_FROM)
+    node = SolutionPool("pool", solutions=pool, robot=robot)
+    result = tick_until_done(node, step=robot.step)
+    assert result.status == Status.SUCCESS, node.feedback_message
+    (switch,) = node.transitions
+    assert (switch.from_solution, switch.to_solution, switch.modality) == (0, 1, "gripper")
+    assert switch.from_step >= SMALL_FROM + 29
+    assert phase_of(small, switch.to_step) == "holding"
+    assert robot.holds == []  # a switch moves on, it does not hold
+
+
+def test_pool_fails_without_an_alternative(pool):
+    wide, _ = pool
+    robot = FakeRobot(initial=wide.mean[0]).deviate("fz", -30.0, start=50)
+    node = SolutionPool("pool", solutions=[wide], robot=robot)
+    result = tick_until_done(node, step=robot.step)
+    assert result.status == Status.FAILURE
+    assert "no other solution" in node.reason and robot.holds
+
+
+def test_pool_fault_holds_and_fails(pool):
+    robot = FakeRobot(initial=pool[0].mean[0]).fail(at=5, error=OSError("bus"))
+    node = SolutionPool("pool", solutions=pool, robot=robot)
+    assert tick_until_done(node, step=robot.step).status == Status.FAILURE
+    assert node.fault is not None and "OSError: bus" in node.fault.reason
+    assert robot.holds == [5]
