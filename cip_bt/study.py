@@ -10,8 +10,10 @@ only by the scene's success check (the paper's binary metric, Sect. 6.5.1).
 How each method is programmed:
 
 * **CIP**: the first demonstration on the nominal condition; then executions of both
-  conditions, the user answering the robot at every anomaly, until a round of both has
-  no anomaly (at most :data:`CIP_ROUNDS` rounds).
+  conditions, the user answering the robot at every anomaly, until
+  :data:`CIP_CLEAN_ROUNDS` rounds in a row of both have no anomaly (at most
+  :data:`CIP_ROUNDS` rounds): a user who has seen every condition go right twice in a
+  row stops teaching.
 * **SBP**: one demonstration (and robot repetition) per condition into the solution pool.
 * **UIP**: the first demonstration; then one execution of the other condition during
   which the user presses the button, the decision state goes in there, and the user
@@ -55,8 +57,10 @@ EARLY_PRESS = (5, 75)
 """Steps before t_sense at which an early user presses (uniform, inclusive)."""
 LATE_PRESS = (3, 20)
 """Steps after t_sense at which a late user presses (uniform, inclusive)."""
-CIP_ROUNDS = 3
+CIP_ROUNDS = 6
 """At most this many rounds of both conditions while programming with CIP."""
+CIP_CLEAN_ROUNDS = 2
+"""CIP users stop teaching after this many rounds in a row without an anomaly."""
 
 
 @dataclass(frozen=True)
@@ -209,7 +213,9 @@ def _program(job, world, teacher, conditions, result):
         session = CipSession(world, teacher, seed=job.session_seed)
         session.teach(nominal)
         try:
-            session.teach_until_clean([*other, nominal], max_rounds=CIP_ROUNDS)
+            session.teach_until_clean(
+                [*other, nominal], max_rounds=CIP_ROUNDS, clean_rounds=CIP_CLEAN_ROUNDS
+            )
         except SessionError as exc:
             result.error = str(exc)
         result.interactions = session.log.count("choice")

@@ -202,8 +202,13 @@ class Scene:
         pb.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
 
 
-def _jitter(rng: np.random.Generator, *, position: float = 0.003, yaw_deg: float = 2.0):
-    """A person's placement error: (dx, dy) [m] and a yaw [rad]."""
+def _jitter(rng: np.random.Generator, *, position: float = 0.002, yaw_deg: float = 2.0):
+    """A person's placement error: (dx, dy) [m] and a yaw [rad].
+
+    Objects are set back on marked spots, to within 2 mm: the rotated block leaves the
+    open fingers 6 mm on either side, and two placements 3 mm apart each way made a
+    blind robot land a finger on its end in one execution of ten.
+    """
     dxy = rng.uniform(-position, position, size=2)
     dyaw = math.radians(rng.uniform(-yaw_deg, yaw_deg))
     return dxy, dyaw

@@ -141,20 +141,32 @@ class CipSession:
                 self.handle(execution.anomaly)
         return execution
 
-    def teach_until_clean(self, conditions: Sequence[str], *, max_rounds: int = 4) -> int:
-        """Run every condition in turn, learning at anomalies, until a round has none.
+    def teach_until_clean(
+        self, conditions: Sequence[str], *, max_rounds: int = 4, clean_rounds: int = 1
+    ) -> int:
+        """Run every condition in turn, learning at anomalies, until rounds have none.
+
+        Args:
+            conditions: the conditions of one round, in order.
+            max_rounds: give up after this many rounds.
+            clean_rounds: stop after this many rounds in a row without an anomaly.
 
         Returns:
             The number of rounds run.
 
         Raises:
-            SessionError: still anomalies after ``max_rounds`` rounds.
+            SessionError: no ``clean_rounds`` clean rounds in a row within ``max_rounds``.
         """
+        clean = 0
         for round_number in range(1, max_rounds + 1):
             runs = [self.run(condition) for condition in conditions]
-            if all(r.anomaly is None and r.fault is None for r in runs):
+            clean = clean + 1 if all(r.anomaly is None and r.fault is None for r in runs) else 0
+            if clean >= clean_rounds:
                 return round_number
-        raise SessionError(f"still anomalies after {max_rounds} rounds of {list(conditions)}")
+        raise SessionError(
+            f"not {clean_rounds} round(s) in a row without an anomaly after {max_rounds} "
+            f"rounds of {list(conditions)}"
+        )
 
     def evaluate(self, conditions: Sequence[str], *, repeats: int = 1) -> list[Execution]:
         """Execute each condition ``repeats`` times with fresh placements, learning nothing."""
