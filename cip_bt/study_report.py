@@ -144,27 +144,10 @@ def _departure(result: StudyResult, task: str, method: str, expected: str) -> st
     if expected == "high":
         reasons = _failures(result, task, method)
         listed = "; ".join(f"{n} x {r}" for r, n in reasons.most_common())
-        return f"The failed programs: {listed}."
+        extra = " " + _sbp_switches(programs) if method == "SBP" else ""
+        return f"The failed programs: {listed}.{extra}"
     if method == "SBP":
-        phases: Counter = Counter()
-        turns = []
-        for program in programs:
-            for execution in program.executions:
-                for t in execution.get("transitions", []):
-                    phases[t.get("entry_phase", "?")] += 1
-                    turns.append(t.get("turn_done_deg", 0.0))
-        described = ", ".join(f"{n} in its phase '{p}'" for p, n in phases.most_common())
-        turned = (
-            f"; at the entry the alternative had turned the hand by "
-            f"{np.median(turns):.0f} degrees (median), and the transition to the entry "
-            "state turns the held object with it"
-            if turns
-            else ""
-        )
-        return (
-            f"The switches entered the alternative solution {described}{turned}: here "
-            "the nearest state in Mahalanobis distance was one that still led to the goal."
-        )
+        return _sbp_switches(programs)
     if method == "UIP":
         late = [p for p in programs if not p.details.get("early")]
         return (
@@ -172,6 +155,43 @@ def _departure(result: StudyResult, task: str, method: str, expected: str) -> st
             "sense the new condition, and those programs decide on a sensed difference."
         )
     return "See the failure reasons above."
+
+
+def _sbp_switches(programs) -> str:
+    """What SBP's switches did, in figures: entry phases, turns, near or uncertain."""
+    phases: Counter = Counter()
+    turns, entry_m, nearest_m, entry_d, nearest_d = [], [], [], [], []
+    for program in programs:
+        for execution in program.executions:
+            for t in execution.get("transitions", []):
+                phases[t.get("entry_phase", "?")] += 1
+                turns.append(t.get("turn_done_deg", 0.0))
+                entry_m.append(t.get("entry_distance_m", np.nan))
+                entry_d.append(t.get("entry_mahalanobis", np.nan))
+                nearest_m.append(t.get("nearest_holding_m", np.nan))
+                nearest_d.append(t.get("nearest_holding_mahalanobis", np.nan))
+    if not turns:
+        return "No execution switched solutions."
+    described = ", ".join(f"{n} in its phase '{p}'" for p, n in phases.most_common())
+    turn = float(np.median(turns))
+    text = (
+        f"The switches entered the alternative solution {described}; at the entry its hand "
+        f"had turned by {turn:.0f} degrees (median) since its grasp"
+        + (", so any turn it makes was still ahead" if turn < 10 else "")
+        + ". Median distances from the measured position: to the entry state "
+        f"{100 * np.nanmedian(entry_m):.1f} cm (Mahalanobis {np.nanmedian(entry_d):.0f}), "
+        f"to the alternative's nearest state while holding the object "
+        f"{100 * np.nanmedian(nearest_m):.1f} cm (Mahalanobis {np.nanmedian(nearest_d):.0f})."
+    )
+    if np.nanmedian(entry_m) > np.nanmedian(nearest_m) + 0.02:
+        text += (
+            " The entry lay further away than a state that holds the object, but where "
+            "the alternative's spread is wide: the Mahalanobis distance favours uncertain "
+            "states, the perceptual aliasing of Sect. 6.6.1."
+        )
+    else:
+        text += " The nearest state in Mahalanobis distance was also a near one."
+    return text
 
 
 def report(result: StudyResult, data: dict[str, Any]) -> str:

@@ -44,6 +44,7 @@ class Transition:
         to_solution: index of the solution switched to.
         to_step: the entry step in it.
         distance: the Mahalanobis distance of the measurement to the entry state.
+        measured: the state sample measured at the anomaly.
     """
 
     from_solution: int
@@ -52,6 +53,7 @@ class Transition:
     to_solution: int
     to_step: int
     distance: float
+    measured: tuple[float, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values for JSON."""
@@ -62,6 +64,7 @@ class Transition:
             "to_solution": self.to_solution,
             "to_step": self.to_step,
             "distance": float(self.distance),
+            "measured": [float(v) for v in self.measured],
         }
 
 
@@ -183,7 +186,15 @@ class SolutionPool(py_trees.behaviour.Behaviour):
         except ValueError:
             return self._fail(f"{found.modality} anomaly and no other solution to switch to")
         self.transitions.append(
-            Transition(self.current, self.step, found.modality, solution, step, distance)
+            Transition(
+                self.current,
+                self.step,
+                found.modality,
+                solution,
+                step,
+                distance,
+                tuple(float(v) for v in x),
+            )
         )
         self._visited.add(solution)
         self.current, self.step = solution, step

@@ -35,6 +35,28 @@ def phase_of(model: ActionModel, step: int) -> str:
     return "holding" if step <= held[-1] else "after release"
 
 
+def entry_geometry(model: ActionModel, measured: np.ndarray, step: int) -> dict[str, float]:
+    """How far [m] the measured position was from the entry state, and from the nearest
+    state of the solution while it holds the object, with the Mahalanobis distances
+    there: the figures that show whether a switch chose a near state or an uncertain one.
+    """
+    measured = np.asarray(measured, dtype=np.float64)
+    position = measured[:3]
+    held = np.flatnonzero(model.mean[:, GRASP_STATUS] > 0.5)
+    series = np.broadcast_to(measured, (model.n_steps, measured.shape[0]))
+    total = np.sqrt((model.mahalanobis_series(series) ** 2).sum(axis=1))
+    out = {
+        "entry_distance_m": float(np.linalg.norm(model.mean[step, :3] - position)),
+        "entry_mahalanobis": float(total[step]),
+    }
+    if len(held):
+        gaps = np.linalg.norm(model.mean[held, :3] - position, axis=1)
+        nearest = int(held[np.argmin(gaps)])
+        out["nearest_holding_m"] = float(gaps.min())
+        out["nearest_holding_mahalanobis"] = float(total[nearest])
+    return out
+
+
 def turn_done_at(model: ActionModel, step: int) -> float:
     """How far [deg] the hand of a solution has turned at ``step`` since it grasped."""
     held = np.flatnonzero(model.mean[:, GRASP_STATUS] > 0.5)
@@ -152,6 +174,9 @@ class SbpSession:
                         **t.to_dict(),
                         "entry_phase": phase_of(self.solutions[t.to_solution], t.to_step),
                         "turn_done_deg": turn_done_at(self.solutions[t.to_solution], t.to_step),
+                        **entry_geometry(
+                            self.solutions[t.to_solution], np.array(t.measured), t.to_step
+                        ),
                     }
                     for t in pool.transitions
                 ],
