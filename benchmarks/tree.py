@@ -96,9 +96,20 @@ def run_ticks(root, step) -> tuple[float, int]:
     return time.perf_counter() - start, ticks
 
 
-def tick_costs(graph: TaskGraph, repeats: int = 7) -> tuple[float, float]:
+def robot_calls(model: ActionModel, n: int = 20_000) -> float:
+    """Seconds one measure() and one command() of the fake robot take: its part of a tick."""
+    robot = FakeRobot(initial=model.mean[0])
+    target = model.mean[1]
+    start = time.perf_counter()
+    for _ in range(n):
+        robot.measure()
+        robot.command(target)
+    return (time.perf_counter() - start) / n
+
+
+def tick_costs(graph: TaskGraph, repeats: int = 7) -> tuple[float, float, float]:
     first = graph.action(graph.outgoing("start")[0].name).model
-    compiled, bare = [], []
+    compiled, bare, robot_share = [], [], []
     for _ in range(repeats):
         robot = FakeRobot(initial=first.mean[0])
         root = compile_tree(graph, robot, namespace="/bench")
@@ -109,7 +120,8 @@ def tick_costs(graph: TaskGraph, repeats: int = 7) -> tuple[float, float]:
         seconds, ticks_bare = run_ticks(plain, lambda: None)
         assert ticks_bare == ticks, (ticks_bare, ticks)
         bare.append(seconds / ticks)
-    return statistics.median(compiled), statistics.median(bare)
+        robot_share.append(robot_calls(first))
+    return statistics.median(compiled), statistics.median(bare), statistics.median(robot_share)
 
 
 def hundred_decision_graph() -> TaskGraph:
@@ -146,11 +158,13 @@ def compile_times(graph: TaskGraph, repeats: int = 15) -> tuple[float, float]:
 
 def main() -> None:
     graph = five_action_graph()
-    compiled, bare = tick_costs(graph)
+    compiled, bare, robot = tick_costs(graph)
     print("tick cost, 5 actions and 2 decision states (median of 7 runs):")
     print(f"  compiled cip_bt tree (fake robot): {compiled * 1e6:8.1f} us/tick")
     print(f"  bare py_trees tree, same shape:    {bare * 1e6:8.1f} us/tick")
     print(f"  ratio:                             {compiled / bare:8.2f}x  (target <= 2x)")
+    print(f"  of the compiled tick, the fake robot's own calls: {robot * 1e6:.1f} us; "
+          f"without them the ratio is {(compiled - robot) / bare:.2f}x")
     big = hundred_decision_graph()
     direct, swap = compile_times(big)
     nodes = len(big.actions)
