@@ -14,6 +14,7 @@ only.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,7 +120,7 @@ def _rests_at(pose: Pose, *, size: np.ndarray, goal: np.ndarray, tolerance: floa
     return abs(pose.position[2] - (goal[2] + 0.5 * size[2])) < _SETTLE_TOLERANCE
 
 
-class Scene:
+class Scene(ABC):
     """A scene: its fixtures and objects in one PyBullet client.
 
     Subclasses set ``name`` and ``conditions`` (the first is the nominal one) and
@@ -155,17 +156,17 @@ class Scene:
         self.client = client
         self._movables = {}
 
+    @abstractmethod
     def place(self, condition: str, rng: np.random.Generator) -> None:
         """Put the objects at their start poses, jittered by ``rng``."""
-        raise NotImplementedError
 
+    @abstractmethod
     def task(self, condition: str) -> Task:
         """The ground truth of ``condition``."""
-        raise NotImplementedError
 
+    @abstractmethod
     def success(self, condition: str) -> bool:
         """Do the objects' poses fulfil the task?"""
-        raise NotImplementedError
 
     def renew_objects(self) -> None:
         """Remove the movable objects and create them afresh (at a parking pose).
