@@ -228,6 +228,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``cip-bt``; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    # progress lines must show up at once when the output goes to a pipe or a log file
+    if hasattr(sys.stdout, "reconfigure"):
+        sys.stdout.reconfigure(line_buffering=True)
     try:
         return args.func(args)
     except KeyboardInterrupt:
