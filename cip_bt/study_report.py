@@ -31,6 +31,8 @@ PAPER_EXPECTATION = {
 solved, low means failing often."""
 HIGH = 0.8
 """A success rate at or above this counts as reliably solved."""
+TURN_WORTH_TELLING_DEG = 10.0
+"""SBP's switches are told in turns only when the alternative turns more than this."""
 
 
 def _save(figure: Figure, path: Path) -> Path:
@@ -160,25 +162,32 @@ def _departure(result: StudyResult, task: str, method: str, expected: str) -> st
 def _sbp_switches(programs) -> str:
     """What SBP's switches did, in figures: entry phases, turns, near or uncertain."""
     phases: Counter = Counter()
-    turns, entry_m, nearest_m, entry_d, nearest_d = [], [], [], [], []
+    turns, totals, entry_m, nearest_m, entry_d, nearest_d = [], [], [], [], [], []
     for program in programs:
         for execution in program.executions:
             for t in execution.get("transitions", []):
                 phases[t.get("entry_phase", "?")] += 1
                 turns.append(t.get("turn_done_deg", 0.0))
+                totals.append(t.get("turn_total_deg", np.nan))
                 entry_m.append(t.get("entry_distance_m", np.nan))
                 entry_d.append(t.get("entry_mahalanobis", np.nan))
                 nearest_m.append(t.get("nearest_holding_m", np.nan))
                 nearest_d.append(t.get("nearest_holding_mahalanobis", np.nan))
     if not turns:
         return "No execution switched solutions."
-    described = ", ".join(f"{n} in its phase '{p}'" for p, n in phases.most_common())
-    turn = float(np.median(turns))
-    text = (
-        f"The switches entered the alternative solution {described}; at the entry its hand "
-        f"had turned by {turn:.0f} degrees (median) since its grasp"
-        + (", so any turn it makes was still ahead" if turn < 10 else "")
-        + ". Median distances from the measured position: to the entry state "
+    described = ", ".join(f"{n} times in its phase '{p}'" for p, n in phases.most_common())
+    text = f"The switches entered the alternative solution {described}."
+    total = float(np.nanmedian(totals)) if np.isfinite(totals).any() else np.nan
+    if not total < TURN_WORTH_TELLING_DEG:  # NaN (older results) tells the turn too
+        turn = float(np.median(turns))
+        text += (
+            f" At the entry its hand had turned by {turn:.0f} degrees (median) since its grasp"
+            + (f", of the {total:.0f} degrees it turns while holding" if np.isfinite(total) else "")
+            + (", so the turn was still ahead" if turn < TURN_WORTH_TELLING_DEG else "")
+            + "."
+        )
+    text += (
+        " Median distances from the measured position: to the entry state "
         f"{100 * np.nanmedian(entry_m):.1f} cm (Mahalanobis {np.nanmedian(entry_d):.0f}), "
         f"to the alternative's nearest state while holding the object "
         f"{100 * np.nanmedian(nearest_m):.1f} cm (Mahalanobis {np.nanmedian(nearest_d):.0f})."

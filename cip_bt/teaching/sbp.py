@@ -65,6 +65,15 @@ def turn_done_at(model: ActionModel, step: int) -> float:
     return math.degrees(float(angle))
 
 
+def turn_while_holding(model: ActionModel) -> float:
+    """The largest turn [deg] of a solution's hand, from its grasp, while it holds."""
+    held = np.flatnonzero(model.mean[:, GRASP_STATUS] > 0.5)
+    if len(held) == 0:
+        return 0.0
+    angles = quat_angle(model.mean[held, ORIENTATION], model.mean[held[0], ORIENTATION])
+    return math.degrees(float(np.max(angles)))
+
+
 class SbpSession:
     """Program a solution pool by demonstration and execute it.
 
@@ -174,6 +183,7 @@ class SbpSession:
                         **t.to_dict(),
                         "entry_phase": phase_of(self.solutions[t.to_solution], t.to_step),
                         "turn_done_deg": turn_done_at(self.solutions[t.to_solution], t.to_step),
+                        "turn_total_deg": turn_while_holding(self.solutions[t.to_solution]),
                         **entry_geometry(
                             self.solutions[t.to_solution], np.array(t.measured), t.to_step
                         ),
