@@ -145,24 +145,3 @@ class AnomalyMonitor:
                 ratios=dict(zip(_NAMES, ratios, strict=True)),
             )
         return self.anomaly
-        ratios = self._ratios
-        fired = None
-        for i, (distance, threshold) in enumerate(zip(distances, self._thresholds, strict=True)):
-            ratio = distance / threshold
-            ratios[i] = ratio
-            if ratio > 1.0:
-                if self._runs[i] == 0:
-                    self._starts[i] = t
-                self._runs[i] += 1
-                if self._runs[i] >= self.consecutive and (fired is None or ratio > ratios[fired]):
-                    fired = i
-            else:
-                self._runs[i] = 0
-        if fired is not None:
-            self.anomaly = Anomaly(
-                t_thresh=self._starts[fired],
-                t_anomaly=t,
-                modality=_NAMES[fired],
-                ratios=dict(zip(_NAMES, ratios, strict=True)),
-            )
-        return self.anomaly
