@@ -93,16 +93,7 @@ class DemoResult:
             "demonstrations_asked": self.session.log.count("demonstration"),
             "teaching_rounds": self.rounds,
             "interactions": self.session.summary(),
-            "decision_states": [
-                {
-                    "id": node.id,
-                    "modality": node.modality,
-                    "split_action": node.split_action,
-                    "split_step": node.split_step,
-                    "position": list(node.position or ()),
-                }
-                for node in self.graph.decisions
-            ],
+            "decision_states": [node.to_dict() for node in self.graph.decisions],
             "actions": {
                 name: {"n_steps": a.n_steps, "trials": len(a.model.trials), "origin": a.origin}
                 for name, a in self.graph.actions.items()

@@ -61,6 +61,18 @@ class Node:
     split_step: int | None = None
     position: tuple[float, float, float] | None = None
 
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for YAML and JSON: id and kind, and a decision state's fields."""
+        out: dict[str, Any] = {"id": self.id, "kind": self.kind}
+        if self.kind == "decision":
+            out.update(
+                modality=self.modality,
+                split_action=self.split_action,
+                split_step=self.split_step,
+                position=list(self.position) if self.position is not None else None,
+            )
+        return out
+
 
 @dataclass(frozen=True)
 class Action:

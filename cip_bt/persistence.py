@@ -57,7 +57,7 @@ def save_graph(graph: TaskGraph, folder: str | Path) -> Path:
         "revision": graph.revision,
         "parameters": {k: float(v) for k, v in graph.parameters.items()},
         "models_sha256": hashlib.sha256(models).hexdigest(),
-        "nodes": [_node_dict(n) for n in graph.nodes.values()],
+        "nodes": [n.to_dict() for n in graph.nodes.values()],
         "actions": [_action_dict(a) for a in graph.actions.values()],
         "edits": [_edit_dict(e) for e in graph.edits],
     }
@@ -225,18 +225,6 @@ class _Reader:
             details=dict(item.get("details") or {}),
             anomaly=item.get("anomaly"),
         )
-
-
-def _node_dict(node: Node) -> dict[str, Any]:
-    out: dict[str, Any] = {"id": node.id, "kind": node.kind}
-    if node.kind == "decision":
-        out.update(
-            modality=node.modality,
-            split_action=node.split_action,
-            split_step=node.split_step,
-            position=list(node.position) if node.position is not None else None,
-        )
-    return out
 
 
 def _action_dict(action: Action) -> dict[str, Any]:

@@ -233,16 +233,7 @@ def _program(job, world, teacher, conditions, result):
         result.details = {"t_sense": t_sense, "sensed": sensed, "press": step, "early": early}
     result.demonstrations = session.log.count("demonstration")
     result.programming_runs = session.log.count("run")
-    result.decision_states = [
-        {
-            "id": n.id,
-            "modality": n.modality,
-            "split_action": n.split_action,
-            "split_step": n.split_step,
-            "position": list(n.position or ()),
-        }
-        for n in session.graph.decisions
-    ]
+    result.decision_states = [n.to_dict() for n in session.graph.decisions]
     if job.save_graph:
         session.graph.save(Path(job.save_graph))
     return session
