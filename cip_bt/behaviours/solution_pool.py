@@ -20,7 +20,7 @@ import py_trees
 from py_trees.common import Status
 
 from cip_bt.behaviours.track_action import hold_quietly
-from cip_bt.learning import ActionModel, AnomalyMonitor
+from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel, AnomalyMonitor
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
 from cip_bt.state import ORIENTATION, POSITION, STATE_DIM, quat_angle
@@ -114,7 +114,7 @@ class SolutionPool(py_trees.behaviour.Behaviour):
         *,
         solutions: Sequence[ActionModel],
         robot: Robot,
-        consecutive: int = 30,
+        consecutive: int = DEFAULT_CONSECUTIVE,
         max_switches: int = 2,
     ) -> None:
         super().__init__(name=name)

@@ -37,6 +37,13 @@ from cip_bt.teaching.teacher import Choice, Teacher
 if TYPE_CHECKING:
     from cip_bt.sim import World
 
+SESSION_COMPONENTS_PER_SECOND = 2.0
+"""GMM components per second of the actions a session encodes. The paper uses 1 for
+kinesthetic demonstrations of about 20 s; the scripted demonstrator does the box-sorting
+task in about 10 s, so 2 keeps the paper's number of components per motion. With 1 the
+mean cut corners by up to 2.5 cm at the grasp and knocked boxes (2 of 6 seeds of the
+box-sorting experiment failed)."""
+
 
 class SessionError(RuntimeError):
     """A teaching step that cannot go on (for example, the robot could not be brought
@@ -53,12 +60,8 @@ class CipSession:
         task_name: the graph's name; the scene's name by default.
         echo: called with each log line (``print`` gives a transcript).
         parameters: ``consecutive`` (e) and ``alpha`` of the graph.
-        components_per_second: GMM components per second of each new action. The
-            paper uses 1 for kinesthetic demonstrations of about 20 s; the scripted
-            demonstrator does the box-sorting task in about 10 s, so 2 keeps the
-            paper's number of components per motion. With 1 the mean cut corners by up
-            to 2.5 cm at the grasp and knocked boxes (2 of 6 seeds of the box-sorting
-            experiment failed).
+        components_per_second: GMM components per second of each new action
+            (:data:`SESSION_COMPONENTS_PER_SECOND` by default: why 2, not the paper's 1).
 
     Attributes:
         graph: the task graph (None until :meth:`teach`).
@@ -77,7 +80,7 @@ class CipSession:
         task_name: str | None = None,
         echo: Callable[[str], None] | None = None,
         parameters: dict[str, float] | None = None,
-        components_per_second: float = 2.0,
+        components_per_second: float = SESSION_COMPONENTS_PER_SECOND,
     ) -> None:
         self.world = world
         self.components_per_second = float(components_per_second)

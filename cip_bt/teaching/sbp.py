@@ -17,8 +17,9 @@ import numpy as np
 import py_trees
 
 from cip_bt.behaviours import SolutionPool
-from cip_bt.learning import ActionModel
+from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.state import GRASP_STATUS, ORIENTATION, quat_angle
+from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
 from cip_bt.teaching.execution import Execution, settle, tick_in_world
 from cip_bt.teaching.log import SessionLog
 from cip_bt.teaching.teacher import Teacher
@@ -98,8 +99,8 @@ class SbpSession:
         *,
         seed: int = 0,
         echo: Callable[[str], None] | None = None,
-        components_per_second: float = 2.0,
-        consecutive: int = 30,
+        components_per_second: float = SESSION_COMPONENTS_PER_SECOND,
+        consecutive: int = DEFAULT_CONSECUTIVE,
     ) -> None:
         self.world = world
         self.teacher = teacher
