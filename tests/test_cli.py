@@ -11,7 +11,7 @@ import pytest
 from cip_bt.cli import EXIT_ERROR, EXIT_OK, build_parser, main
 
 ROOT = Path(__file__).resolve().parents[1]
-BOX_SORTING = ROOT / "trees" / "box-sorting"
+BOX_SORTING = ROOT / "cip_bt" / "data" / "trees" / "box-sorting"
 
 
 def cli(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess:

@@ -22,9 +22,10 @@ def test_readme_fake_robot_snippet():
     import py_trees
 
     from cip_bt import TaskGraph, TaskTree
+    from cip_bt.data import shipped_tree
     from cip_bt.testing import FakeRobot, tick_until_done
 
-    graph = TaskGraph.load(EXAMPLES.parent / "trees" / "box-sorting")
+    graph = TaskGraph.load(shipped_tree("box-sorting"))
     robot = FakeRobot(initial=graph.action("s1A").model.mean[0])
     robot.deviate("fz", -20.0, start=60)
     task = TaskTree(graph, robot)

@@ -1,17 +1,15 @@
-"""The task graphs shipped in trees/ stay loadable, current and runnable."""
+"""The task graphs shipped in cip_bt/data/trees/ stay loadable, current and runnable."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import pytest
 import yaml
 
+from cip_bt.data import shipped_trees
 from cip_bt.graph import TaskGraph
 from cip_bt.persistence import SCHEMA_VERSION, save_graph
 
-TREES = Path(__file__).resolve().parents[1] / "trees"
-SHIPPED = sorted(p for p in TREES.iterdir() if (p / "graph.yaml").exists())
+SHIPPED = list(shipped_trees().values())
 
 
 def test_box_sorting_ships():

@@ -1,4 +1,4 @@
-"""Robot description and controller parameters, read from ``robots/panda.yaml``."""
+"""Robot description and controller parameters, read from ``cip_bt/data/robots/panda.yaml``."""
 
 from __future__ import annotations
 
@@ -9,8 +9,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-ROBOTS_DIR = Path(__file__).resolve().parents[2] / "robots"
-"""The folder that holds the robot descriptions."""
+from cip_bt.data import ROBOTS_DIR
 
 DEFAULT_ROBOT = ROBOTS_DIR / "panda.yaml"
 """The Panda description used unless another file is given."""
