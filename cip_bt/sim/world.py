@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pybullet as pb
@@ -236,7 +237,7 @@ def make_world(
     condition: str | None = None,
     seed: int = 0,
     gui: bool = False,
-    robot: str | None = None,
+    robot: str | Path | None = None,
 ) -> World:
     """Build a world for one of the :data:`~cip_bt.sim.scenes.SCENES`.
 
@@ -245,10 +246,13 @@ def make_world(
         condition: one of the scene's conditions; None for the nominal (first) one.
         seed: the seed of the objects' placement.
         gui: show the world in a PyBullet window.
-        robot: path of a robot description; the bundled ``robots/panda.yaml`` if None.
+        robot: path of a robot description; the bundled Panda (:data:`DEFAULT_ROBOT`)
+            if None.
 
     Raises:
         ValueError: an unknown scene or condition (the message lists the valid ones).
+        RobotConfigError: a robot description that cannot be used (a ValueError; the
+            message names the file and the field).
         RuntimeError: ``gui=True`` without a display.
     """
     if scene not in SCENES:
