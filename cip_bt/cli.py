@@ -6,10 +6,16 @@ Subcommands::
     cip-bt teach   --scene NAME [--gui] [--out DIR]      teach a task yourself
     cip-bt run     GRAPH --scene NAME --condition C      execute a saved task
     cip-bt render  GRAPH [--out DIR]                     pictures of a saved task
+    cip-bt trees                                         the task graphs that ship
     cip-bt study   [--users N] [--executions K] ...      the simulated user study
 
-Errors are reported as one line on standard error with a non-zero exit status
-(``--debug`` shows the traceback instead).
+GRAPH is a folder with ``graph.yaml`` and ``models.npz``, or, when no such folder
+exists, the name of a shipped task graph (``cip-bt trees`` lists them). ``teach`` and
+``run`` take ``--robot FILE``, a robot description in place of the bundled Panda.
+``teach`` saves what was taught when the input ends or on Ctrl-C, and says where.
+
+Errors are reported as one line on standard error naming the file (and field) they are
+about, with a non-zero exit status (``--debug`` shows the traceback instead).
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -42,13 +49,42 @@ def _check_scene(scene: str, condition: str | None = None) -> None:
         )
 
 
-def _load(folder: str):
+def _graph_folder(graph: str) -> Path:
+    """A folder given on the command line, else the shipped task graph of that name."""
+    from cip_bt.data import shipped_trees
+
+    path = Path(graph)
+    if path.exists():
+        return path
+    shipped = shipped_trees()
+    if graph in shipped:
+        return shipped[graph]
+    raise CliError(
+        f"no graph folder at {path}, and no shipped task graph of that name "
+        f"(shipped: {', '.join(shipped) or 'none'})"
+    )
+
+
+def _load(graph: str):
     from cip_bt.graph import TaskGraph
 
-    path = Path(folder)
-    if not path.exists():
-        raise CliError(f"no graph folder at {path}")
-    return TaskGraph.load(path)
+    path = _graph_folder(graph)
+    try:
+        return TaskGraph.load(path)
+    # the loader's own errors name the file; these do not, so add it
+    except UnicodeDecodeError as exc:
+        raise CliError(f"{path / 'graph.yaml'}: not UTF-8 text (byte {exc.start})") from exc
+    except zipfile.BadZipFile as exc:
+        raise CliError(f"{path / 'models.npz'}: not a readable npz archive ({exc})") from exc
+    except Exception as exc:
+        if str(path) in str(exc):
+            raise
+        raise CliError(f"{path}: cannot be loaded ({_first_line(exc)})") from exc
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def _render(graph, out: Path) -> list[Path]:
@@ -84,31 +120,42 @@ def cmd_teach(args: argparse.Namespace) -> int:
     _check_scene(args.scene)
     out = Path(args.out or f"out/{args.scene}")
     teacher = TerminalTeacher(seed=args.seed)
-    with make_world(args.scene, seed=args.seed, gui=args.gui) as world:
+    ended = None
+    with make_world(args.scene, seed=args.seed, gui=args.gui, robot=args.robot) as world:
         world.realtime = args.gui
-        conditions = world.conditions
         session = CipSession(world, teacher, seed=args.seed, echo=print)
-        print(f"Teaching {args.scene}. First demonstration with condition {conditions[0]}.")
-        session.teach(conditions[0])
-        while True:
-            answer = teacher.ask(
-                f"run which condition ({', '.join(conditions)}), [s]ave, or [q]uit? "
-            )
-            if answer in ("q", "quit"):
-                break
-            if answer in ("s", "save"):
-                session.graph.save(out / "graph")
-                print(f"saved to {out / 'graph'}")
-                continue
-            if answer not in conditions:
-                print(f"unknown answer {answer!r}")
-                continue
-            session.run(answer)
+        try:
+            _teach_dialog(session, teacher, world.conditions, out)
+        except EOFError:
+            ended = "the input ended"
+        except KeyboardInterrupt:
+            ended = "interrupted"
+    if session.graph is None:
+        raise CliError(f"{ended}: nothing was taught, nothing saved")
+    if ended is not None:
+        print(f"cip-bt teach: {ended}; saving what was taught to {out / 'graph'}", file=sys.stderr)
     session.graph.save(out / "graph")
     files = _render(session.graph, out)
     print(session.graph.summary())
     print(f"saved to {out / 'graph'}; pictures: {', '.join(str(f) for f in files)}")
-    return EXIT_OK
+    return EXIT_ERROR if ended == "interrupted" else EXIT_OK
+
+
+def _teach_dialog(session, teacher, conditions: Sequence[str], out: Path) -> None:
+    """The first demonstration, then runs of the conditions the person names, until quit."""
+    print(f"Teaching {session.task_name}. First demonstration with condition {conditions[0]}.")
+    session.teach(conditions[0])
+    while True:
+        answer = teacher.ask(f"run which condition ({', '.join(conditions)}), [s]ave, or [q]uit? ")
+        if answer in ("q", "quit"):
+            return
+        if answer in ("s", "save"):
+            session.graph.save(out / "graph")
+            print(f"saved to {out / 'graph'}")
+        elif answer in conditions:
+            session.run(answer)
+        else:
+            print(f"unknown answer {answer!r}")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -118,7 +165,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     _check_scene(args.scene, args.condition)
     graph = _load(args.graph)
-    with make_world(args.scene, condition=args.condition, seed=args.seed, gui=args.gui) as world:
+    with make_world(
+        args.scene, condition=args.condition, seed=args.seed, gui=args.gui, robot=args.robot
+    ) as world:
         world.realtime = args.gui
         tree = TaskTree(graph, world.robot)
         print(f"running {graph.name} (revision {graph.revision}) on {args.scene}/{args.condition}")
@@ -129,9 +178,19 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     graph = _load(args.graph)
-    out = Path(args.out or args.graph)
+    # pictures of a shipped graph go to out/NAME, not into the installed package
+    shipped = not Path(args.graph).exists()
+    out = Path(args.out or (f"out/{args.graph}" if shipped else args.graph))
     files = _render(graph, out)
     print("\n".join(str(f) for f in files))
+    return EXIT_OK
+
+
+def cmd_trees(args: argparse.Namespace) -> int:
+    from cip_bt.data import shipped_trees
+
+    for name, folder in shipped_trees().items():
+        print(f"{name:16s} {folder}")
     return EXIT_OK
 
 
@@ -156,14 +215,39 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``cip-bt`` (``--help`` on every subcommand)."""
+    from cip_bt import __version__
+
     parser = argparse.ArgumentParser(
         prog="cip-bt",
         description="Teach robots conditional tasks by demonstration (collaborative "
         "incremental programming), as py_trees behaviour trees.",
     )
+    parser.add_argument("--version", action="version", version=f"cip-bt {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    _add_demo(sub)
+    _add_teach(sub)
+    _add_run(sub)
+    _add_render(sub)
+    _add_trees(sub)
+    _add_study(sub)
+    return parser
 
+
+def _graph_help() -> str:
+    from cip_bt.data import shipped_trees
+
+    names = ", ".join(shipped_trees()) or "none"
+    return (
+        "a folder with graph.yaml and models.npz, or the name of a shipped task graph "
+        f"when no such folder exists ({names})"
+    )
+
+
+_ROBOT_HELP = "robot description (YAML) in place of the bundled Panda"
+
+
+def _add_demo(sub) -> None:
     demo = sub.add_parser(
         "demo", help="the box-sorting experiment of the paper, headless",
         description="Teach box sorting with a scripted user (Sect. 5 of the paper): a "
@@ -176,38 +260,61 @@ def build_parser() -> argparse.ArgumentParser:
                       help="final-evaluation runs per condition (default 1)")
     demo.set_defaults(func=cmd_demo)
 
+
+def _add_teach(sub) -> None:
     teach = sub.add_parser(
         "teach", help="teach a task yourself on the terminal",
         description="An interactive CIP session: demonstrate, run conditions, answer the "
         "robot's questions at anomalies. Demonstrations come from the GUI teach mode "
-        "(--gui) or the scripted demonstrator.",
+        "(--gui) or the scripted demonstrator. What was taught is saved on quit, when "
+        "the input ends and on Ctrl-C.",
     )
     teach.add_argument("--scene", required=True, help="one of the simulated scenes")
     teach.add_argument("--gui", action="store_true", help="show the simulation in a window")
     teach.add_argument("--out", default=None, help="where the graph goes (default out/SCENE)")
     teach.add_argument("--seed", type=int, default=0, help="seed of the session (default 0)")
+    teach.add_argument("--robot", default=None, metavar="FILE", help=_ROBOT_HELP)
     teach.set_defaults(func=cmd_teach)
 
+
+def _add_run(sub) -> None:
     run = sub.add_parser(
         "run", help="execute a saved task graph in simulation",
         description="Execute a saved task graph on one condition of a scene and report "
         "the outcome (exit status 1 if the goal was not reached).",
     )
-    run.add_argument("graph", help="a folder with graph.yaml and models.npz")
+    run.add_argument("graph", help=_graph_help())
     run.add_argument("--scene", required=True, help="one of the simulated scenes")
     run.add_argument("--condition", required=True, help="one of the scene's conditions")
     run.add_argument("--seed", type=int, default=0, help="seed of the placement (default 0)")
     run.add_argument("--gui", action="store_true", help="show the simulation in a window")
+    run.add_argument("--robot", default=None, metavar="FILE", help=_ROBOT_HELP)
     run.set_defaults(func=cmd_run)
 
+
+def _add_render(sub) -> None:
     render = sub.add_parser(
         "render", help="pictures of a saved task graph and its behaviour tree",
         description="Draw the task graph and the compiled behaviour tree (.dot, .svg, .png).",
     )
-    render.add_argument("graph", help="a folder with graph.yaml and models.npz")
-    render.add_argument("--out", default=None, help="where pictures go (default: GRAPH)")
+    render.add_argument("graph", help=_graph_help())
+    render.add_argument(
+        "--out", default=None,
+        help="where pictures go (default: the GRAPH folder; out/NAME for a shipped graph)",
+    )
     render.set_defaults(func=cmd_render)
 
+
+def _add_trees(sub) -> None:
+    trees = sub.add_parser(
+        "trees", help="list the task graphs that ship with cip_bt",
+        description="List the shipped task graphs (name and folder); run and render "
+        "accept a name in place of a folder.",
+    )
+    trees.set_defaults(func=cmd_trees)
+
+
+def _add_study(sub) -> None:
     study = sub.add_parser(
         "study", help="the simulated user study comparing CIP, SBP and UIP",
         description="Simulated users program both tasks with all three methods; each "
@@ -221,7 +328,6 @@ def build_parser() -> argparse.ArgumentParser:
                        help="worker processes (default: one per core)")
     study.add_argument("--out", default="out/study", help="where results go (default out/study)")
     study.set_defaults(func=cmd_study)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -239,8 +345,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # every error is one line unless --debug
         if args.debug:
             raise
-        message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        print(f"cip-bt {args.command}: error: {message}", file=sys.stderr)
+        print(f"cip-bt {args.command}: error: {_first_line(exc)}", file=sys.stderr)
         return EXIT_ERROR
 
 

@@ -192,8 +192,15 @@ class TerminalTeacher:
         print(text, file=self.output, flush=True)
 
     def ask(self, prompt: str) -> str:
-        """Ask and return the answer, stripped and lower-case; EOFError if input ended."""
+        """Ask and return the answer, stripped and lower-case.
+
+        Raises:
+            EOFError: the input ended or is closed (there is no answer to wait for).
+        """
         print(prompt, end="", file=self.output, flush=True)
+        # a program started with its standard input closed has sys.stdin None
+        if self.input is None or self.input.closed:
+            raise EOFError("no answer: the input is closed")
         line = self.input.readline()
         if not line:
             raise EOFError("no answer: the input ended")

@@ -46,3 +46,14 @@ def test_ended_input_is_an_error(extended_graph, small_anomaly):
     teacher, _ = dialog("")
     with pytest.raises(EOFError, match="input ended"):
         teacher.choose(small_anomaly, world=None, graph=extended_graph)
+
+
+@pytest.mark.parametrize("closed", ["none", "closed"])
+def test_closed_input_is_an_ended_input(extended_graph, small_anomaly, monkeypatch, closed):
+    # a program started with its standard input closed has sys.stdin None
+    stream = io.StringIO("e\n")
+    stream.close()
+    monkeypatch.setattr("sys.stdin", None if closed == "none" else stream)
+    teacher = TerminalTeacher(output=io.StringIO())
+    with pytest.raises(EOFError, match="input is closed"):
+        teacher.choose(small_anomaly, world=None, graph=extended_graph)
