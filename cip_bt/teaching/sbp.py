@@ -9,16 +9,13 @@ distance, of any other solution and continues from there.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
-import numpy as np
 import py_trees
 
-from cip_bt.behaviours import SolutionPool
+from cip_bt.behaviours import SolutionPool, Transition
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
-from cip_bt.state import GRASP_STATUS, ORIENTATION, quat_angle
 from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
 from cip_bt.teaching.execution import Execution, settle, tick_in_world
 from cip_bt.teaching.log import SessionLog
@@ -26,53 +23,6 @@ from cip_bt.teaching.teacher import Teacher
 
 if TYPE_CHECKING:
     from cip_bt.sim import World
-
-
-def phase_of(model: ActionModel, step: int) -> str:
-    """The phase of a solution at ``step``: "before grasp", "holding" or "after release"."""
-    held = np.flatnonzero(model.mean[:, GRASP_STATUS] > 0.5)
-    if len(held) == 0 or step < held[0]:
-        return "before grasp"
-    return "holding" if step <= held[-1] else "after release"
-
-
-def entry_geometry(model: ActionModel, measured: np.ndarray, step: int) -> dict[str, float]:
-    """How far [m] the measured position was from the entry state, and from the nearest
-    state of the solution while it holds the object, with the Mahalanobis distances
-    there: the figures that show whether a switch chose a near state or an uncertain one.
-    """
-    measured = np.asarray(measured, dtype=np.float64)
-    position = measured[:3]
-    held = np.flatnonzero(model.mean[:, GRASP_STATUS] > 0.5)
-    series = np.broadcast_to(measured, (model.n_steps, measured.shape[0]))
-    total = np.sqrt((model.mahalanobis_series(series) ** 2).sum(axis=1))
-    out = {
-        "entry_distance_m": float(np.linalg.norm(model.mean[step, :3] - position)),
-        "entry_mahalanobis": float(total[step]),
-    }
-    if len(held):
-        gaps = np.linalg.norm(model.mean[held, :3] - position, axis=1)
-        nearest = int(held[np.argmin(gaps)])
-        out["nearest_holding_m"] = float(gaps.min())
-        out["nearest_holding_mahalanobis"] = float(total[nearest])
-    return out
-
-
-def turn_done_at(model: ActionModel, step: int) -> float:
-    """How far [deg] the hand of a solution has turned at ``step`` since it grasped."""
-    held = np.flatnonzero(model.mean[:, GRASP_STATUS] > 0.5)
-    start = int(held[0]) if len(held) else 0
-    angle = quat_angle(model.mean[step, ORIENTATION], model.mean[start, ORIENTATION])
-    return math.degrees(float(angle))
-
-
-def turn_while_holding(model: ActionModel) -> float:
-    """The largest turn [deg] of a solution's hand, from its grasp, while it holds."""
-    held = np.flatnonzero(model.mean[:, GRASP_STATUS] > 0.5)
-    if len(held) == 0:
-        return 0.0
-    angles = quat_angle(model.mean[held, ORIENTATION], model.mean[held[0], ORIENTATION])
-    return math.degrees(float(np.max(angles)))
 
 
 class SbpSession:
@@ -90,6 +40,8 @@ class SbpSession:
         solutions: the encoded solutions, the nominal one first.
         log: every interaction.
         executions: every execution, in order.
+        transitions: the switches of each execution, one list per entry of
+            :attr:`executions`; an execution's ``details`` hold them as plain values.
     """
 
     def __init__(
@@ -111,6 +63,7 @@ class SbpSession:
         self.solutions: list[ActionModel] = []
         self.conditions: list[str] = []
         self.executions: list[Execution] = []
+        self.transitions: list[list[Transition]] = []
         self._runs = 0
 
     def next_seed(self) -> int:
@@ -179,18 +132,7 @@ class SbpSession:
             success=world.success(),
             ticks=ticks,
             details={
-                "transitions": [
-                    {
-                        **t.to_dict(),
-                        "entry_phase": phase_of(self.solutions[t.to_solution], t.to_step),
-                        "turn_done_deg": turn_done_at(self.solutions[t.to_solution], t.to_step),
-                        "turn_total_deg": turn_while_holding(self.solutions[t.to_solution]),
-                        **entry_geometry(
-                            self.solutions[t.to_solution], np.array(t.measured), t.to_step
-                        ),
-                    }
-                    for t in pool.transitions
-                ],
+                "transitions": [t.to_dict() for t in pool.transitions],
                 "reason": pool.reason,
             },
         )
@@ -200,6 +142,7 @@ class SbpSession:
             for t in pool.transitions
         )
         self.executions.append(execution)
+        self.transitions.append(list(pool.transitions))
         self.log.add(
             "run",
             f"{condition}: {status.name.lower()}"

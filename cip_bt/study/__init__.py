@@ -1,0 +1,60 @@
+"""The simulated user study of Sect. 6: CIP, SBP and UIP on Reorientation and Contact-sorting.
+
+A population of simulated users (21 by default) programs both tasks with all three
+methods (:mod:`~cip_bt.study.users`, :mod:`~cip_bt.study.programming`). Each program is
+then executed on both conditions of its task several times (5 by default) with fresh
+placements. A program succeeds when every execution reaches the task goal, judged only
+by the scene's success check (the paper's binary metric, Sect. 6.5.1).
+
+* :mod:`~cip_bt.study.config`: what to run (:class:`StudyConfig`, the tasks and methods);
+* :mod:`~cip_bt.study.users`: the simulated users, their seeds and UIP's button press;
+* :mod:`~cip_bt.study.programming`: one program, with one method, and its evaluation;
+* :mod:`~cip_bt.study.switches`: what SBP's switches entered (:class:`Switch`);
+* :mod:`~cip_bt.study.runner`: jobs and worker processes (:func:`run_study`);
+* :mod:`~cip_bt.study.statistics`, :mod:`~cip_bt.study.results`: the analysis;
+* :mod:`~cip_bt.study.report`, :mod:`~cip_bt.study.plots`, :mod:`~cip_bt.study.outputs`:
+  report.md, the figures, and the files a study writes.
+
+Nothing here is tuned per task or method: every outcome comes from the mechanisms.
+"""
+
+from cip_bt.study.config import CIP_CLEAN_ROUNDS, CIP_ROUNDS, METHODS, TASKS, StudyConfig
+from cip_bt.study.outputs import write_outputs
+from cip_bt.study.report import report
+from cip_bt.study.results import ProgramResult, StudyResult
+from cip_bt.study.runner import (
+    Job,
+    executions_per_minute,
+    jobs_for,
+    run_jobs,
+    run_program,
+    run_study,
+)
+from cip_bt.study.statistics import cochrans_q, mcnemar
+from cip_bt.study.switches import Switch
+from cip_bt.study.users import EARLY_FRACTION, EARLY_PRESS, LATE_PRESS, SimulatedUser
+
+__all__ = [
+    "CIP_CLEAN_ROUNDS",
+    "CIP_ROUNDS",
+    "EARLY_FRACTION",
+    "EARLY_PRESS",
+    "LATE_PRESS",
+    "METHODS",
+    "TASKS",
+    "Job",
+    "ProgramResult",
+    "SimulatedUser",
+    "StudyConfig",
+    "StudyResult",
+    "Switch",
+    "cochrans_q",
+    "executions_per_minute",
+    "jobs_for",
+    "mcnemar",
+    "report",
+    "run_jobs",
+    "run_program",
+    "run_study",
+    "write_outputs",
+]

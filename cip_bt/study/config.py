@@ -1,0 +1,51 @@
+"""What a study runs: the tasks, the methods, how long CIP users teach, and StudyConfig."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+TASKS = ("reorientation", "contact-sorting")
+"""Task 1 and task 2 of the paper (Sect. 6.4), as simulated scenes."""
+METHODS = ("CIP", "SBP", "UIP")
+"""The compared methods (Table 1)."""
+CIP_ROUNDS = 6
+"""At most this many rounds of both conditions while programming with CIP."""
+CIP_CLEAN_ROUNDS = 2
+"""CIP users stop teaching after this many rounds in a row without an anomaly."""
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """What to run.
+
+    Attributes:
+        users: how many simulated users.
+        executions: executions per condition of every program.
+        seed: seeds everything; the same seed gives the same results.
+        workers: worker processes; one per core by default.
+        tasks: the scenes to program.
+        methods: the methods to compare.
+    """
+
+    users: int = 21
+    executions: int = 5
+    seed: int = 0
+    workers: int | None = None
+    tasks: tuple[str, ...] = TASKS
+    methods: tuple[str, ...] = METHODS
+
+    def __post_init__(self) -> None:
+        if self.users < 1:
+            raise ValueError(f"users must be at least 1, got {self.users}")
+        if self.executions < 1:
+            raise ValueError(f"executions must be at least 1, got {self.executions}")
+        if self.workers is not None and self.workers < 1:
+            raise ValueError(f"workers must be at least 1, got {self.workers}")
+        unknown = sorted(set(self.methods) - set(METHODS))
+        if unknown:
+            raise ValueError(f"unknown methods {unknown}; valid: {', '.join(METHODS)}")
+        from cip_bt.sim.scenes import SCENES  # the scenes load only when a study is set up
+
+        unknown = sorted(set(self.tasks) - set(SCENES))
+        if unknown:
+            raise ValueError(f"unknown tasks {unknown}; valid: {', '.join(SCENES)}")
