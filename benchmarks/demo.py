@@ -19,7 +19,7 @@ import tempfile
 import time
 from collections import defaultdict
 
-import cip_bt.demo as demo
+from cip_bt.demo import box_sorting as demo
 from cip_bt.learning import ActionModel
 from cip_bt.sim import World
 from cip_bt.task_tree import TaskTree

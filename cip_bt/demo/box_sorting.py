@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from cip_bt.demo.plots import plot_action, plot_execution
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
-from cip_bt.plots import plot_action, plot_execution
 from cip_bt.records import plain
 from cip_bt.render import render_task_graph, render_tree
 from cip_bt.state import DIMENSION_NAMES, GRASP_STATUS
@@ -171,15 +171,29 @@ def write_outputs(result: DemoResult, out: Path) -> dict[str, list[str]]:
     tree = TaskTree(result.graph, FakeRobot(initial=first.model.mean[0]), namespace="/render")
     pictures += render_tree(tree, out / "behaviour_tree")
     files["pictures"] = [str(p) for p in pictures]
-    plots = [plot_action(result.first, out / "plots" / "action_s1_first.png",
-                         title="s1 as first encoded (Fig. 6b)")]
+    plots = [
+        plot_action(
+            result.first,
+            out / "plots" / "action_s1_first.png",
+            title="s1 as first encoded (Fig. 6b)",
+        )
+    ]
     for name, action in result.graph.actions.items():
-        plots.append(plot_action(action.model, out / "plots" / f"action_{name}.png",
-                                 title=f"{name}: {len(action.model.trials)} trials"))
+        plots.append(
+            plot_action(
+                action.model,
+                out / "plots" / f"action_{name}.png",
+                title=f"{name}: {len(action.model.trials)} trials",
+            )
+        )
     for k, (anomaly, model) in enumerate(result.session.anomalies, start=1):
-        plots.append(plot_execution(
-            model, anomaly, out / "plots" / f"anomaly_{k}_{anomaly.action}_{anomaly.modality}.png"
-        ))
+        plots.append(
+            plot_execution(
+                model,
+                anomaly,
+                out / "plots" / f"anomaly_{k}_{anomaly.action}_{anomaly.modality}.png",
+            )
+        )
     files["plots"] = [str(p) for p in plots]
     summary = out / "summary.json"
     summary.write_text(json.dumps(plain(result.summary()), indent=2) + "\n")

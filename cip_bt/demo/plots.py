@@ -26,8 +26,19 @@ from cip_bt.state import DIMENSION_NAMES, MODALITIES
 DEFAULT_DIMENSIONS = ("z", "fz", "g")
 """Height, vertical force and finger distance: where box sorting shows its anomalies."""
 
-_UNITS = {"x": "m", "y": "m", "z": "m", "fx": "N", "fy": "N", "fz": "N",
-          "tx": "Nm", "ty": "Nm", "tz": "Nm", "g": "m", "h": ""}
+_UNITS = {
+    "x": "m",
+    "y": "m",
+    "z": "m",
+    "fx": "N",
+    "fy": "N",
+    "fz": "N",
+    "tx": "Nm",
+    "ty": "Nm",
+    "tz": "Nm",
+    "g": "m",
+    "h": "",
+}
 
 
 def _indices(dimensions: Sequence[str]) -> list[int]:
@@ -66,11 +77,23 @@ def plot_action(
     axes = figure.subplots(len(indices), 1, sharex=True, squeeze=False)[:, 0]
     for ax, index in zip(axes, indices, strict=True):
         mean = model.mean[:, index]
-        ax.fill_between(seconds, mean - 2 * std[:, index], mean + 2 * std[:, index],
-                        color="tab:blue", alpha=0.2, linewidth=0, label="mean +- 2 sigma")
+        ax.fill_between(
+            seconds,
+            mean - 2 * std[:, index],
+            mean + 2 * std[:, index],
+            color="tab:blue",
+            alpha=0.2,
+            linewidth=0,
+            label="mean +- 2 sigma",
+        )
         for k, trial in enumerate(model.trials):
-            ax.plot(seconds, trial[:, index], color="0.45", linewidth=0.8,
-                    label="trials" if k == 0 else None)
+            ax.plot(
+                seconds,
+                trial[:, index],
+                color="0.45",
+                linewidth=0.8,
+                label="trials" if k == 0 else None,
+            )
         ax.plot(seconds, mean, color="tab:blue", linewidth=1.6, label="mean")
         ax.set_ylabel(_label(index))
         ax.grid(alpha=0.3)
@@ -115,8 +138,12 @@ def plot_execution(
     ratio_ax.grid(alpha=0.3)
     for ax in axes:
         for step, name, colour in marks:
-            ax.axvline(step / model.rate_hz, color=colour, linewidth=1.0,
-                       label=name if ax is axes[0] else None)
+            ax.axvline(
+                step / model.rate_hz,
+                color=colour,
+                linewidth=1.0,
+                label=name if ax is axes[0] else None,
+            )
     axes[0].legend(loc="best", fontsize=8)
     ratio_ax.legend(loc="best", fontsize=8)
     ratio_ax.set_xlabel("time [s]")
