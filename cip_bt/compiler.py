@@ -2,7 +2,8 @@
 
 Shape of a compiled tree:
 
-* an action becomes ``Sequence(memory)`` named after it, holding its
+* an action becomes an :class:`~cip_bt.behaviours.ActionSequence` (a py_trees
+  ``Sequence(memory)`` that also stops on ``shutdown()``) named after it, holding its
   :class:`~cip_bt.behaviours.AnomalyGuard` (around a
   :class:`~cip_bt.behaviours.TrackAction`) and the subtree of the node it reaches;
 * a decision state becomes a :class:`~cip_bt.behaviours.DecisionSelector` over the
@@ -21,7 +22,13 @@ from collections.abc import Mapping
 import numpy as np
 import py_trees
 
-from cip_bt.behaviours import AnomalyGuard, DecisionSelector, TaskBoard, TrackAction
+from cip_bt.behaviours import (
+    ActionSequence,
+    AnomalyGuard,
+    DecisionSelector,
+    TaskBoard,
+    TrackAction,
+)
 from cip_bt.graph import Action, TaskGraph
 from cip_bt.learning import AnomalyMonitor
 from cip_bt.robot import Robot
@@ -43,7 +50,8 @@ def compile_tree(
         namespace: blackboard namespace of the records; ``/cip_bt/<graph name>`` by
             default. Ignored when ``board`` is given.
         board: an existing board to publish on (a :class:`~cip_bt.task_tree.TaskTree`
-            keeps one across recompilations).
+            keeps one across recompilations, and closes it on ``shutdown()``); pass
+            one to be able to release its keys with ``board.close()``.
         monitoring: False to switch anomaly detection off everywhere, or a mapping of
             action names to switches (actions not named stay monitored).
 
@@ -86,10 +94,8 @@ def compile_tree(
             consecutive=graph.consecutive,
             monitoring=switches[action.name],
         )
-        return py_trees.composites.Sequence(
-            name=action.name,
-            memory=True,
-            children=[guard, node_subtree(action.target, after=action.name)],
+        return ActionSequence(
+            action.name, children=[guard, node_subtree(action.target, after=action.name)]
         )
 
     return node_subtree(graph.start.id)
@@ -116,6 +122,7 @@ def compile_action(
         model=action.model,
         robot=robot,
         start_step=start_step,
+        board=board,
     )
     return AnomalyGuard(
         f"guard {action.name}",

@@ -91,16 +91,25 @@ class FaultRecord:
     Attributes:
         node: name of the behaviour where it happened.
         step: the action step (or -1 outside an action).
-        reason: a one-line description, including the exception's message.
+        reason: a one-line description, including the exception's message; when the
+            hold that followed failed too, it says both.
+        call: what failed: the robot call ``"measure"``, ``"command"`` or ``"hold"``,
+            or ``"monitor"`` (the anomaly monitor).
     """
 
     node: str
     step: int
     reason: str
+    call: str
 
     def to_dict(self) -> dict[str, Any]:
         """Plain types for logs and YAML."""
-        return {"node": self.node, "step": int(self.step), "reason": self.reason}
+        return {
+            "node": self.node,
+            "step": int(self.step),
+            "call": self.call,
+            "reason": self.reason,
+        }
 
 
 @dataclass(frozen=True)

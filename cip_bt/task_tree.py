@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Iterator
+from typing import Any
 
 import py_trees
 from py_trees.common import Status
 
-from cip_bt.behaviours import TaskBoard, unique_namespace
+from cip_bt.behaviours import StopOnShutdown, TaskBoard, unique_namespace
 from cip_bt.compiler import compile_tree
 from cip_bt.graph import TaskGraph
 from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
 from cip_bt.robot import Robot
 
 
-class TaskTree(py_trees.decorators.Decorator):
+class TaskTree(StopOnShutdown, py_trees.decorators.Decorator):
     """Owns the tree compiled from a task graph and keeps it in step with the graph.
 
     Put it anywhere in a host tree. Its child is the compiled task; whenever the graph's
@@ -22,8 +24,17 @@ class TaskTree(py_trees.decorators.Decorator):
     at the start of the next run (never in the middle of one: an edit made while the
     task is RUNNING waits until it finishes). The host tree itself is never rebuilt.
 
-    When the host preempts the task (``stop(INVALID)`` while RUNNING), the running
-    :class:`~cip_bt.behaviours.TrackAction` is stopped with it and holds the robot.
+    Every way a running task stops holds the robot exactly once and leaves the task
+    INVALID, so the next tick starts it at step 0: a preemption (``stop(INVALID)``
+    while RUNNING, e.g. a higher-priority branch), ``BehaviourTree.shutdown()`` and
+    :meth:`close`. ``BehaviourTree.interrupt()`` does not stop the task (see the
+    README's "Stopping a task").
+
+    The records live on the blackboard under :attr:`namespace`, written by a client
+    named ``cip_bt/<name>``. ``shutdown()`` and :meth:`close` (also ``with TaskTree(...)
+    as task:``) release the keys and the client; the last records stay readable here,
+    and the next run registers them again. A task that is garbage-collected without
+    being closed releases them then.
 
     The tree is compiled in the constructor rather than in ``setup()`` so that an
     invalid graph is reported where the task is created; compiling is cheap.
@@ -50,9 +61,12 @@ class TaskTree(py_trees.decorators.Decorator):
         self.graph = graph
         self.robot = robot
         self.monitoring = bool(monitoring)
-        self.board = TaskBoard(namespace or unique_namespace())
+        name = name or graph.name
+        self.board = TaskBoard(namespace or unique_namespace(), name=f"cip_bt/{name}")
+        # Cleanup if it is dropped unclosed; holds the board, never the task.
+        self._release = weakref.finalize(self, self.board.close)
         root = compile_tree(graph, robot, board=self.board, monitoring=self.monitoring)
-        super().__init__(name=name or graph.name, child=root)
+        super().__init__(name=name, child=root)
         self.compiled_revision = graph.revision
 
     @property
@@ -95,6 +109,27 @@ class TaskTree(py_trees.decorators.Decorator):
         root.parent = self
         self.compiled_revision = self.graph.revision
 
+    def setup(self, **kwargs: Any) -> None:
+        """Register the task's blackboard keys (again, after a shutdown)."""
+        self.board.open()
+
+    def shutdown(self) -> None:
+        """Stop the task if it runs (the robot is held once), then release its keys."""
+        super().shutdown()
+        self.board.close()
+
+    def close(self) -> None:
+        """Stop the task if it runs and release its blackboard keys and client."""
+        self.shutdown()
+
+    def __enter__(self) -> TaskTree:
+        """The task itself; leaving the block closes it."""
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        """Close the task, whatever ended the block."""
+        self.close()
+
     def initialise(self) -> None:
         """Clear the records of the previous run."""
         self.board.reset()
@@ -104,10 +139,13 @@ class TaskTree(py_trees.decorators.Decorator):
         """Reflect the task's status; the feedback names the reason of a failure."""
         status = self.decorated.status
         if status == Status.FAILURE:
+            reasons = []
             if self.anomaly is not None:
-                self.feedback_message = self.anomaly.describe()
-            elif self.fault is not None:
-                self.feedback_message = f"fault in {self.fault.node}: {self.fault.reason}"
+                reasons.append(self.anomaly.describe())
+            if self.fault is not None:
+                reasons.append(f"fault in {self.fault.node}: {self.fault.reason}")
+            if reasons:
+                self.feedback_message = "; ".join(reasons)
         elif status == Status.SUCCESS:
             chosen = ", ".join(f"{d.decision}->{d.chosen}" for d in self.board.trace)
             self.feedback_message = f"done ({chosen})" if chosen else "done"

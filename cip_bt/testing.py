@@ -161,6 +161,9 @@ def tick_until_done(
 ) -> TickResult:
     """Tick ``tree`` until its root is SUCCESS or FAILURE.
 
+    If ``step`` (or a tick) raises, the root is stopped (INVALID, holding the robot)
+    before the exception propagates; if ``max_ticks`` runs out it is left RUNNING.
+
     Args:
         tree: a root behaviour or a BehaviourTree.
         step: called after every tick, to advance the robot or simulation.
@@ -168,16 +171,21 @@ def tick_until_done(
     """
     root = tree.root if isinstance(tree, py_trees.trees.BehaviourTree) else tree
     visited: list[list[str]] = []
-    for _ in range(max_ticks):
-        names: list[str] = []
-        for node in root.tick():
-            if not names or names[-1] != node.name:
-                names.append(node.name)
-        visited.append(list(dict.fromkeys(names)))
-        if step is not None:
-            step()
-        if root.status in (Status.SUCCESS, Status.FAILURE):
-            break
+    try:
+        for _ in range(max_ticks):
+            names: list[str] = []
+            for node in root.tick():
+                if not names or names[-1] != node.name:
+                    names.append(node.name)
+            visited.append(list(dict.fromkeys(names)))
+            if step is not None:
+                step()
+            if root.status in (Status.SUCCESS, Status.FAILURE):
+                break
+    except BaseException:
+        if root.status == Status.RUNNING:
+            root.stop(Status.INVALID)  # as a host loop must: the robot is held
+        raise
     return TickResult(status=root.status, ticks=len(visited), visited=visited)
 
 
@@ -234,8 +242,8 @@ def grasp_task(*, seed: int = 0) -> GraspTask:
         list(demonstration_and_repetition(grasp_and_lift, seed=seed, width=WIDE_OBJECT))
     )
     robot = grasp_robot(first, "small")
-    task = TaskTree(TaskGraph.from_action(first, task_name="grasp"), robot)
-    result = tick_until_done(task, step=robot.step)
+    with TaskTree(TaskGraph.from_action(first, task_name="grasp"), robot) as task:
+        result = tick_until_done(task, step=robot.step)
     anomaly = task.anomaly
     if result.status != Status.FAILURE or anomaly is None:
         raise RuntimeError("the small object did not raise an anomaly")

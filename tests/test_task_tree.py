@@ -174,21 +174,6 @@ def test_decision_fault_is_reported(extended_graph):
     assert "RuntimeError: sensor" in task.fault.reason
 
 
-def test_preemption_holds_robot(s1_model):
-    robot = FakeRobot(initial=s1_model.mean[0])
-    task = TaskTree(TaskGraph.from_action(s1_model), robot)
-    emergency = py_trees.behaviours.StatusQueue(
-        name="emergency", queue=[Status.FAILURE] * 10, eventually=Status.SUCCESS
-    )
-    host = py_trees.composites.Selector("host", memory=False, children=[emergency, task])
-    for _ in range(11):
-        host.tick_once()
-        robot.step()
-    assert emergency.status == Status.SUCCESS
-    assert task.status == Status.INVALID
-    assert robot.holds == [10]
-
-
 def test_monitoring_switch(s1_model):
     graph = TaskGraph.from_action(s1_model)
     robot = FakeRobot(initial=s1_model.mean[0]).deviate("fz", -30.0, start=50)

@@ -3,13 +3,19 @@
 from cip_bt.behaviours.anomaly_guard import AnomalyGuard
 from cip_bt.behaviours.board import TaskBoard, unique_namespace
 from cip_bt.behaviours.decision_selector import DecisionSelector
+from cip_bt.behaviours.robot_io import RobotFault, RobotIO
 from cip_bt.behaviours.solution_pool import SolutionPool, Transition, entry_point
+from cip_bt.behaviours.stopping import ActionSequence, StopOnShutdown
 from cip_bt.behaviours.track_action import TrackAction
 
 __all__ = [
+    "ActionSequence",
     "AnomalyGuard",
     "DecisionSelector",
+    "RobotFault",
+    "RobotIO",
     "SolutionPool",
+    "StopOnShutdown",
     "TaskBoard",
     "TrackAction",
     "Transition",

@@ -6,19 +6,21 @@ import py_trees
 from py_trees.common import Status
 
 from cip_bt.behaviours.board import TaskBoard
-from cip_bt.behaviours.track_action import TrackAction, hold_quietly
+from cip_bt.behaviours.stopping import StopOnShutdown
+from cip_bt.behaviours.track_action import TrackAction
 from cip_bt.learning import AnomalyMonitor
 from cip_bt.records import AnomalyRecord, FaultRecord, split_step
 
 
-class AnomalyGuard(py_trees.decorators.Decorator):
+class AnomalyGuard(StopOnShutdown, py_trees.decorators.Decorator):
     """Run an anomaly monitor on every measurement of a :class:`TrackAction`.
 
     On an anomaly the robot is held, the action is stopped, the guard returns FAILURE
     and an :class:`~cip_bt.records.AnomalyRecord` is published on the board. A fault
     of the child (or of the monitor) is published as a
-    :class:`~cip_bt.records.FaultRecord`. With ``monitoring`` off (auto-refine) the
-    guard only passes the child's status through.
+    :class:`~cip_bt.records.FaultRecord`; so is a hold that raises at the anomaly,
+    next to the anomaly. With ``monitoring`` off (auto-refine) the guard only passes
+    the child's status through.
 
     Args:
         name: the behaviour's name.
@@ -57,7 +59,7 @@ class AnomalyGuard(py_trees.decorators.Decorator):
         """Check the child's latest measurement against the action's model."""
         tracker = self.tracker
         if tracker.status == Status.FAILURE:
-            if tracker.fault is not None:
+            if tracker.fault is not None and self.board.fault is not tracker.fault:
                 self.board.publish_fault(tracker.fault)
             self.feedback_message = tracker.feedback_message
             return Status.FAILURE
@@ -68,18 +70,15 @@ class AnomalyGuard(py_trees.decorators.Decorator):
             found = self.monitor.update(step, tracker.last_measurement)
         except Exception as exc:
             reason = f"anomaly monitor raised {type(exc).__name__}: {exc}"
-            problem = hold_quietly(tracker.robot)
-            self.board.publish_fault(
-                FaultRecord(node=self.name, step=step, reason=f"{reason} {problem}".strip())
-            )
+            problem = tracker.halt("after the anomaly monitor failed")
+            if problem is not None:
+                reason = f"{reason}; then {problem.reason}"
+            record = FaultRecord(node=self.name, step=step, call="monitor", reason=reason)
+            self.board.publish_fault(record)
             self.feedback_message = reason
             return Status.FAILURE
         if found is None:
             return tracker.status
-        if tracker.status == Status.RUNNING:
-            tracker.stop(Status.INVALID)  # holds the robot
-        else:
-            hold_quietly(tracker.robot)
         self.anomaly = AnomalyRecord(
             action=tracker.action,
             t_thresh=int(found.t_thresh),
@@ -91,6 +90,9 @@ class AnomalyGuard(py_trees.decorators.Decorator):
             ratios=dict(found.ratios),
             measurements=tracker.measurements(),
         )
+        problem = tracker.halt(f"at a {found.modality} anomaly")
         self.board.publish_anomaly(self.anomaly)
         self.feedback_message = self.anomaly.describe()
+        if problem is not None:
+            self.feedback_message += f"; {problem.reason}"
         return Status.FAILURE

@@ -20,58 +20,102 @@ class TaskBoard:
     """Read and write access to one task tree's keys: ``anomaly``, ``fault``, ``trace``.
 
     One board serves every behaviour of a compiled tree, so two trees with different
-    namespaces never see each other's records.
+    namespaces never see each other's records. Every record is written by assignment
+    (the trace as a new list), so py_trees' activity stream shows a WRITE for each.
+
+    :meth:`close` releases the keys and the blackboard client, so a long-running
+    application creating and discarding tasks does not grow the blackboard; the last
+    records stay readable here. The next :meth:`reset` (the start of a run) or
+    :meth:`open` registers them again.
 
     Args:
         namespace: absolute blackboard namespace, for example ``/cip_bt/sorting``.
+        name: the blackboard client's name (what the activity stream shows);
+            ``cip_bt<namespace>`` by default.
     """
 
     KEYS = ("anomaly", "fault", "trace")
 
-    def __init__(self, namespace: str) -> None:
+    def __init__(self, namespace: str, *, name: str | None = None) -> None:
         if not isinstance(namespace, str) or not namespace.strip("/"):
             raise ValueError(f"namespace must be a non-empty string, got {namespace!r}")
         self.namespace = "/" + namespace.strip("/")
-        self._client = py_trees.blackboard.Client(
-            name=f"cip_bt{self.namespace}", namespace=self.namespace
-        )
-        for key in self.KEYS:
-            self._client.register_key(key=key, access=py_trees.common.Access.WRITE)
+        self.name = name or f"cip_bt{self.namespace}"
+        self._client: py_trees.blackboard.Client | None = None
+        self._kept: dict[str, object] = {"anomaly": None, "fault": None, "trace": []}
         self.reset()
+
+    @property
+    def is_open(self) -> bool:
+        """Whether the keys are registered on the blackboard."""
+        return self._client is not None
+
+    def open(self) -> None:
+        """Register the keys (again, after :meth:`close`) with the last records."""
+        if self._client is not None:
+            return
+        client = py_trees.blackboard.Client(name=self.name, namespace=self.namespace)
+        for key in self.KEYS:
+            client.register_key(key=key, access=py_trees.common.Access.WRITE)
+            client.set(key, self._kept[key])
+        self._client = client
+
+    def close(self) -> None:
+        """Keep the records here, then release the keys and the client."""
+        client = self._client
+        if client is None:
+            return
+        self._kept = {key: client.get(key) for key in self.KEYS}
+        self._client = None
+        client.unregister(clear=True)
 
     def key(self, name: str) -> str:
         """The absolute blackboard key of ``name``."""
         return f"{self.namespace}/{name}"
 
     def reset(self) -> None:
-        """Clear the records at the start of a run."""
-        self._client.anomaly = None
-        self._client.fault = None
-        self._client.trace = []
+        """Clear the records at the start of a run (opening the board if closed)."""
+        self._kept = {"anomaly": None, "fault": None, "trace": []}
+        if self._client is None:
+            self.open()
+            return
+        for key, value in self._kept.items():
+            self._client.set(key, value)
 
     @property
     def anomaly(self) -> AnomalyRecord | None:
         """The anomaly of the current run, or None."""
-        return self._client.anomaly
+        return self._get("anomaly")
 
     @property
     def fault(self) -> FaultRecord | None:
         """The fault of the current run, or None."""
-        return self._client.fault
+        return self._get("fault")
 
     @property
     def trace(self) -> list[DecisionRecord]:
         """The decisions taken in the current run, in order."""
-        return self._client.trace
+        return self._get("trace")
 
     def publish_anomaly(self, record: AnomalyRecord) -> None:
         """Publish the anomaly that stopped the run."""
-        self._client.anomaly = record
+        self._set("anomaly", record)
 
     def publish_fault(self, record: FaultRecord) -> None:
         """Publish the fault that stopped the run."""
-        self._client.fault = record
+        self._set("fault", record)
 
     def record_decision(self, record: DecisionRecord) -> None:
-        """Append a decision to the trace."""
-        self._client.trace.append(record)
+        """Add a decision to the trace (a new list, so that the write is seen)."""
+        self._set("trace", [*self.trace, record])
+
+    def _get(self, key: str):
+        if self._client is None:
+            return self._kept[key]
+        return self._client.get(key)
+
+    def _set(self, key: str, value: object) -> None:
+        if self._client is None:
+            self._kept[key] = value
+        else:
+            self._client.set(key, value)

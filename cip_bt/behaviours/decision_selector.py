@@ -9,13 +9,14 @@ import py_trees
 from py_trees.common import Status
 
 from cip_bt.behaviours.board import TaskBoard
-from cip_bt.behaviours.track_action import hold_quietly
+from cip_bt.behaviours.robot_io import RobotFault, RobotIO
+from cip_bt.behaviours.stopping import StopOnShutdown
 from cip_bt.records import DecisionRecord, FaultRecord
 from cip_bt.robot import Robot
 from cip_bt.state import MODALITIES, ORIENTATION, STATE_DIM, quat_align
 
 
-class DecisionSelector(py_trees.composites.Selector):
+class DecisionSelector(StopOnShutdown, py_trees.composites.Selector):
     """Pick the branch whose first mean sample is nearest on one modality; tick only it.
 
     On entry the state is measured and, for each child, the Euclidean distance between
@@ -32,6 +33,9 @@ class DecisionSelector(py_trees.composites.Selector):
     floor): a fixed property of the sensors, not a learned variance, so the choice does
     not favour uncertain actions, which is why the paper avoids the Mahalanobis
     distance here. With ``scale`` all ones this is exactly Eq. 6.
+
+    A robot that raises or measures a bad sample at entry holds the robot and fails
+    the decision with a :class:`~cip_bt.records.FaultRecord` (step -1) on the board.
 
     It is a py_trees ``Selector`` so renderings and visitors treat it as one.
 
@@ -67,6 +71,7 @@ class DecisionSelector(py_trees.composites.Selector):
             )
         self.modality = modality
         self.robot = robot
+        self.io = RobotIO(robot, node=name, board=board)
         self.board = board
         self.labels = list(labels)
         self._part = MODALITIES[modality]
@@ -78,20 +83,18 @@ class DecisionSelector(py_trees.composites.Selector):
             raise ValueError(f"{name}: scale must be 15 positive numbers")
         self.chosen: int | None = None
         self.decision: DecisionRecord | None = None
-        self._fault: FaultRecord | None = None
+        self.fault: FaultRecord | None = None
 
     def initialise(self) -> None:
         """Measure and choose (Eq. 6)."""
         self.chosen = None
         self.decision = None
-        self._fault = None
+        self.fault = None
         try:
-            x = np.asarray(self.robot.measure(), dtype=np.float64)
-        except Exception as exc:
-            self._fail(f"robot.measure() raised {type(exc).__name__}: {exc}")
-            return
-        if x.shape != (STATE_DIM,) or not np.isfinite(x).all():
-            self._fail("robot.measure() returned a sample that is not 15 finite numbers")
+            x = self.io.measure(-1)
+        except RobotFault as fault:
+            self.fault = fault.record
+            self.feedback_message = fault.record.reason
             return
         distances = self.distances(x)
         self.chosen = int(np.argmin(distances))
@@ -122,8 +125,6 @@ class DecisionSelector(py_trees.composites.Selector):
             self.current_child = None
             self.initialise()
         if self.chosen is None:
-            if self._fault is not None:
-                self.board.publish_fault(self._fault)
             self.stop(Status.FAILURE)
             yield self
             return
@@ -135,8 +136,3 @@ class DecisionSelector(py_trees.composites.Selector):
         else:
             self.stop(child.status)
         yield self
-
-    def _fail(self, reason: str) -> None:
-        problem = hold_quietly(self.robot)
-        self._fault = FaultRecord(node=self.name, step=-1, reason=f"{reason} {problem}".strip())
-        self.feedback_message = self._fault.reason

@@ -19,7 +19,9 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from cip_bt.behaviours.track_action import hold_quietly
+from cip_bt.behaviours.board import TaskBoard, unique_namespace
+from cip_bt.behaviours.robot_io import RobotFault, RobotIO
+from cip_bt.behaviours.stopping import StopOnShutdown
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel, AnomalyMonitor
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
@@ -91,14 +93,17 @@ def entry_point(
     return best
 
 
-class SolutionPool(py_trees.behaviour.Behaviour):
+class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
     """Execute a solution pool: track, monitor, switch at anomalies (SBP).
 
     RUNNING while a solution is tracked or an entry state approached; SUCCESS when a
     solution reaches its last step; FAILURE when an anomaly leaves no solution to
     switch to, after ``max_switches`` switches, when a transition does not arrive, or
-    on a fault. The robot is held in every failure; :attr:`reason` says why,
-    :attr:`fault` holds robot faults, :attr:`transitions` every switch made.
+    on a fault. The robot is held in every failure and when stopped while RUNNING;
+    :attr:`reason` says why, :attr:`fault` holds faults (robot calls through
+    :class:`~cip_bt.behaviours.robot_io.RobotIO`, a corrupted solution refused before
+    anything is commanded, a hold that raised), :attr:`transitions` every switch made.
+    Faults are published on :attr:`board` like those of a compiled task.
 
     Args:
         name: the behaviour's name.
@@ -106,6 +111,8 @@ class SolutionPool(py_trees.behaviour.Behaviour):
         robot: what is commanded and measured.
         consecutive: e, the anomaly run length.
         max_switches: how many switches one execution may make.
+        board: where faults are published; by default a board of its own at a fresh
+            namespace, released by ``shutdown()``.
     """
 
     def __init__(
@@ -116,12 +123,16 @@ class SolutionPool(py_trees.behaviour.Behaviour):
         robot: Robot,
         consecutive: int = DEFAULT_CONSECUTIVE,
         max_switches: int = 2,
+        board: TaskBoard | None = None,
     ) -> None:
         super().__init__(name=name)
         if not solutions:
             raise ValueError("solutions must hold at least one solution")
         self.solutions = list(solutions)
         self.robot = robot
+        self._owns_board = board is None
+        self.board = TaskBoard(unique_namespace("cip_bt/pool")) if board is None else board
+        self.io = RobotIO(robot, node=name, board=self.board)
         self.max_switches = int(max_switches)
         self.monitors = [AnomalyMonitor(m, consecutive=consecutive) for m in self.solutions]
         self.current = 0
@@ -135,7 +146,7 @@ class SolutionPool(py_trees.behaviour.Behaviour):
         self._visited: set[int] = set()
 
     def initialise(self) -> None:
-        """Start the nominal solution from its first step."""
+        """Start the nominal solution from its first step; refuse corrupted solutions."""
         self.current = 0
         self.step = 0
         self.transitions = []
@@ -144,28 +155,34 @@ class SolutionPool(py_trees.behaviour.Behaviour):
         self.reason = ""
         self._approach = None
         self._visited = {0}
+        if self._owns_board:
+            self.board.reset()
         for monitor in self.monitors:
             monitor.reset()
         self.feedback_message = "tracking solution 0"
+        try:
+            for index, model in enumerate(self.solutions):
+                self.io.check_targets(model.mean, 0, what=f"the mean of solution {index}")
+        except RobotFault as fault:
+            self.fault = fault.record
+            self.reason = fault.record.reason
 
     def update(self) -> Status:
         """One control period: approach an entry state, or track and monitor."""
+        if self.fault is not None:
+            return self._faulted(self.fault)
         try:
-            x = np.asarray(self.robot.measure(), dtype=np.float64)
-        except Exception as exc:
-            return self._fail(f"robot.measure() raised {type(exc).__name__}: {exc}", fault=True)
-        if x.shape != (STATE_DIM,) or not np.isfinite(x).all():
-            return self._fail(
-                "robot.measure() returned a sample that is not 15 finite numbers", fault=True
-            )
-        if self._approach is not None:
-            return self._approach_entry(x)
-        model = self.solutions[self.current]
-        found = self.monitors[self.current].update(self.step, x)
-        if found is not None:
-            return self._switch(found, x)
-        last = self.step >= model.n_steps - 1
-        self.robot.command(model.mean[self.step if last else self.step + 1])
+            x = self.io.measure(self.step)
+            if self._approach is not None:
+                return self._approach_entry(x)
+            model = self.solutions[self.current]
+            found = self.monitors[self.current].update(self.step, x)
+            if found is not None:
+                return self._switch(found, x)
+            last = self.step >= model.n_steps - 1
+            self.io.command(model.mean[self.step if last else self.step + 1], self.step)
+        except RobotFault as fault:
+            return self._faulted(fault.record)
         if last:
             self.feedback_message = f"solution {self.current} done"
             return Status.SUCCESS
@@ -173,9 +190,18 @@ class SolutionPool(py_trees.behaviour.Behaviour):
         return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
-        """Hold the robot when interrupted."""
+        """Hold the robot when stopped while RUNNING (preemption, shutdown)."""
         if new_status == Status.INVALID and self.status == Status.RUNNING:
-            hold_quietly(self.robot)
+            problem = self.io.hold(self.step, why="while stopping the solution pool")
+            if problem is not None:
+                self.fault = problem
+                self.reason = problem.reason
+
+    def shutdown(self) -> None:
+        """Stop if running (holding the robot); release a board of its own."""
+        super().shutdown()
+        if self._owns_board:
+            self.board.close()
 
     def _switch(self, found, x: np.ndarray) -> Status:
         self.anomaly = found
@@ -201,7 +227,7 @@ class SolutionPool(py_trees.behaviour.Behaviour):
         self.monitors[solution].reset()
         self._approach = self.solutions[solution].mean[step]
         self._approach_ticks = 0
-        self.robot.command(self._approach)
+        self.io.command(self._approach, self.step)
         self.feedback_message = (
             f"{found.modality} anomaly: switching to solution {solution} at step {step}"
         )
@@ -219,13 +245,19 @@ class SolutionPool(py_trees.behaviour.Behaviour):
             return Status.RUNNING
         if self._approach_ticks >= MAX_TRANSITION_TICKS:
             return self._fail("the entry state of the alternative solution was not reached")
-        self.robot.command(target)
+        self.io.command(target, self.step)
         return Status.RUNNING
 
-    def _fail(self, reason: str, *, fault: bool = False) -> Status:
-        problem = hold_quietly(self.robot)
-        self.reason = f"{reason} {problem}".strip()
-        if fault:
-            self.fault = FaultRecord(node=self.name, step=self.step, reason=self.reason)
+    def _fail(self, reason: str) -> Status:
+        problem = self.io.hold(self.step, why=f"after: {reason}")
+        if problem is not None:
+            self.fault = problem
+        self.reason = reason if problem is None else problem.reason
         self.feedback_message = self.reason
+        return Status.FAILURE
+
+    def _faulted(self, record: FaultRecord) -> Status:
+        self.fault = record
+        self.reason = record.reason
+        self.feedback_message = record.reason
         return Status.FAILURE

@@ -2,27 +2,33 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from cip_bt.behaviours.board import TaskBoard
+from cip_bt.behaviours.robot_io import RobotFault, RobotIO
+from cip_bt.behaviours.stopping import StopOnShutdown
 from cip_bt.learning import ActionModel
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
 from cip_bt.state import STATE_DIM
 
 
-class TrackAction(py_trees.behaviour.Behaviour):
+class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
     """Command an action's GMR mean step by step and record what the robot measures.
 
     At step k (one per tick) it measures the state ``x_k``, records it, and commands the
     mean sample ``k + 1`` for the next control period. :attr:`last_step` and
     :attr:`last_measurement` hold the step and sample of the latest tick, for the
     :class:`~cip_bt.behaviours.AnomalyGuard` above it. It is RUNNING until it has
-    measured the last step, then SUCCESS. A robot that raises or measures a bad sample
-    makes it hold the robot and FAIL, with the reason in :attr:`fault` and the feedback.
+    measured the last step, then SUCCESS.
+
+    Every robot call goes through :class:`~cip_bt.behaviours.robot_io.RobotIO`: a robot
+    that raises or measures a bad sample, or a mean that is not finite (a corrupted
+    model, refused before anything is commanded), makes it hold the robot and FAIL with
+    the record in :attr:`fault` (and on the board). Stopped while RUNNING (preemption,
+    :meth:`halt`, ``shutdown()``) it holds the robot once; a hold that raises is a fault.
 
     Args:
         name: the behaviour's name (``track <action>`` in compiled trees).
@@ -30,6 +36,7 @@ class TrackAction(py_trees.behaviour.Behaviour):
         model: the action's encoding; its ``mean`` is tracked.
         robot: what is commanded and measured.
         start_step: the step to start from, to resume an action (auto-refine).
+        board: where faults are published; None keeps them in :attr:`fault` only.
     """
 
     def __init__(
@@ -40,6 +47,7 @@ class TrackAction(py_trees.behaviour.Behaviour):
         robot: Robot,
         action: str | None = None,
         start_step: int = 0,
+        board: TaskBoard | None = None,
     ) -> None:
         super().__init__(name=name)
         self.action = name if action is None else action
@@ -47,6 +55,7 @@ class TrackAction(py_trees.behaviour.Behaviour):
             raise ValueError(f"start_step must be in [0, {model.n_steps}), got {start_step}")
         self.model = model
         self.robot = robot
+        self.io = RobotIO(robot, node=name, board=board)
         self.start_step = int(start_step)
         self.step = self.start_step
         self.last_step: int | None = None
@@ -54,6 +63,8 @@ class TrackAction(py_trees.behaviour.Behaviour):
         self.fault: FaultRecord | None = None
         self._mean = model.mean
         self._last = model.n_steps - 1
+        self._refused: FaultRecord | None = None
+        self._held = False
         # Allocated at the first run: a compiled tree has many actions, few running.
         self._measured = np.empty((0, STATE_DIM))
 
@@ -64,11 +75,18 @@ class TrackAction(py_trees.behaviour.Behaviour):
         return self._measured[self.start_step : self.last_step + 1].copy()
 
     def initialise(self) -> None:
-        """Start from ``start_step`` with an empty record."""
+        """Start from ``start_step`` with an empty record; refuse a corrupted mean."""
         self.step = self.start_step
         self.last_step = None
         self.last_measurement = None
         self.fault = None
+        self._held = False
+        self._mean = self.model.mean
+        self._refused = None
+        try:
+            self.io.check_targets(self._mean, self.step, what=f"the mean of {self.action}")
+        except RobotFault as fault:
+            self._refused = fault.record
         if len(self._measured) != self.model.n_steps:
             self._measured = np.empty((self.model.n_steps, STATE_DIM))
         self._measured.fill(np.nan)
@@ -76,49 +94,51 @@ class TrackAction(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         """Measure, record, command the next mean sample."""
+        if self._refused is not None:
+            return self._failed(self._refused)
         step = self.step
+        io = self.io
         try:
-            x = np.asarray(self.robot.measure(), dtype=np.float64)
-        except Exception as exc:  # any robot failure must not reach the host tree
-            return self._fail(step, f"robot.measure() raised {type(exc).__name__}: {exc}")
-        if x.shape != (STATE_DIM,):
-            return self._fail(step, f"robot.measure() returned shape {x.shape}, expected (15,)")
-        # A sum is NaN or inf if any sample is; much cheaper than np.isfinite per tick.
-        if not math.isfinite(sum(x.tolist())):
-            return self._fail(step, "robot.measure() returned NaN or inf")
-        row = self._measured[step]
-        row[:] = x
-        self.last_step = step
-        self.last_measurement = row
-        last = step >= self._last
-        try:
-            self.robot.command(self._mean[step if last else step + 1])
-        except Exception as exc:
-            return self._fail(step, f"robot.command() raised {type(exc).__name__}: {exc}")
+            x = io.measure(step)
+            row = self._measured[step]
+            row[:] = x
+            self.last_step = step
+            self.last_measurement = row
+            last = step >= self._last
+            io.command(self._mean[step if last else step + 1], step)
+        except RobotFault as fault:
+            return self._failed(fault.record)
         if last:
             self.feedback_message = f"done ({self._last + 1} steps)"
             return Status.SUCCESS
         self.step = step + 1
         return Status.RUNNING
 
+    def halt(self, why: str) -> FaultRecord | None:
+        """Hold the robot and stop (INVALID if RUNNING), e.g. at an anomaly.
+
+        Returns the fault if ``hold()`` raised (also in :attr:`fault` and on the board).
+        """
+        problem = self.io.hold(self._held_step(), why=why)
+        if problem is not None:
+            self.fault = problem
+        if self.status == Status.RUNNING:
+            self._held = True  # stop() must not hold a second time
+            self.stop(Status.INVALID)
+        return problem
+
     def terminate(self, new_status: Status) -> None:
-        """Hold the robot when interrupted (INVALID while running)."""
-        if new_status == Status.INVALID and self.status == Status.RUNNING:
-            hold_quietly(self.robot)
+        """Hold the robot when stopped while RUNNING (preemption, shutdown)."""
+        if new_status == Status.INVALID and self.status == Status.RUNNING and not self._held:
+            problem = self.io.hold(self._held_step(), why=f"while stopping {self.action}")
+            if problem is not None:
+                self.fault = problem
+        self._held = False
 
-    def _fail(self, step: int, reason: str) -> Status:
-        problem = hold_quietly(self.robot)
-        if problem:
-            reason = f"{reason}; {problem}"
-        self.fault = FaultRecord(node=self.name, step=step, reason=reason)
-        self.feedback_message = reason
+    def _held_step(self) -> int:
+        return self.start_step if self.last_step is None else self.last_step
+
+    def _failed(self, record: FaultRecord) -> Status:
+        self.fault = record
+        self.feedback_message = record.reason
         return Status.FAILURE
-
-
-def hold_quietly(robot: Robot) -> str:
-    """Hold the robot; return a description of the failure if ``hold()`` raised."""
-    try:
-        robot.hold()
-    except Exception as exc:
-        return f"robot.hold() raised {type(exc).__name__}: {exc}"
-    return ""

@@ -30,7 +30,7 @@ from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.records import AnomalyRecord
 from cip_bt.task_tree import TaskTree
-from cip_bt.teaching.execution import Execution, execute
+from cip_bt.teaching.execution import Execution, execute, tick_in_world
 from cip_bt.teaching.log import SessionLog
 from cip_bt.teaching.teacher import Choice, Teacher
 
@@ -232,21 +232,21 @@ class CipSession:
         start = anomaly.t_anomaly + 1
         rest = np.zeros((0, anomaly.measurements.shape[1]))
         if start < action.n_steps:
+            board = TaskBoard(f"/cip_bt/{self.task_name}/refine")
             guard = compile_action(
                 action,
                 self.world.robot,
-                board=TaskBoard(f"/cip_bt/{self.task_name}/refine"),
+                board=board,
                 alpha=graph.alpha,
                 consecutive=graph.consecutive,
                 start_step=start,
                 monitoring=False,
             )
-            while True:
-                guard.tick_once()
-                if guard.status != Status.RUNNING:
-                    break
-                self.world.step()
-            if guard.status != Status.SUCCESS:
+            try:
+                status, _ = tick_in_world(guard, self.world)  # holds the robot if it raises
+            finally:
+                board.close()
+            if status != Status.SUCCESS:
                 raise SessionError(f"auto-refine of {action.name} failed: {guard.feedback_message}")
             rest = guard.tracker.measurements()
         self._refine(action.name, np.concatenate([anomaly.measurements, rest]), anomaly, "robot")

@@ -60,6 +60,8 @@ class Execution:
         if self.anomaly is not None:
             a = self.anomaly
             outcome = f"stopped in {a.action} at step {a.t_anomaly}: {a.modality} anomaly"
+            if self.fault is not None:
+                outcome += f" (and fault in {self.fault.node}: {self.fault.reason})"
         elif self.fault is not None:
             outcome = f"fault in {self.fault.node}: {self.fault.reason}"
         else:
@@ -101,18 +103,23 @@ def tick_in_world(
     """Tick ``root`` with ``world.step()`` between ticks until it ends (or ``until()``).
 
     A run still going after :data:`MAX_TICKS` or stopped by ``until`` is stopped
-    (INVALID), which holds the robot. Returns the status before stopping and the ticks.
+    (INVALID), which holds the robot. So is a run during which anything raises (a
+    ``SimulationError`` from ``world.step()``, an error in ``until``): the exception
+    propagates, the tree is INVALID and the next run starts at step 0. Returns the
+    status before stopping and the ticks.
     """
     ticks = 0
-    while ticks < MAX_TICKS:
-        root.tick_once()
-        ticks += 1
-        if root.status != Status.RUNNING or (until is not None and until()):
-            break
-        world.step()
-    status = root.status
-    if status == Status.RUNNING:
-        root.stop(Status.INVALID)
+    try:
+        while ticks < MAX_TICKS:
+            root.tick_once()
+            ticks += 1
+            if root.status != Status.RUNNING or (until is not None and until()):
+                break
+            world.step()
+        status = root.status
+    finally:
+        if root.status == Status.RUNNING:
+            root.stop(Status.INVALID)
     return status, ticks
 
 
@@ -138,8 +145,14 @@ def execute(
             step (to bring the robot back to a state of an earlier run); the status is
             then RUNNING and the robot is held there. Otherwise the world settles after
             the task ends, before the success check.
+
+    The run always starts at step 0: a tree left RUNNING by its caller is stopped
+    first (holding the robot). Whatever raises during the run (``world.step()``, say)
+    propagates with the tree stopped and the robot held.
     """
-    if tree.compiled_revision != tree.graph.revision and tree.status != Status.RUNNING:
+    if tree.status == Status.RUNNING:
+        tree.stop(Status.INVALID)
+    if tree.compiled_revision != tree.graph.revision:
         tree.recompile()
     until = None
     if stop_at is not None:

@@ -170,7 +170,10 @@ class SbpSession:
         world.reset(condition, self.next_seed() if seed is None else seed)
         root = self.tree()
         pool = root.children[0]
-        status, ticks = tick_in_world(root, world)
+        try:
+            status, ticks = tick_in_world(root, world)
+        finally:
+            pool.shutdown()  # releases the pool's board; its records stay on the pool
         settle(world)
         execution = Execution(
             condition=condition,
@@ -178,6 +181,7 @@ class SbpSession:
             status=status,
             success=world.success(),
             ticks=ticks,
+            fault=pool.fault,
             details={
                 "transitions": [
                     {

@@ -1,0 +1,145 @@
+"""The one path from behaviours to the robot: every call checked, every fault a record.
+
+Behaviours never call ``measure``, ``command`` or ``hold`` on a robot themselves; each
+owns a :class:`RobotIO` naming it. A call that raises, a sample that is not 15 finite
+numbers, or a series of targets that is not (N, 15) finite numbers becomes a
+:class:`~cip_bt.records.FaultRecord` naming the node, the step, the call and the reason.
+The robot is then held (a hold that raises is added to the same record), the record is
+published on the task's board, and :class:`RobotFault` is raised for the behaviour to
+fail its branch. A hold that raises on its own (at an anomaly, at preemption) is
+published as a fault too; nothing is swallowed.
+
+The tracker calls :meth:`RobotIO.measure` and :meth:`RobotIO.command` at 50 Hz, so
+they check cheaply: the sum of a sample is finite only if every value is, and the
+targets are checked once per series (:meth:`RobotIO.check_targets`) rather than per
+command.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cip_bt.behaviours.board import TaskBoard
+from cip_bt.records import FaultRecord
+from cip_bt.robot import Robot
+from cip_bt.state import STATE_DIM
+
+_SAMPLE = (STATE_DIM,)
+
+
+class RobotFault(Exception):
+    """A robot call failed; the robot has been held (or the hold attempted).
+
+    Args:
+        record: the published record of the fault.
+    """
+
+    def __init__(self, record: FaultRecord) -> None:
+        super().__init__(record.reason)
+        self.record = record
+
+
+def _described(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}"
+
+
+class RobotIO:
+    """The robot calls of one behaviour, each turning any fault into a published record.
+
+    Args:
+        robot: the robot.
+        node: the name of the behaviour, for the records.
+        board: where records are published; None keeps them in the raised
+            :class:`RobotFault` and the return values only.
+    """
+
+    __slots__ = ("board", "node", "robot")
+
+    def __init__(self, robot: Robot, *, node: str, board: TaskBoard | None = None) -> None:
+        self.robot = robot
+        self.node = node
+        self.board = board
+
+    def measure(self, step: int) -> np.ndarray:
+        """The robot's current sample, shape (15,), all finite.
+
+        Raises:
+            RobotFault: ``measure()`` raised or returned something else; robot held.
+        """
+        try:
+            x = np.asarray(self.robot.measure(), dtype=np.float64)
+        except Exception as exc:  # any robot failure must not reach the host tree
+            raise self.fail(step, "measure", f"robot.measure() raised {_described(exc)}") from exc
+        if x.shape != _SAMPLE:
+            raise self.fail(
+                step, "measure", f"robot.measure() returned shape {x.shape}, expected (15,)"
+            )
+        # A sum is NaN or inf if any value is; much cheaper than np.isfinite per tick.
+        if not math.isfinite(sum(x.tolist())):
+            raise self.fail(step, "measure", "robot.measure() returned NaN or inf")
+        return x
+
+    def command(self, target: np.ndarray, step: int) -> None:
+        """Send ``target``, a row of a series passed by :meth:`check_targets`.
+
+        Raises:
+            RobotFault: ``command()`` raised; robot held.
+        """
+        try:
+            self.robot.command(target)
+        except Exception as exc:
+            raise self.fail(step, "command", f"robot.command() raised {_described(exc)}") from exc
+
+    def check_targets(self, series: np.ndarray, step: int, *, what: str) -> None:
+        """Refuse a series of targets that is not (N, 15) finite numbers (a corrupted model).
+
+        Nothing of a refused series reaches the robot.
+
+        Raises:
+            RobotFault: the series is refused; robot held.
+        """
+        series = np.asarray(series)
+        if series.ndim != 2 or series.shape[1] != STATE_DIM or not len(series):
+            reason = f"{what} has shape {series.shape}, expected (N, 15)"
+        elif not np.isfinite(series).all():
+            row = int(np.argmax(~np.isfinite(series).all(axis=1)))
+            reason = f"{what} has NaN or inf at step {row}"
+        else:
+            return
+        raise self.fail(step, "command", f"refused to command {reason}: a corrupted model")
+
+    def hold(self, step: int, *, why: str) -> FaultRecord | None:
+        """Hold the robot; a ``hold()`` that raises is published as a fault and returned.
+
+        Args:
+            step: the step the behaviour stopped at.
+            why: what the hold is for, e.g. "at a wrench anomaly", for the record.
+        """
+        problem = self._try_hold()
+        if problem is None:
+            return None
+        return self._publish(
+            FaultRecord(node=self.node, step=step, call="hold", reason=f"{problem} {why}")
+        )
+
+    def fail(self, step: int, call: str, reason: str) -> RobotFault:
+        """Hold the robot after a fault, publish the record, return the exception to raise."""
+        problem = self._try_hold()
+        if problem is not None:
+            reason = f"{reason}; then {problem}"
+        record = FaultRecord(node=self.node, step=step, call=call, reason=reason)
+        return RobotFault(self._publish(record))
+
+    def _try_hold(self) -> str | None:
+        try:
+            self.robot.hold()
+        except Exception as exc:
+            return f"robot.hold() raised {_described(exc)}"
+        return None
+
+    def _publish(self, record: FaultRecord) -> FaultRecord:
+        if self.board is not None:
+            self.board.publish_fault(record)
+        return record

@@ -1,0 +1,41 @@
+"""Stopping on ``shutdown()``: what py_trees' ``BehaviourTree.shutdown`` does to a task.
+
+``BehaviourTree.shutdown()`` calls ``shutdown()`` on every node, children first. A node
+of a compiled task that is RUNNING then stops itself (INVALID): a tracker holds the
+robot, and once its parents have stopped too the next run starts at step 0.
+"""
+
+from __future__ import annotations
+
+import py_trees
+from py_trees.common import Status
+
+
+class StopOnShutdown:
+    """Mixin for py_trees behaviours: ``shutdown()`` stops the behaviour if RUNNING.
+
+    Stopping goes through ``stop(INVALID)``, the same path as a preemption, so a
+    tracker below holds the robot exactly once, whoever is stopped first.
+    """
+
+    status: Status
+
+    def shutdown(self) -> None:
+        """Stop (INVALID) if running; a tracker holds the robot as it stops."""
+        if self.status == Status.RUNNING:
+            self.stop(Status.INVALID)  # type: ignore[attr-defined]
+
+
+class ActionSequence(StopOnShutdown, py_trees.composites.Sequence):
+    """An action of a compiled task: ``Sequence(memory)[guard, what follows]``.
+
+    A py_trees ``Sequence`` that also stops on ``shutdown()``, so that a compiled tree
+    ticked without a :class:`~cip_bt.task_tree.TaskTree` restarts cleanly as well.
+
+    Args:
+        name: the action's name.
+        children: its guard and the subtree of the node it reaches.
+    """
+
+    def __init__(self, name: str, *, children: list[py_trees.behaviour.Behaviour]) -> None:
+        super().__init__(name=name, memory=True, children=children)
