@@ -6,6 +6,9 @@
   and the nodes visited in every tick.
 * :func:`grasp_task` teaches a synthetic two-branch task the way CIP does, for examples
   and tests without a simulation; :func:`grasp_robot` scripts its two conditions.
+* :func:`check_robot` checks that a robot of your own speaks the
+  :class:`~cip_bt.robot.Robot` protocol the way the behaviours need, like Gymnasium's
+  ``check_env``.
 
 Example::
 
@@ -28,7 +31,17 @@ from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift, time_warp
 from cip_bt.records import AnomalyRecord
-from cip_bt.state import DIMENSION_NAMES, STATE_DIM, check_states
+from cip_bt.state import (
+    DIMENSION_NAMES,
+    GRASP_STATUS,
+    HOLDING,
+    MOVING,
+    NO_OBJECT,
+    ORIENTATION,
+    QUATERNION_NORM_TOLERANCE,
+    STATE_DIM,
+    check_states,
+)
 from cip_bt.task_tree import TaskTree
 
 WIDE_OBJECT = 0.04
@@ -187,6 +200,89 @@ def tick_until_done(
             root.stop(Status.INVALID)  # as a host loop must: the robot is held
         raise
     return TickResult(status=root.status, ticks=len(visited), visited=visited)
+
+
+class RobotCheckError(ValueError):
+    """A robot does not behave as cip_bt's behaviours need; the message says what to fix."""
+
+
+def check_robot(robot: object) -> None:
+    """Check a robot of your own before cip_bt drives it, like Gymnasium's ``check_env``.
+
+    Checks that it has ``measure()``, ``command(target)`` and ``hold()``; that
+    ``measure()`` returns 15 finite numbers with a unit orientation quaternion and a
+    grasp status h of -1, 0 or 1 (see :mod:`cip_bt.state`); that ``command(measure())``
+    is accepted; and that ``hold()`` can be called twice in a row, as behaviours do
+    at every stop. It commands only the state the robot is in, but run it on a real
+    robot only where holding still is safe.
+
+    Raises:
+        RobotCheckError: the first problem found, naming the call and what to fix.
+    """
+    for name in ("measure", "command", "hold"):
+        if not callable(getattr(robot, name, None)):
+            raise RobotCheckError(
+                f"the robot has no method {name}(); cip_bt drives a robot through "
+                "measure(), command(target) and hold() (see cip_bt.robot.Robot)"
+            )
+    x = _checked_sample(robot, "robot.measure()")
+    try:
+        robot.command(x)  # type: ignore[attr-defined]
+    except Exception as exc:
+        raise RobotCheckError(
+            f"robot.command(robot.measure()) raised {type(exc).__name__}: {exc}; command() "
+            "must accept a float64 array of shape (15,) as measure() returns it"
+        ) from exc
+    _checked_sample(robot, "robot.measure() after command()")
+    for call in ("first", "second"):
+        try:
+            robot.hold()  # type: ignore[attr-defined]
+        except Exception as exc:
+            raise RobotCheckError(
+                f"robot.hold() raised {type(exc).__name__}: {exc} on the {call} call in a "
+                "row; hold() must stop where the robot is and be safe to repeat"
+            ) from exc
+    _checked_sample(robot, "robot.measure() after hold()")
+
+
+def _checked_sample(robot: object, call: str) -> np.ndarray:
+    try:
+        raw = robot.measure()  # type: ignore[attr-defined]
+    except Exception as exc:
+        raise RobotCheckError(
+            f"{call} raised {type(exc).__name__}: {exc}; measure() must return the "
+            "current state sample"
+        ) from exc
+    try:
+        x = np.asarray(raw, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise RobotCheckError(
+            f"{call} returned {type(raw).__name__}, not numbers; return a numpy array of 15 floats"
+        ) from exc
+    if x.shape != (STATE_DIM,):
+        raise RobotCheckError(
+            f"{call} returned shape {x.shape}, expected (15,): position x, y, z; "
+            "orientation qw, qx, qy, qz; force; torque; gripper width g; grasp status h"
+        )
+    bad = [DIMENSION_NAMES[i] for i in np.flatnonzero(~np.isfinite(x))]
+    if bad:
+        raise RobotCheckError(
+            f"{call} returned NaN or inf in {', '.join(bad)}; every value must be finite"
+        )
+    norm = float(np.linalg.norm(x[ORIENTATION]))
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        raise RobotCheckError(
+            f"{call} returned an orientation quaternion (qw, qx, qy, qz) of norm {norm:.3g}; "
+            f"it must be a unit quaternion, scalar first (norm within "
+            f"{QUATERNION_NORM_TOLERANCE} of 1)"
+        )
+    h = float(x[GRASP_STATUS])
+    if h not in (NO_OBJECT, MOVING, HOLDING):
+        raise RobotCheckError(
+            f"{call} returned grasp status h = {h:g}; h must be -1 (no object), "
+            "0 (closing or opening) or 1 (holding)"
+        )
+    return x
 
 
 def _index(dimension: int | str) -> int:

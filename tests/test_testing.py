@@ -8,7 +8,7 @@ import pytest
 from py_trees.common import Status
 
 from cip_bt.state import STATE_DIM
-from cip_bt.testing import FakeRobot, tick_until_done
+from cip_bt.testing import FakeRobot, RobotCheckError, check_robot, tick_until_done
 
 
 def start() -> np.ndarray:
@@ -57,3 +57,85 @@ def test_tick_until_done_reports_visits_and_ticks():
     assert result.ticks_of("b") == [1]
     never = py_trees.behaviours.Running(name="never")
     assert tick_until_done(never, max_ticks=5).status == Status.RUNNING
+
+
+class Broken(FakeRobot):
+    """A fake robot with one mistake, as users' own robots have them."""
+
+    def __init__(self, mistake: str) -> None:
+        super().__init__(initial=start())
+        self.mistake = mistake
+        self.hold_calls = 0
+
+    def measure(self):
+        x = super().measure()
+        if self.mistake == "raises":
+            raise TimeoutError("no sample")
+        if self.mistake == "not numbers":
+            return "ready"
+        if self.mistake == "shape" or (self.mistake == "after hold" and self.hold_calls):
+            return x[:14] if self.mistake == "shape" else x[:7]
+        if self.mistake == "after command" and self.commands:
+            return np.full(STATE_DIM, np.nan)
+        index = {"nan": 9, "quaternion": 3, "h": 14}.get(self.mistake)
+        if index is not None:
+            x[index] = np.nan if self.mistake == "nan" else 0.5
+        return x
+
+    def command(self, target):
+        if self.mistake == "command":
+            raise TypeError("expected a list")
+        super().command(target)
+
+    def hold(self):
+        self.hold_calls += 1
+        if self.mistake == "hold twice" and self.hold_calls == 2:
+            raise RuntimeError("already holding")
+        super().hold()
+
+
+def test_check_robot_passes_the_fake_robot():
+    robot = FakeRobot(initial=start())
+    assert check_robot(robot) is None
+    assert len(robot.holds) == 2 and len(robot.commands) == 1
+
+
+@pytest.mark.parametrize(
+    ("mistake", "message"),
+    [
+        ("raises", r"robot\.measure\(\) raised TimeoutError: no sample; measure\(\) must"),
+        ("not numbers", r"robot\.measure\(\) returned str, not numbers; return a numpy array"),
+        ("shape", r"returned shape \(14,\), expected \(15,\): position x, y, z; orientation"),
+        ("nan", r"returned NaN or inf in fz; every value must be finite"),
+        ("quaternion", r"quaternion \(qw, qx, qy, qz\) of norm 0\.5.*must be a unit quaternion"),
+        ("h", r"grasp status h = 0\.5; h must be -1 \(no object\), 0 .* or 1 \(holding\)"),
+        ("command", r"robot\.command\(robot\.measure\(\)\) raised TypeError: expected a list"),
+        ("after command", r"robot\.measure\(\) after command\(\) returned NaN or inf in x, "),
+        ("hold twice", r"robot\.hold\(\) raised RuntimeError: already holding on the second"),
+        ("after hold", r"robot\.measure\(\) after hold\(\) returned shape \(7,\)"),
+    ],
+)
+def test_check_robot_says_what_to_fix(mistake, message):
+    with pytest.raises(RobotCheckError, match=message) as caught:
+        check_robot(Broken(mistake))
+    assert isinstance(caught.value, ValueError)
+
+
+def test_check_robot_names_a_missing_method():
+    class NoHold:
+        def measure(self):
+            return start()
+
+        def command(self, target):
+            pass
+
+    with pytest.raises(RobotCheckError, match=r"the robot has no method hold\(\); cip_bt"):
+        check_robot(NoHold())
+
+
+@pytest.mark.slow
+def test_check_robot_passes_the_simulated_panda():
+    from cip_bt.sim import make_world
+
+    with make_world("box-sorting") as world:
+        check_robot(world.robot)
