@@ -8,15 +8,27 @@ Behaviours talk to a robot only through three calls:
   by the rule of :class:`GripperRule`; the wrench part is what the model expects and
   is used for monitoring only, never as a force command.
 * ``hold()`` stops where the robot is: on an anomaly, a fault or an interruption the
-  setpoint becomes the measured pose and the gripper keeps its current command.
+  setpoint becomes the measured pose and the gripper keeps its current command. It is
+  called once per stop, but must be safe to call again while already holding.
+
+Behaviours make these calls only through :class:`cip_bt.behaviours.RobotIO`: a call
+that raises, a sample that is not 15 finite numbers, or a mean to track that is not
+(N, 15) finite numbers (a corrupted model, refused before anything is commanded) becomes a
+:class:`~cip_bt.records.FaultRecord` naming the node, step and call; the robot is held
+and the branch fails; nothing raises into the host tree. A ``hold()`` that raises is a
+fault too. :func:`cip_bt.testing.check_robot` checks a robot of your own against all
+of this before it runs a task.
 
 Time is driven by the host: one behaviour-tree tick per 50 Hz control period. Within a
 tick a behaviour measures and commands; between ticks the robot (or a simulation, via
 ``world.step()``) advances one period under the last command. A host loop reads::
 
-    while tree.root.status not in (SUCCESS, FAILURE):
-        tree.tick()
-        world.step()        # or: wait for the next 20 ms period on a real robot
+    try:
+        while tree.root.status not in (SUCCESS, FAILURE):
+            tree.tick()
+            world.step()    # or: wait for the next 20 ms period on a real robot
+    finally:
+        tree.shutdown()     # whatever ended the loop, a running task holds the robot
 """
 
 from __future__ import annotations
