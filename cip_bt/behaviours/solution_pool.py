@@ -11,6 +11,7 @@ the method prone to perceptual aliasing.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -112,7 +113,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         consecutive: e, the anomaly run length.
         max_switches: how many switches one execution may make.
         board: where faults are published; by default a board of its own at a fresh
-            namespace, released by ``shutdown()``.
+            namespace, released by ``shutdown()`` (or when the pool is collected).
     """
 
     def __init__(
@@ -131,7 +132,10 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.solutions = list(solutions)
         self.robot = robot
         self._owns_board = board is None
-        self.board = TaskBoard(unique_namespace("cip_bt/pool")) if board is None else board
+        if board is None:
+            board = TaskBoard(unique_namespace("cip_bt/pool"))
+            weakref.finalize(self, board.close)  # released if dropped without shutdown()
+        self.board = board
         self.io = RobotIO(robot, node=name, board=self.board)
         self.max_switches = int(max_switches)
         self.monitors = [AnomalyMonitor(m, consecutive=consecutive) for m in self.solutions]
