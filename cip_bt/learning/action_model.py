@@ -165,7 +165,9 @@ class ActionModel:
                 :data:`cip_bt.learning.noise.DEFAULT_NOISE_FLOOR`.
 
         Raises:
-            ValueError: bad parameters or trials; see the argument descriptions.
+            ValueError: bad parameters or trials (see the argument descriptions), or
+                trials whose encoding is not finite (values so large that the mean,
+                covariances or thresholds overflow); the message names the argument.
         """
         params = _check_params(
             rate_hz=rate_hz, components_per_second=components_per_second, seed=seed
@@ -174,7 +176,7 @@ class ActionModel:
         checked = check_trials(trials, min_steps=min_trial_steps(params["rate_hz"]))
         with _fit_threads():
             aligned = align(checked, std_floor=floor)
-            return _encode(aligned, noise_floor=floor, **params)
+            return _encode(aligned, noise_floor=floor, name="trials", **params)
 
     def refine(self, trial: np.ndarray) -> ActionModel:
         """Return a new model that also encodes ``trial``; this model is unchanged.
@@ -188,7 +190,7 @@ class ActionModel:
 
         Raises:
             ValueError: a bad trial (shape, values, or shorter than
-                :func:`min_trial_steps`).
+                :func:`min_trial_steps`), or one whose encoding is not finite.
         """
         checked = check_trial(trial, min_steps=min_trial_steps(self.rate_hz), name="trial")
         with _fit_threads():
@@ -199,6 +201,7 @@ class ActionModel:
                 components_per_second=self.components_per_second,
                 seed=self.seed,
                 noise_floor=self.noise_floor,
+                name="trial",
             )
 
     def split(self, t: int) -> tuple[ActionModel, ActionModel]:
@@ -397,8 +400,12 @@ def _encode(
     components_per_second: float,
     seed: int,
     noise_floor: np.ndarray,
+    name: str,
 ) -> ActionModel:
-    """GMM, GMR, regularisation and thresholds for trials already on one time axis."""
+    """GMM, GMR, regularisation and thresholds for trials already on one time axis.
+
+    ``name`` is the argument the trials came from, for the errors.
+    """
     n_steps = len(trials[0])
     k = n_components_for(n_steps, rate_hz=rate_hz, components_per_second=components_per_second)
     if k > n_steps:
@@ -412,11 +419,17 @@ def _encode(
     quaternions = mean[:, ORIENTATION]
     quaternions /= np.linalg.norm(quaternions, axis=1, keepdims=True)
     mean[:, ORIENTATION] = quat_continuous(quaternions, reference=trials[0][0, ORIENTATION])
-    whitening = whitening_factors(cov)
+    _check_encoding(trials, name, mean=mean, cov=cov)
+    try:
+        whitening = whitening_factors(cov)
+    except ValueError as error:
+        raise ValueError(f"{name}: the encoding is unusable: {error}") from None
+    thresholds = _thresholds(mean, whitening, trials)
+    _check_encoding(trials, name, whitening=whitening, thresholds=np.array([*thresholds.values()]))
     return ActionModel(
         mean=mean,
         cov=cov,
-        thresholds=_thresholds(mean, whitening, trials),
+        thresholds=thresholds,
         trials=[np.array(trial, dtype=np.float64) for trial in trials],
         rate_hz=rate_hz,
         components_per_second=components_per_second,
@@ -424,6 +437,20 @@ def _encode(
         noise_floor=noise_floor,
         whitening=whitening,
     )
+
+
+def _check_encoding(trials: Sequence[np.ndarray], name: str, **parts: np.ndarray) -> None:
+    """Raise ValueError naming ``name`` if a part of an encoding is not finite.
+
+    Finite trials can still overflow: squares of values near 1e155 are infinite.
+    """
+    for part, values in parts.items():
+        if not np.isfinite(values).all():
+            largest = max(float(np.abs(trial).max()) for trial in trials)
+            raise ValueError(
+                f"{name}: the encoding is not finite ({part} holds NaN or inf); the "
+                f"largest magnitude in the trials is {largest:.3g}, too large to encode"
+            )
 
 
 def _check_params(*, rate_hz: float, components_per_second: float, seed: int) -> dict:

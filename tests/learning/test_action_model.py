@@ -361,3 +361,32 @@ def test_refine_rejects_bad_trials_and_changes_nothing(lift_model):
     after = lift_model.to_arrays()
     assert all(np.array_equal(before[k], after[k]) for k in before)
     assert len(lift_model.trials) == 2
+
+
+@pytest.mark.parametrize("dimension", [FZ, 0])
+def test_fit_refuses_trials_whose_encoding_overflows(lift_trials, dimension):
+    # Finite values, but squares of 1e160 are infinite: the encoding would be NaN.
+    demo, rep = (np.array(t, copy=True) for t in lift_trials)
+    demo[50, dimension] = 1e160
+    message = r"^trials: the encoding is not finite .*1e\+160, too large"
+    with np.errstate(all="ignore"), pytest.raises(ValueError, match=message):
+        ActionModel.fit([demo, rep])
+
+
+def test_refine_refuses_a_trial_whose_encoding_overflows(lift_model):
+    before = lift_model.to_arrays()
+    trial = synthetic.grasp_and_lift(seed=50)
+    trial[60, FZ] = -1e160
+    message = r"^trial: the encoding is not finite"
+    with np.errstate(all="ignore"), pytest.raises(ValueError, match=message):
+        lift_model.refine(trial)
+    after = lift_model.to_arrays()
+    assert all(np.array_equal(before[k], after[k]) for k in before)
+
+
+def test_large_but_encodable_values_fit_finitely(lift_trials):
+    demo, rep = (np.array(t, copy=True) for t in lift_trials)
+    demo[50, FZ] = 1e6
+    model = ActionModel.fit([demo, rep])
+    assert np.isfinite(model.mean).all() and np.isfinite(model.cov).all()
+    assert all(np.isfinite(v) for v in model.thresholds.values())
