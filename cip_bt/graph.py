@@ -24,21 +24,36 @@ from typing import Any
 
 import numpy as np
 
+from cip_bt.graph_checks import (
+    DEFAULT_PARAMETERS,
+    EDIT_KINDS,
+    NODE_KINDS,
+    ORIGINS,
+    GraphError,
+    check_compatible,
+    check_edits,
+    check_graph,
+    check_model,
+    check_name,
+    check_parameters,
+    check_record,
+    check_revision,
+)
 from cip_bt.learning import ActionModel
 from cip_bt.records import split_step
 from cip_bt.state import POSITION, check_modality
 
-NODE_KINDS = ("start", "end", "decision")
-"""The kinds of nodes a task graph holds."""
-
-DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": 30, "alpha": 1.0 / 3.0}
-"""Anomaly run length e and decision-state placement alpha (Sect. 4.3)."""
-
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]*$")
-
-
-class GraphError(ValueError):
-    """An invalid task graph or an edit that would make one; nothing was changed."""
+__all__ = [
+    "DEFAULT_PARAMETERS",
+    "EDIT_KINDS",
+    "NODE_KINDS",
+    "ORIGINS",
+    "Action",
+    "Edit",
+    "GraphError",
+    "Node",
+    "TaskGraph",
+]
 
 
 @dataclass(frozen=True)
@@ -132,10 +147,12 @@ class TaskGraph:
         name: a name for the task, used in pictures and tree names.
         parameters: ``consecutive`` (e) and ``alpha`` of Eq. 5; defaults fill gaps.
         revision: the revision to start from (loading a saved graph keeps its own).
-        edits: the edit log to start from.
+        edits: the edit log to start from; revisions increase up to ``revision``, and
+            details and anomalies are kept in their plain form.
 
     Raises:
-        GraphError: if the nodes and actions do not form a valid task graph.
+        GraphError: if the nodes, actions, parameters or edits do not form a valid task
+            graph (see :mod:`cip_bt.graph_checks`).
     """
 
     def __init__(
@@ -148,16 +165,17 @@ class TaskGraph:
         revision: int = 0,
         edits: Iterable[Edit] = (),
     ) -> None:
+        nodes, actions = list(nodes), list(actions)
         node_map = _unique({n.id: n for n in nodes}, nodes, "node id", lambda n: n.id)
         action_map = _unique({a.name: a for a in actions}, actions, "action name", lambda a: a.name)
-        params = dict(DEFAULT_PARAMETERS)
-        params.update(parameters or {})
-        _check_parameters(params)
-        _check_graph(node_map, action_map)
+        params = check_parameters(parameters)
+        revision = check_revision(revision)
+        edit_log = check_edits(list(edits), revision)
+        check_graph(node_map, action_map)
         self.name = str(name)
         self.parameters = params
-        self.revision = int(revision)
-        self.edits: list[Edit] = list(edits)
+        self.revision = revision
+        self.edits: list[Edit] = edit_log
         self._nodes = node_map
         self._actions = action_map
 
@@ -173,8 +191,8 @@ class TaskGraph:
         parameters: Mapping[str, float] | None = None,
     ) -> TaskGraph:
         """The graph of a first demonstration: start -> ``name`` -> end (Fig. 3b)."""
-        _check_model(model, "model")
-        _check_name(name, "name")
+        check_model(model, "model")
+        check_name(name, "name")
         graph = cls(
             [Node("start", "start"), Node("end", "end")],
             [Action(name, "start", "end", model, "demonstration")],
@@ -255,9 +273,10 @@ class TaskGraph:
 
         Valid means: one start node; every node reachable from it; every path ends at
         an end node; no cycles; decision states name a modality; every action's model
-        is an :class:`~cip_bt.learning.ActionModel`.
+        is a finite :class:`~cip_bt.learning.ActionModel` of the 15-D state, all at one
+        sample rate and noise floor (see :mod:`cip_bt.graph_checks`).
         """
-        _check_graph(self._nodes, self._actions)
+        check_graph(self._nodes, self._actions)
 
     def summary(self) -> str:
         """A short text picture: one line per path, plus the decision states."""
@@ -293,6 +312,7 @@ class TaskGraph:
             GraphError: unknown action, ``t`` outside (0, N), a bad modality, or names
                 already taken. The graph is unchanged.
         """
+        record = _anomaly_record(anomaly)
         nodes, actions, details = _split_action(
             self._nodes, self._actions, action, t, modality=modality
         )
@@ -305,7 +325,7 @@ class TaskGraph:
                 f"{details['tail']} around {details['decision']} ({modality})"
             ),
             details=details,
-            anomaly=anomaly,
+            anomaly=record,
         )
         return details["decision"]
 
@@ -325,8 +345,11 @@ class TaskGraph:
             The new action's name (``s<k>`` with the next free number by default).
 
         Raises:
-            GraphError: unknown or non-decision node, a bad model or a taken name.
+            GraphError: unknown or non-decision node, a bad model (not the graph's
+                dimension, sample rate or noise floor), a taken name, or an anomaly
+                that cannot be saved.
         """
+        record = _anomaly_record(anomaly)
         actions, name = _attach_action(self._nodes, self._actions, decision, model, name=name)
         self._commit(
             dict(self._nodes),
@@ -334,7 +357,7 @@ class TaskGraph:
             kind="add_action",
             summary=f"added {name} ({model.n_steps} steps) leaving {decision}",
             details={"decision": decision, "action": name},
-            anomaly=anomaly,
+            anomaly=record,
         )
         return name
 
@@ -363,19 +386,24 @@ class TaskGraph:
 
         Returns:
             The id of the new decision state.
+
+        Raises:
+            GraphError: see :meth:`split` and :meth:`add_action`; an anomaly of another
+                action, without an int ``t_thresh``, or that cannot be saved.
         """
-        record = _anomaly_fields(anomaly)
-        if record.get("action") not in (None, action):
+        fields = _anomaly_fields(anomaly)
+        record = _anomaly_record(anomaly)
+        if fields.get("action") not in (None, action):
             raise GraphError(
-                f"anomaly was sensed in action {record['action']!r}, not in {action!r}"
+                f"anomaly was sensed in action {fields['action']!r}, not in {action!r}"
             )
         alpha = self.alpha if alpha is None else float(alpha)
         try:
-            t_alpha = split_step(record["t_thresh"], consecutive=self.consecutive, alpha=alpha)
+            t_alpha = split_step(fields["t_thresh"], consecutive=self.consecutive, alpha=alpha)
         except ValueError as exc:
             raise GraphError(str(exc)) from None
         nodes, actions, details = _split_action(
-            self._nodes, self._actions, action, t_alpha, modality=record["modality"]
+            self._nodes, self._actions, action, t_alpha, modality=fields["modality"]
         )
         decision = details["decision"]
         actions, new = _attach_action(nodes, actions, decision, model, name=name)
@@ -386,10 +414,10 @@ class TaskGraph:
             kind="extend",
             summary=(
                 f"extended at {action} step {t_alpha}: {details['head']} -> {decision} "
-                f"({record['modality']}) -> {details['tail']} | {new}"
+                f"({fields['modality']}) -> {details['tail']} | {new}"
             ),
             details=details,
-            anomaly=anomaly,
+            anomaly=record,
         )
         return decision
 
@@ -400,9 +428,12 @@ class TaskGraph:
         anomaly followed by the user's or the robot's completion of it.
 
         Raises:
-            GraphError: unknown action. ValueError from the model for a bad trial.
+            GraphError: unknown action, or an anomaly that cannot be saved.
+            ValueError: from the model, for a bad trial or one whose encoding is not
+                finite.
         """
         current = self.action(action)
+        record = _anomaly_record(anomaly)
         model = current.model.refine(trial)
         actions = dict(self._actions)
         actions[action] = replace(current, model=model, origin="refinement")
@@ -415,13 +446,13 @@ class TaskGraph:
                 f"({len(model.trials)} trials now)"
             ),
             details={"action": action, "n_trials": len(model.trials)},
-            anomaly=anomaly,
+            anomaly=record,
         )
 
     # -- persistence ------------------------------------------------------------------
 
     def save(self, folder: str | Path) -> None:
-        """Save to ``folder`` as graph.yaml and models.npz; see :mod:`cip_bt.persistence`."""
+        """Save to ``folder`` in one atomic step; see :mod:`cip_bt.persistence`."""
         from cip_bt.persistence import save_graph
 
         save_graph(self, folder)
@@ -451,9 +482,10 @@ class TaskGraph:
         kind: str,
         summary: str,
         details: dict[str, Any],
-        anomaly: Any = None,
+        anomaly: dict[str, Any] | None = None,
     ) -> None:
-        _check_graph(nodes, actions)
+        check_graph(nodes, actions)
+        details = check_record(details, "details", optional=False)
         self._nodes = nodes
         self._actions = actions
         self.revision += 1
@@ -463,7 +495,7 @@ class TaskGraph:
                 kind=kind,
                 summary=summary,
                 details=details,
-                anomaly=_anomaly_dict(anomaly),
+                anomaly=anomaly,
             )
         )
 
@@ -537,10 +569,12 @@ def _attach_action(
     node = nodes[decision]
     if node.kind != "decision":
         raise GraphError(f"{decision!r} is a {node.kind} node, not a decision state")
-    _check_model(model, "model")
+    check_model(model, "model")
+    first = next(iter(actions.values()))
+    check_compatible(model, first.model, "model", f"the graph's action {first.name!r}")
     if name is None:
         name = _next_action_name(actions)
-    _check_name(name, "name")
+    check_name(name, "name")
     if name in actions:
         raise GraphError(f"an action called {name!r} exists already")
     end = next(n.id for n in nodes.values() if n.kind == "end")
@@ -555,91 +589,6 @@ def _unique(mapping: dict, items: Iterable, what: str, key) -> dict:
         dupes = sorted({k for k in keys if keys.count(k) > 1})
         raise GraphError(f"duplicate {what}s: {dupes}")
     return mapping
-
-
-def _check_parameters(params: dict[str, float]) -> None:
-    consecutive = params["consecutive"]
-    if int(consecutive) != consecutive or consecutive < 1:
-        raise GraphError(f"parameters.consecutive must be a positive integer, got {consecutive}")
-    if not 0.0 < float(params["alpha"]) < 1.0:
-        raise GraphError(f"parameters.alpha must be in (0, 1), got {params['alpha']}")
-
-
-def _check_name(name: Any, what: str) -> None:
-    if not isinstance(name, str) or not _NAME.match(name):
-        raise GraphError(
-            f"{what} must start with a letter and hold only letters, digits, '_', '.' "
-            f"or '-', got {name!r}"
-        )
-
-
-def _check_model(model: Any, what: str) -> None:
-    if not isinstance(model, ActionModel):
-        raise GraphError(f"{what} must be an ActionModel, got {type(model).__name__}")
-
-
-def _check_graph(nodes: Mapping[str, Node], actions: Mapping[str, Action]) -> None:
-    starts = [n.id for n in nodes.values() if n.kind == "start"]
-    if len(starts) != 1:
-        raise GraphError(f"a task graph needs exactly one start node, found {starts}")
-    for node in nodes.values():
-        if node.kind not in NODE_KINDS:
-            raise GraphError(
-                f"node {node.id!r} has unknown kind {node.kind!r}; expected one of {NODE_KINDS}"
-            )
-        if node.kind == "decision":
-            if node.modality is None:
-                raise GraphError(f"decision state {node.id!r} has no modality")
-            try:
-                check_modality(node.modality, name=f"decision state {node.id!r} modality")
-            except ValueError as exc:
-                raise GraphError(str(exc)) from None
-    leaving: dict[str, list[str]] = {n: [] for n in nodes}
-    entering: dict[str, list[str]] = {n: [] for n in nodes}
-    for act in actions.values():
-        _check_model(act.model, f"action {act.name!r} model")
-        for end, role in ((act.source, "source"), (act.target, "target")):
-            if end not in nodes:
-                raise GraphError(f"action {act.name!r} has unknown {role} node {end!r}")
-        leaving[act.source].append(act.name)
-        entering[act.target].append(act.name)
-    for node in nodes.values():
-        if node.kind == "end" and leaving[node.id]:
-            raise GraphError(f"end node {node.id!r} has outgoing actions {leaving[node.id]}")
-        if node.kind != "end" and not leaving[node.id]:
-            raise GraphError(f"{node.kind} node {node.id!r} has no outgoing action")
-        if node.kind == "start" and entering[node.id]:
-            raise GraphError(f"start node {node.id!r} has incoming actions {entering[node.id]}")
-        if node.kind == "start" and len(leaving[node.id]) != 1:
-            raise GraphError(
-                f"start node {node.id!r} must have exactly one outgoing action, "
-                f"has {leaving[node.id]}"
-            )
-        if node.kind == "decision" and len(entering[node.id]) != 1:
-            raise GraphError(
-                f"decision state {node.id!r} must have exactly one incoming action, "
-                f"has {entering[node.id]}"
-            )
-    # Depth-first search from the start finds cycles and unreachable nodes.
-    seen: set[str] = set()
-    on_path: set[str] = set()
-    targets = {name: act.target for name, act in actions.items()}
-
-    def visit(node: str) -> None:
-        if node in on_path:
-            raise GraphError(f"the task graph has a cycle through node {node!r}")
-        if node in seen:
-            return
-        seen.add(node)
-        on_path.add(node)
-        for name in leaving[node]:
-            visit(targets[name])
-        on_path.discard(node)
-
-    visit(starts[0])
-    unreachable = sorted(set(nodes) - seen)
-    if unreachable:
-        raise GraphError(f"nodes not reachable from the start: {unreachable}")
 
 
 def _next_id(nodes: Mapping[str, Node], prefix: str) -> str:
@@ -668,14 +617,20 @@ def _anomaly_fields(anomaly: Any) -> dict[str, Any]:
     for key in ("t_thresh", "modality"):
         if key not in fields:
             raise GraphError(f"anomaly must carry {key!r}, got {sorted(fields)}")
+    t_thresh = fields["t_thresh"]
+    if isinstance(t_thresh, bool) or not isinstance(t_thresh, (int, np.integer)):
+        raise GraphError(f"anomaly t_thresh must be an int step, got {t_thresh!r}")
     return fields
 
 
-def _anomaly_dict(anomaly: Any) -> dict[str, Any] | None:
+def _anomaly_record(anomaly: Any) -> dict[str, Any] | None:
+    """The plain mapping the edit log keeps of ``anomaly``; GraphError if it cannot be saved."""
     if anomaly is None:
         return None
     if isinstance(anomaly, Mapping):
-        return dict(anomaly)
-    if hasattr(anomaly, "to_dict"):
-        return anomaly.to_dict()
-    return _anomaly_fields(anomaly)
+        record = dict(anomaly)
+    elif hasattr(anomaly, "to_dict"):
+        record = anomaly.to_dict()
+    else:
+        record = _anomaly_fields(anomaly)
+    return check_record(record, "anomaly")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cip_bt.graph import Action, GraphError, Node, TaskGraph
+from cip_bt.graph import Action, Edit, GraphError, Node, TaskGraph
 from cip_bt.learning.synthetic import grasp_and_lift
 
 
@@ -164,3 +164,188 @@ def test_summary_lists_paths_and_decisions(extended_graph):
     assert "start -> s1A -> s1B -> end" in text
     assert "start -> s1A -> s2 -> end" in text
     assert "ds1: decides on gripper" in text
+
+
+def resampled(model, **changes):
+    """A copy of ``model`` with some of its fields replaced (no refit)."""
+    from cip_bt.learning import ActionModel
+
+    fields = {
+        "mean": model.mean,
+        "cov": model.cov,
+        "thresholds": model.thresholds,
+        "trials": model.trials,
+        "rate_hz": model.rate_hz,
+        "components_per_second": model.components_per_second,
+        "seed": model.seed,
+        "noise_floor": model.noise_floor,
+        "whitening": model.whitening,
+    }
+    fields.update(changes)
+    return ActionModel(**fields)
+
+
+def fourteen_d(model):
+    return resampled(
+        model,
+        mean=model.mean[:, :14],
+        cov=model.cov[:, :14, :14],
+        trials=[t[:, :14] for t in model.trials],
+        noise_floor=model.noise_floor[:14],
+        whitening=model.whitening[:, :14, :14],
+    )
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (fourteen_d, r"model has a mean of shape \(\d+, 14\); expected \(N, 15\)"),
+        (lambda m: resampled(m, rate_hz=100.0), "model is sampled at 100.0 Hz; the graph's"),
+        (
+            lambda m: resampled(m, noise_floor=m.noise_floor * 2),
+            r"model has another noise floor than the graph's action 's1A' \(dimensions \[0,",
+        ),
+        (
+            lambda m: resampled(m, mean=np.where(np.arange(15) == 2, np.nan, m.mean)),
+            "model mean holds NaN or inf",
+        ),
+        (
+            lambda m: resampled(m, thresholds={**m.thresholds, "pose": float("nan")}),
+            "model threshold pose must be finite and > 0",
+        ),
+        (
+            lambda m: resampled(m, mean=m.mean.astype(np.float32)),
+            "model mean must be float64",
+        ),
+        (lambda m: resampled(m, trials=[]), "model must hold a non-empty list of trials"),
+    ],
+)
+def test_add_action_refuses_models_that_do_not_fit_the_graph(
+    extended_graph, s2_model, make, message
+):
+    before = snapshot(extended_graph)
+    with pytest.raises(GraphError, match=message):
+        extended_graph.add_action("ds1", make(s2_model))
+    assert snapshot(extended_graph) == before
+
+
+def test_extend_and_from_action_refuse_models_that_do_not_fit(s1_model, small_anomaly, s2_model):
+    graph = TaskGraph.from_action(s1_model)
+    before = snapshot(graph)
+    with pytest.raises(GraphError, match="model is sampled at 100.0 Hz"):
+        graph.extend("s1", small_anomaly, resampled(s2_model, rate_hz=100.0))
+    assert snapshot(graph) == before
+    with pytest.raises(GraphError, match=r"model has a mean of shape"):
+        TaskGraph.from_action(fourteen_d(s1_model))
+
+
+def test_the_constructor_refuses_models_of_different_rates(s1_model):
+    start, end, ds = Node("start", "start"), Node("end", "end"), Node("ds1", "decision", "pose")
+    with pytest.raises(GraphError, match="action 's3' model is sampled at 100.0 Hz; action 's1'"):
+        TaskGraph(
+            [start, end, ds],
+            [
+                Action("s1", "start", "ds1", s1_model),
+                Action("s2", "ds1", "end", s1_model),
+                Action("s3", "ds1", "end", resampled(s1_model, rate_hz=100.0)),
+            ],
+        )
+
+
+class _Opaque:
+    pass
+
+
+@pytest.mark.parametrize(
+    ("anomaly", "message"),
+    [
+        ({"t_thresh": 150, "modality": "pose", "seen": {1, 2}}, r"anomaly\['seen'\]: a set"),
+        ({"t_thresh": 150, "modality": "pose", "who": _Opaque()}, r"anomaly\['who'\]: a _Opaque"),
+        (
+            {"t_thresh": 150, "modality": "pose", "ratios": {"pose": float("nan")}},
+            r"anomaly\['ratios'\]\['pose'\]: nan is not finite",
+        ),
+        ({"t_thresh": 150, "modality": "pose", "at": np.float64(np.inf)}, "inf is not finite"),
+        ({"t_thresh": "150", "modality": "pose"}, "anomaly t_thresh must be an int step"),
+        ({"t_thresh": 150, "modality": "pose", "who": "\ud800"}, "not valid Unicode text"),
+        ([("t_thresh", 150)], "anomaly must carry 't_thresh'"),
+    ],
+)
+def test_edits_refuse_anomalies_that_cannot_be_saved(extended_graph, s2_model, anomaly, message):
+    before = snapshot(extended_graph)
+    with pytest.raises(GraphError, match=message):
+        extended_graph.extend("s1B", anomaly, s2_model)
+    if isinstance(anomaly, dict) and isinstance(anomaly["t_thresh"], int):
+        with pytest.raises(GraphError, match=message):
+            extended_graph.add_action("ds1", s2_model, anomaly=anomaly)
+        with pytest.raises(GraphError, match=message):
+            extended_graph.split("s1B", 50, modality="pose", anomaly=anomaly)
+        with pytest.raises(GraphError, match=message):
+            extended_graph.refine("s1B", np.zeros((3, 15)), anomaly=anomaly)  # before the fit
+    assert snapshot(extended_graph) == before
+
+
+def test_the_edit_log_keeps_the_plain_form_of_an_anomaly(extended_graph, s2_model):
+    anomaly = {"t_thresh": np.int64(150), "modality": "pose", "ratios": (np.float64(1.5), 2)}
+    extended_graph.add_action("ds1", s2_model, anomaly=anomaly)
+    kept = extended_graph.edits[-1].anomaly
+    assert kept == {"t_thresh": 150, "modality": "pose", "ratios": [1.5, 2]}
+    assert type(kept["t_thresh"]) is int and type(kept["ratios"][0]) is float
+
+
+@pytest.mark.parametrize(
+    ("nodes", "message"),
+    [
+        (
+            lambda: [Node("start", "start", modality="pose"), Node("end", "end")],
+            "start node 'start' has modality; only decision states have one",
+        ),
+        (lambda: [Node("start", "start"), Node("the end", "end")], "node id must start with"),
+    ],
+)
+def test_the_constructor_checks_node_fields(s1_model, nodes, message):
+    with pytest.raises(GraphError, match=message):
+        TaskGraph(nodes(), [Action("s1", "start", "end", s1_model)])
+
+
+@pytest.mark.parametrize(
+    ("decision", "message"),
+    [
+        (dict(split_step=1.5), "split_step must be an int >= 1, got 1.5"),
+        (dict(split_step=0), "split_step must be an int >= 1, got 0"),
+        (dict(split_step=5), r"has split_step 5, fewer than the \d+ steps of its incoming"),
+        (dict(position=(0.1, float("inf"), 0.0)), "position must be three finite numbers"),
+        (dict(position=(0.1, 0.2)), "position must be three finite numbers"),
+        (dict(modality=["pose"]), "modality must be one of"),
+        (dict(split_action="2x"), "split_action must start with a letter"),
+    ],
+)
+def test_the_constructor_checks_decision_states(s1_model, decision, message):
+    fields = {"modality": "pose", **decision}
+    with pytest.raises(GraphError, match=message):
+        TaskGraph(
+            [Node("start", "start"), Node("end", "end"), Node("ds1", "decision", **fields)],
+            [Action("s1", "start", "ds1", s1_model), Action("s2", "ds1", "end", s1_model)],
+        )
+
+
+def test_the_constructor_checks_parameters_origins_and_the_edit_log(s1_model):
+    nodes = [Node("start", "start"), Node("end", "end")]
+    act = Action("s1", "start", "end", s1_model)
+    with pytest.raises(GraphError, match=r"parameters: unknown key 'c8nsecutive'"):
+        TaskGraph(nodes, [act], parameters={"c8nsecutive": 30})
+    with pytest.raises(GraphError, match="parameters.alpha must be a finite number"):
+        TaskGraph(nodes, [act], parameters={"alpha": "0.3"})
+    with pytest.raises(GraphError, match="origin must be one of"):
+        TaskGraph(nodes, [Action("s1", "start", "end", s1_model, origin="bogus")])
+    with pytest.raises(GraphError, match="action name must start with a letter"):
+        TaskGraph(nodes, [Action("1s", "start", "end", s1_model)])
+    with pytest.raises(GraphError, match="revision must be an int >= 0"):
+        TaskGraph(nodes, [act], revision=-1)
+    edits = [Edit(2, "create", "a"), Edit(2, "refine", "b")]
+    with pytest.raises(GraphError, match=r"edits\[1\].revision must be in \(2, 3\]"):
+        TaskGraph(nodes, [act], revision=3, edits=edits)
+    with pytest.raises(GraphError, match=r"edits\[0\].kind must be one of"):
+        TaskGraph(nodes, [act], revision=3, edits=[Edit(1, "merge", "a")])
+    with pytest.raises(GraphError, match=r"edits\[0\].details\['x'\]: nan is not finite"):
+        TaskGraph(nodes, [act], revision=3, edits=[Edit(1, "create", "a", {"x": float("nan")})])

@@ -1,0 +1,374 @@
+"""Invariants of a task graph, checked at the door: by its constructor and by every edit.
+
+A graph that passes these checks can be saved and loads back equal
+(:mod:`cip_bt.persistence` runs the loader's checks again before it writes). The checks
+only read their arguments; on failure they raise :class:`GraphError` naming the argument
+or the field, and the graph being edited is unchanged.
+
+* names of actions and nodes: a letter, then letters, digits, ``_``, ``.`` or ``-``;
+* parameters: exactly ``consecutive`` (e, a positive integer) and ``alpha`` (in (0, 1));
+* models: :class:`~cip_bt.learning.ActionModel` with finite float64 arrays of the 15-D
+  state, and one sample rate and noise floor for the whole graph;
+* decision states: a modality, the split action and split step, a finite position;
+  start and end nodes carry none of these;
+* the edit log and anomaly records: plain values only (None, bool, int, finite float,
+  str, lists, mappings with str keys), so YAML writes and reads them unchanged;
+* structure: one start node, every node reachable, every path ends at an end node, no
+  cycles, one incoming action per decision state.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import is_dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from cip_bt.learning import ActionModel
+from cip_bt.records import plain
+from cip_bt.state import MODALITIES, STATE_DIM
+
+NODE_KINDS = ("start", "end", "decision")
+"""The kinds of nodes a task graph holds."""
+
+ORIGINS = ("demonstration", "split", "extension", "refinement")
+"""How an action came to be: the latest edit that gave it its model."""
+
+EDIT_KINDS = ("create", "split", "add_action", "extend", "refine")
+"""The kinds of entries of the edit log."""
+
+DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": 30, "alpha": 1.0 / 3.0}
+"""Anomaly run length e and decision-state placement alpha (Sect. 4.3)."""
+
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]*$")
+_PLAIN_DEPTH = 32
+_EDIT_FIELDS = ("revision", "kind", "summary", "details", "anomaly")
+
+
+class GraphError(ValueError):
+    """An invalid task graph or an edit that would make one; nothing was changed."""
+
+
+def check_name(name: Any, what: str) -> str:
+    """Return ``name`` if it is a valid action or node name, else raise GraphError."""
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise GraphError(
+            f"{what} must start with a letter and hold only letters, digits, '_', '.' "
+            f"or '-', got {name!r}"
+        )
+    return name
+
+
+def check_parameters(parameters: Mapping[str, Any] | None) -> dict[str, float]:
+    """The defaults updated by ``parameters``; unknown keys and bad values raise."""
+    if parameters is not None and not isinstance(parameters, Mapping):
+        raise GraphError(f"parameters must be a mapping, got {type(parameters).__name__}")
+    unknown = sorted(str(k) for k in (parameters or {}) if k not in DEFAULT_PARAMETERS)
+    if unknown:
+        raise GraphError(
+            f"parameters: unknown key {unknown[0]!r} (known: {', '.join(DEFAULT_PARAMETERS)})"
+        )
+    params = dict(DEFAULT_PARAMETERS)
+    params.update(parameters or {})
+    for key, value in params.items():
+        if not _is_real(value) or not math.isfinite(value):
+            raise GraphError(f"parameters.{key} must be a finite number, got {value!r}")
+    consecutive = params["consecutive"]
+    if int(consecutive) != consecutive or consecutive < 1:
+        raise GraphError(f"parameters.consecutive must be a positive integer, got {consecutive}")
+    if not 0.0 < float(params["alpha"]) < 1.0:
+        raise GraphError(f"parameters.alpha must be in (0, 1), got {params['alpha']}")
+    return params
+
+
+def check_revision(revision: Any) -> int:
+    """Return ``revision`` as an int if it is a non-negative integer."""
+    try:
+        value = operator.index(revision)
+    except TypeError:
+        raise GraphError(f"revision must be an int >= 0, got {revision!r}") from None
+    if isinstance(revision, bool) or value < 0:
+        raise GraphError(f"revision must be an int >= 0, got {revision!r}")
+    return value
+
+
+def check_model(model: Any, what: str) -> ActionModel:
+    """Raise GraphError unless ``model`` is a complete, finite model of the 15-D state."""
+    if not isinstance(model, ActionModel):
+        raise GraphError(f"{what} must be an ActionModel, got {type(model).__name__}")
+    mean = model.mean
+    if not isinstance(mean, np.ndarray) or mean.ndim != 2 or mean.shape[1] != STATE_DIM:
+        raise GraphError(
+            f"{what} has a mean of shape {np.shape(mean)}; expected (N, {STATE_DIM}) "
+            f"(the {STATE_DIM}-D state)"
+        )
+    n = len(mean)
+    if n < 1 or model.n_steps != n:
+        raise GraphError(f"{what} has n_steps {model.n_steps} and {n} mean samples")
+    shapes = {"mean": (n, STATE_DIM), "cov": (n, STATE_DIM, STATE_DIM)}
+    shapes.update(whitening=shapes["cov"], noise_floor=(STATE_DIM,))
+    for key, shape in shapes.items():
+        _check_array(getattr(model, key), shape, f"{what} {key}")
+    if not (model.noise_floor > 0).all():
+        raise GraphError(f"{what} noise_floor must be > 0 in every dimension")
+    trials = model.trials
+    if not isinstance(trials, list) or not trials:
+        raise GraphError(f"{what} must hold a non-empty list of trials")
+    for i, trial in enumerate(trials):
+        _check_array(trial, (n, STATE_DIM), f"{what} trials[{i}]")
+    thresholds = model.thresholds
+    if not isinstance(thresholds, dict) or list(thresholds) != list(MODALITIES):
+        keys = list(thresholds) if isinstance(thresholds, dict) else thresholds
+        raise GraphError(f"{what} thresholds must name {list(MODALITIES)} in order, got {keys}")
+    for name, value in thresholds.items():
+        if not (_is_real(value) and math.isfinite(value) and value > 0):
+            raise GraphError(f"{what} threshold {name} must be finite and > 0, got {value!r}")
+    for key in ("rate_hz", "components_per_second"):
+        value = getattr(model, key)
+        if not (_is_real(value) and math.isfinite(value) and value > 0):
+            raise GraphError(f"{what} {key} must be finite and > 0, got {value!r}")
+    if isinstance(model.seed, bool) or not isinstance(model.seed, (int, np.integer)):
+        raise GraphError(f"{what} seed must be an int, got {model.seed!r}")
+    return model
+
+
+def check_compatible(model: ActionModel, reference: ActionModel, what: str, of: str) -> None:
+    """Raise GraphError unless ``model`` has the sample rate and noise floor of ``reference``."""
+    if float(model.rate_hz) != float(reference.rate_hz):
+        raise GraphError(f"{what} is sampled at {model.rate_hz} Hz; {of} at {reference.rate_hz} Hz")
+    if not np.array_equal(model.noise_floor, reference.noise_floor):
+        dims = np.flatnonzero(model.noise_floor != reference.noise_floor).tolist()
+        raise GraphError(f"{what} has another noise floor than {of} (dimensions {dims} differ)")
+
+
+def check_record(value: Any, what: str, *, optional: bool = True) -> dict[str, Any] | None:
+    """The plain form (:func:`cip_bt.records.plain`) of a mapping that YAML can save.
+
+    Raises:
+        GraphError: ``value`` is not a mapping, or holds something other than None,
+            bool, int, finite float, str, lists and mappings with str keys.
+    """
+    if value is None and optional:
+        return None
+    if not isinstance(value, Mapping):
+        raise GraphError(f"{what} must be a mapping, got {type(value).__name__}")
+    out = plain(dict(value))
+    check_plain(out, what)
+    return out
+
+
+def check_plain(value: Any, what: str) -> None:
+    """Raise GraphError unless ``value`` is made of None, bool, int, finite float, str,
+    lists and dicts with str keys only (what YAML and JSON write and read unchanged)."""
+    _check_plain(value, what, 0)
+
+
+def check_edits(edits: Sequence[Any], revision: int) -> list[Any]:
+    """The edit log with plain details and anomalies; revisions increase up to ``revision``.
+
+    ``edits`` are :class:`~cip_bt.graph.Edit` dataclasses (read by their fields).
+    """
+    out = []
+    last = 0
+    for i, edit in enumerate(edits):
+        where = f"edits[{i}]"
+        if not is_dataclass(edit) or not all(hasattr(edit, k) for k in _EDIT_FIELDS):
+            raise GraphError(f"{where} must be an Edit, got {type(edit).__name__}")
+        number = edit.revision
+        if isinstance(number, bool) or not isinstance(number, (int, np.integer)):
+            raise GraphError(f"{where}.revision must be an int, got {number!r}")
+        if not last < number <= revision:
+            raise GraphError(
+                f"{where}.revision must be in ({last}, {revision}] (revisions increase "
+                f"up to the graph's revision), got {number}"
+            )
+        last = int(number)
+        if edit.kind not in EDIT_KINDS:
+            raise GraphError(f"{where}.kind must be one of {EDIT_KINDS}, got {edit.kind!r}")
+        if not isinstance(edit.summary, str):
+            raise GraphError(f"{where}.summary must be a str, got {type(edit.summary).__name__}")
+        details = check_record(edit.details, f"{where}.details", optional=False)
+        anomaly = check_record(edit.anomaly, f"{where}.anomaly")
+        out.append(replace(edit, revision=last, details=details, anomaly=anomaly))
+    return out
+
+
+def check_graph(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> None:
+    """Raise GraphError unless the nodes and actions form a valid task graph."""
+    starts = [n.id for n in nodes.values() if n.kind == "start"]
+    if len(starts) != 1:
+        raise GraphError(f"a task graph needs exactly one start node, found {starts}")
+    for node in nodes.values():
+        _check_node(node)
+    leaving: dict[str, list[str]] = {n: [] for n in nodes}
+    entering: dict[str, list[str]] = {n: [] for n in nodes}
+    reference = None
+    for act in actions.values():
+        _check_action(act, reference)
+        reference = reference or act
+        for end, role in ((act.source, "source"), (act.target, "target")):
+            if end not in nodes:
+                raise GraphError(f"action {act.name!r} has unknown {role} node {end!r}")
+        leaving[act.source].append(act.name)
+        entering[act.target].append(act.name)
+    for node in nodes.values():
+        _check_links(node, leaving[node.id], entering[node.id])
+        if node.kind == "decision" and node.split_step is not None:
+            incoming = actions[entering[node.id][0]]
+            if node.split_step < incoming.n_steps:
+                raise GraphError(
+                    f"decision state {node.id!r} has split_step {node.split_step}, fewer "
+                    f"than the {incoming.n_steps} steps of its incoming action "
+                    f"{incoming.name!r} (the split action up to the decision state)"
+                )
+    _check_acyclic_and_reachable(nodes, actions, leaving, starts[0])
+
+
+def _check_node(node: Any) -> None:
+    check_name(node.id, "node id")
+    if node.kind not in NODE_KINDS:
+        raise GraphError(
+            f"node {node.id!r} has unknown kind {node.kind!r}; expected one of {NODE_KINDS}"
+        )
+    fields = {
+        "modality": node.modality,
+        "split_action": node.split_action,
+        "split_step": node.split_step,
+        "position": node.position,
+    }
+    if node.kind != "decision":
+        given = [k for k, v in fields.items() if v is not None]
+        if given:
+            raise GraphError(
+                f"{node.kind} node {node.id!r} has {given[0]}; only decision states have one"
+            )
+        return
+    where = f"decision state {node.id!r}"
+    if node.modality is None:
+        raise GraphError(f"{where} has no modality")
+    if not isinstance(node.modality, str) or node.modality not in MODALITIES:
+        raise GraphError(
+            f"{where} modality must be one of {sorted(MODALITIES)}, got {node.modality!r}"
+        )
+    if node.split_action is not None:
+        check_name(node.split_action, f"{where} split_action")
+    step = node.split_step
+    if step is not None and (
+        isinstance(step, bool) or not isinstance(step, (int, np.integer)) or step < 1
+    ):
+        raise GraphError(f"{where} split_step must be an int >= 1, got {step!r}")
+    position = node.position
+    if position is not None and not (
+        isinstance(position, (tuple, list))
+        and len(position) == 3
+        and all(_is_real(v) and math.isfinite(v) for v in position)
+    ):
+        raise GraphError(f"{where} position must be three finite numbers, got {position!r}")
+
+
+def _check_action(act: Any, reference: Any) -> None:
+    check_name(act.name, "action name")
+    if act.origin not in ORIGINS:
+        raise GraphError(f"action {act.name!r} origin must be one of {ORIGINS}, got {act.origin!r}")
+    check_model(act.model, f"action {act.name!r} model")
+    if reference is not None:
+        check_compatible(
+            act.model, reference.model, f"action {act.name!r} model", f"action {reference.name!r}"
+        )
+
+
+def _check_links(node: Any, leaving: list[str], entering: list[str]) -> None:
+    if node.kind == "end" and leaving:
+        raise GraphError(f"end node {node.id!r} has outgoing actions {leaving}")
+    if node.kind != "end" and not leaving:
+        raise GraphError(f"{node.kind} node {node.id!r} has no outgoing action")
+    if node.kind == "start" and entering:
+        raise GraphError(f"start node {node.id!r} has incoming actions {entering}")
+    if node.kind == "start" and len(leaving) != 1:
+        raise GraphError(
+            f"start node {node.id!r} must have exactly one outgoing action, has {leaving}"
+        )
+    if node.kind == "decision" and len(entering) != 1:
+        raise GraphError(
+            f"decision state {node.id!r} must have exactly one incoming action, has {entering}"
+        )
+
+
+def _check_acyclic_and_reachable(
+    nodes: Mapping[str, Any],
+    actions: Mapping[str, Any],
+    leaving: Mapping[str, list[str]],
+    start: str,
+) -> None:
+    # Depth-first search from the start finds cycles and unreachable nodes.
+    seen: set[str] = set()
+    on_path: set[str] = set()
+    targets = {name: act.target for name, act in actions.items()}
+
+    def visit(node: str) -> None:
+        if node in on_path:
+            raise GraphError(f"the task graph has a cycle through node {node!r}")
+        if node in seen:
+            return
+        seen.add(node)
+        on_path.add(node)
+        for name in leaving[node]:
+            visit(targets[name])
+        on_path.discard(node)
+
+    visit(start)
+    unreachable = sorted(set(nodes) - seen)
+    if unreachable:
+        raise GraphError(f"nodes not reachable from the start: {unreachable}")
+
+
+def _check_array(value: Any, shape: tuple[int, ...], what: str) -> None:
+    if not isinstance(value, np.ndarray) or value.shape != shape:
+        raise GraphError(f"{what} must have shape {shape}, got {np.shape(value)}")
+    if value.dtype != np.float64:
+        raise GraphError(f"{what} must be float64, got {value.dtype}")
+    if not np.isfinite(value).all():
+        raise GraphError(f"{what} holds NaN or inf")
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def _check_plain(value: Any, where: str, depth: int) -> None:
+    if depth > _PLAIN_DEPTH:
+        raise GraphError(f"{where}: nested deeper than {_PLAIN_DEPTH} levels")
+    kind = type(value)
+    if value is None or kind in (bool, int):
+        return
+    if kind is float:
+        if not math.isfinite(value):
+            raise GraphError(f"{where}: {value} is not finite and cannot be saved")
+        return
+    if kind is str:
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:
+            raise GraphError(f"{where}: {value!r} is not valid Unicode text") from None
+        return
+    if kind is list:
+        for i, item in enumerate(value):
+            _check_plain(item, f"{where}[{i}]", depth + 1)
+        return
+    if kind is dict:
+        for key, item in value.items():
+            if type(key) is not str:
+                raise GraphError(f"{where}: key {key!r} is not a str")
+            _check_plain(key, f"{where} key {key!r}", depth + 1)
+            _check_plain(item, f"{where}[{key!r}]", depth + 1)
+        return
+    raise GraphError(
+        f"{where}: a {kind.__name__} cannot be saved (use None, bool, int, float, str, "
+        f"lists and mappings)"
+    )
