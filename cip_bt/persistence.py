@@ -1,269 +1,293 @@
-"""Save and load task graphs: ``graph.yaml`` for the structure, ``models.npz`` for arrays.
+"""Save and load task graphs: a folder with ``graph.yaml`` and the arrays file it names.
 
-``graph.yaml`` holds the schema version, the task's name, parameters and revision, the
-nodes, the actions with their metadata, the edit log and the SHA-256 of
-``models.npz``. ``models.npz`` holds every array of every action's model under
-``<action>/<key>`` and is loaded with ``allow_pickle=False``.
+Layout (schema 2, see :mod:`cip_bt.graph_schema` for the fields): ``graph.yaml`` is the
+manifest: the structure, the edit log, the name ``models-<hash>.npz`` of its arrays file
+and that file's SHA-256, and a SHA-256 of its own content.
 
-Each file is written to a temporary file in the same folder and renamed into place,
-models first; the checksum in ``graph.yaml`` catches a pair that does not belong
-together. Loading validates everything and raises :class:`GraphFileError` naming the
-file and the field.
+One save is one atomic step. The new arrays file is written under its own versioned
+name (through a temporary file, fsynced), then the new ``graph.yaml`` is written to a
+temporary file and fsynced, the folder is fsynced, and one rename puts the new
+``graph.yaml`` in place; the folder is fsynced again. Until that rename the folder holds
+the old graph, complete; after it, the new one. Only then are the arrays files that no
+``graph.yaml`` names any more removed. Temporary files a killed save left behind
+(``.graph.yaml.*.tmp``, ``.models*.tmp``) are removed by the next save, and by the next
+load when no save is running. A save locks the folder (``flock``) against other saves
+and against loads that would read a half-removed old version; loads share the lock.
+
+Before it writes anything, a save encodes the graph, loads the bytes back with the
+loader's checks and compares: a graph that saves, loads, and loads equal.
+
+Schema 1 folders (``graph.yaml`` with ``schema_version: 1`` and ``models.npz``, as
+written by earlier versions) load unchanged; the migration is a save:
+``TaskGraph.load(folder).save(folder)`` rewrites a folder as schema 2 and removes its
+``models.npz``.
+
+Loading raises :class:`GraphFileError` naming the file and the field for anything that
+is not a graph this code would have saved.
 """
 
 from __future__ import annotations
 
-import hashlib
-import io
+import contextlib
 import os
-import tempfile
-from collections.abc import Mapping
+import re
+import secrets
+import warnings
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-import yaml
+from cip_bt.graph import GraphError, TaskGraph
+from cip_bt.graph_codec import Encoded, build_graph, document_text, encode_graph, graph_arrays
+from cip_bt.graph_schema import (
+    MODELS_FILE,
+    MODELS_FILE_V1,
+    SCHEMA_VERSION,
+    GraphFileError,
+    GraphFileWarning,
+    parse_document,
+)
 
-from cip_bt.graph import NODE_KINDS, Action, Edit, GraphError, Node, TaskGraph
-from cip_bt.learning import ActionModel
-from cip_bt.records import plain
+try:
+    import fcntl
+except ImportError:  # not POSIX: no folder locks
+    fcntl = None  # type: ignore[assignment]
 
-SCHEMA_VERSION = 1
-"""The version of the graph.yaml layout this code writes and reads."""
+__all__ = [
+    "GRAPH_FILE",
+    "SCHEMA_VERSION",
+    "GraphFileError",
+    "GraphFileWarning",
+    "load_graph",
+    "save_graph",
+    "saved_files",
+]
 
 GRAPH_FILE = "graph.yaml"
-MODELS_FILE = "models.npz"
+"""The manifest of a saved graph; it names the arrays file."""
 
-
-class GraphFileError(ValueError):
-    """A saved graph that cannot be loaded; the message names the file and the field."""
+_TEMPORARY = re.compile(r"^\.(graph\.yaml|models[-0-9a-f]*\.npz)\..*\.tmp$")
 
 
 def save_graph(graph: TaskGraph, folder: str | Path) -> Path:
-    """Write ``graph`` into ``folder`` (created if needed) and return the folder."""
-    graph.validate()
+    """Write ``graph`` into ``folder`` (created if needed) in one atomic step.
+
+    Returns:
+        The folder.
+
+    Raises:
+        TypeError: ``graph`` is not a TaskGraph.
+        GraphError: the graph is invalid or would not load back equal; nothing is written.
+        OSError: the files cannot be written; the folder keeps the previous graph.
+    """
+    if not isinstance(graph, TaskGraph):
+        raise TypeError(f"graph must be a TaskGraph, got {type(graph).__name__}")
+    # A checked copy: the door's checks again, in case fields were changed in place.
+    checked = TaskGraph(
+        graph.nodes.values(),
+        graph.actions.values(),
+        name=graph.name,
+        parameters=graph.parameters,
+        revision=graph.revision,
+        edits=graph.edits,
+    )
+    encoded = encode_graph(checked)
+    _verify(checked, encoded)
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    arrays: dict[str, np.ndarray] = {}
-    for action in graph.actions.values():
-        for key, value in action.model.to_arrays().items():
-            arrays[f"{action.name}/{key}"] = np.asarray(value)
-    buffer = io.BytesIO()
-    np.savez_compressed(buffer, **arrays)
-    models = buffer.getvalue()
-    document = {
-        "schema_version": SCHEMA_VERSION,
-        "name": graph.name,
-        "revision": graph.revision,
-        "parameters": {k: float(v) for k, v in graph.parameters.items()},
-        "models_sha256": hashlib.sha256(models).hexdigest(),
-        "nodes": [n.to_dict() for n in graph.nodes.values()],
-        "actions": [_action_dict(a) for a in graph.actions.values()],
-        "edits": [_edit_dict(e) for e in graph.edits],
-    }
-    text = yaml.safe_dump(plain(document), sort_keys=False, allow_unicode=True)
-    _atomic_write(folder / MODELS_FILE, models)
-    _atomic_write(folder / GRAPH_FILE, text.encode("utf-8"))
+    _make_folder(folder)
+    with _locked(folder, exclusive=True) as lock:
+        _remove_temporaries(folder)
+        _write_atomically(folder / encoded.models_file, encoded.models)
+        _write_atomically(folder / GRAPH_FILE, encoded.text, before_rename=lock.sync)
+        lock.sync()
+        _remove_unnamed_arrays(folder, keep=encoded.models_file)
     return folder
 
 
 def load_graph(folder: str | Path) -> TaskGraph:
-    """Read a graph written by :func:`save_graph`.
+    """Read a graph written by :func:`save_graph` (schema 2, or schema 1 of old folders).
 
     Raises:
-        GraphFileError: a missing folder or file, YAML that does not parse, an unknown
-            schema version or node kind, dangling node ids, missing arrays or arrays of
-            the wrong shape, a checksum mismatch, or a graph that does not validate.
+        GraphFileError: a missing folder or file; bytes that are not UTF-8 YAML; an
+            unknown schema version, key, node kind, origin or modality; a field of the
+            wrong type or out of range; dangling node ids; a content checksum that does
+            not match (see :mod:`cip_bt.graph_schema` for accepting a hand edit); an
+            arrays file that is missing, does not match its checksum, cannot be read or
+            holds wrong, missing or extra arrays; or a graph that does not validate.
     """
     folder = Path(folder)
     if not folder.is_dir():
         raise GraphFileError(f"{folder}: no such graph folder")
-    graph_path, models_path = folder / GRAPH_FILE, folder / MODELS_FILE
-    for path in (graph_path, models_path):
-        if not path.is_file():
+    graph_path = folder / GRAPH_FILE
+    with _locked(folder, exclusive=False):
+        if not graph_path.is_file():
             raise GraphFileError(
-                f"{path}: missing (a saved graph has {GRAPH_FILE} and {MODELS_FILE})"
+                f"{graph_path}: missing (a saved graph has {GRAPH_FILE} and the arrays "
+                "file it names)"
             )
-    try:
-        document = yaml.safe_load(graph_path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise GraphFileError(f"{graph_path}: not valid YAML ({exc})") from None
-    reader = _Reader(graph_path, document)
-    version = reader.field(document, "schema_version", int)
-    if version != SCHEMA_VERSION:
-        raise GraphFileError(
-            f"{graph_path}: schema_version {version} is not known "
-            f"(this cip_bt reads {SCHEMA_VERSION})"
-        )
-    models = models_path.read_bytes()
-    expected = reader.field(document, "models_sha256", str)
-    if hashlib.sha256(models).hexdigest() != expected:
-        raise GraphFileError(
-            f"{models_path}: checksum differs from models_sha256 in {GRAPH_FILE}; "
-            "the two files do not belong together"
-        )
-    try:
-        with np.load(io.BytesIO(models), allow_pickle=False) as npz:
-            arrays = {key: npz[key] for key in npz.files}
-    except (ValueError, OSError) as exc:
-        raise GraphFileError(f"{models_path}: cannot be read ({exc})") from None
-    nodes = [reader.node(i, item) for i, item in enumerate(reader.field(document, "nodes", list))]
-    known = {n.id for n in nodes}
-    actions = [
-        reader.action(i, item, known, arrays, models_path)
-        for i, item in enumerate(reader.field(document, "actions", list))
-    ]
-    edits = [reader.edit(i, item) for i, item in enumerate(document.get("edits") or [])]
-    try:
-        return TaskGraph(
-            nodes,
-            actions,
-            name=reader.field(document, "name", str),
-            parameters=reader.field(document, "parameters", dict),
-            revision=reader.field(document, "revision", int),
-            edits=edits,
-        )
-    except GraphError as exc:
-        raise GraphFileError(f"{graph_path}: {exc}") from None
-
-
-class _Reader:
-    """Field access with errors that name the file and the field."""
-
-    def __init__(self, path: Path, document: Any) -> None:
-        self.path = path
-        if not isinstance(document, dict):
-            raise GraphFileError(f"{path}: expected a mapping at the top level")
-
-    def fail(self, where: str, message: str) -> GraphFileError:
-        return GraphFileError(f"{self.path}: {where}: {message}")
-
-    def field(self, mapping: Mapping, key: str, kind: type, where: str = "") -> Any:
-        label = f"{where}.{key}" if where else key
-        if key not in mapping:
-            raise self.fail(label, "missing")
-        value = mapping[key]
-        if kind is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
-            raise self.fail(label, f"expected {kind.__name__}, got {type(value).__name__}")
-        return value
-
-    def node(self, index: int, item: Any) -> Node:
-        where = f"nodes[{index}]"
-        if not isinstance(item, dict):
-            raise self.fail(where, "expected a mapping")
-        kind = self.field(item, "kind", str, where)
-        if kind not in NODE_KINDS:
-            raise self.fail(
-                f"{where}.kind",
-                f"unknown node kind {kind!r} (expected one of {', '.join(NODE_KINDS)})",
-            )
-        position = item.get("position")
-        if position is not None:
-            if not (isinstance(position, list) and len(position) == 3):
-                raise self.fail(f"{where}.position", "expected a list of 3 numbers")
-            position = tuple(float(v) for v in position)
-        return Node(
-            id=self.field(item, "id", str, where),
-            kind=kind,
-            modality=item.get("modality"),
-            split_action=item.get("split_action"),
-            split_step=item.get("split_step"),
-            position=position,
-        )
-
-    def action(
-        self,
-        index: int,
-        item: Any,
-        known: set[str],
-        arrays: Mapping[str, np.ndarray],
-        models_path: Path,
-    ) -> Action:
-        where = f"actions[{index}]"
-        if not isinstance(item, dict):
-            raise self.fail(where, "expected a mapping")
-        name = self.field(item, "name", str, where)
-        for role in ("source", "target"):
-            ref = self.field(item, role, str, where)
-            if ref not in known:
-                raise self.fail(
-                    f"{where}.{role}", f"dangling node id {ref!r} (nodes are {sorted(known)})"
-                )
-        prefix = f"{name}/"
-        own = {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
-        if not own:
+        document = parse_document(_read(graph_path), str(graph_path))
+        models_path = folder / document.models_file
+        if not models_path.is_file():
             raise GraphFileError(
-                f"{models_path}: no arrays for action {name!r} (expected keys {prefix}*)"
+                f"{models_path}: missing ({GRAPH_FILE} names it as its arrays file)"
             )
+        models = _read(models_path)
+    return build_graph(document, models, str(models_path))
+
+
+def saved_files(folder: str | Path) -> list[Path]:
+    """The files of the graph saved in ``folder``: graph.yaml and the arrays file it names.
+
+    Raises:
+        GraphFileError: no graph.yaml, or one that does not pass the loader's checks.
+    """
+    graph_path = Path(folder) / GRAPH_FILE
+    if not graph_path.is_file():
+        raise GraphFileError(f"{graph_path}: missing")
+    document = parse_document(_read(graph_path), str(graph_path))
+    return [graph_path, graph_path.parent / document.models_file]
+
+
+def _verify(graph: TaskGraph, encoded: Encoded) -> None:
+    """Load the encoded bytes back and compare, before anything is written."""
+    label = f"{graph.name!r} as {GRAPH_FILE}"
+    try:
+        document = parse_document(encoded.text, label)
+        loaded = build_graph(document, encoded.models, f"{graph.name!r} as {encoded.models_file}")
+    except GraphFileError as exc:
+        raise GraphError(f"cannot save: {exc}") from None
+    if document_text(loaded, encoded.models) != encoded.text:
+        raise GraphError(f"cannot save {graph.name!r}: {GRAPH_FILE} would not load back equal")
+    again = graph_arrays(loaded)
+    for key, value in graph_arrays(graph).items():
+        other = again[key]
+        if (other.dtype, other.shape, other.tobytes()) != (
+            value.dtype,
+            value.shape,
+            value.tobytes(),
+        ):
+            raise GraphError(f"cannot save {graph.name!r}: array {key} would not load back equal")
+
+
+class _Lock:
+    """A folder's file descriptor, locked with ``flock``, and fsync of the folder."""
+
+    def __init__(self, fd: int | None) -> None:
+        self.fd = fd
+
+    def sync(self) -> None:
+        """Make the folder's entries (creations, renames) durable."""
+        if self.fd is not None:
+            os.fsync(self.fd)
+
+
+@contextlib.contextmanager
+def _locked(folder: Path, *, exclusive: bool) -> Iterator[_Lock]:
+    """Hold ``folder`` locked: exclusively for a save, shared for a load.
+
+    A load that finds no save running removes stale temporaries first. Without POSIX
+    folder descriptors (or without read access to the folder) nothing is locked.
+    """
+    if os.name != "posix":
+        yield _Lock(None)
+        return
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        if exclusive:
+            raise
+        yield _Lock(None)
+        return
+    try:
+        if fcntl is not None:
+            if exclusive:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            else:
+                _lock_shared(fd, folder)
+        yield _Lock(fd)
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _lock_shared(fd: int, folder: Path) -> None:
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:  # a save is running: its temporaries are not stale
+        pass
+    else:
+        if os.access(folder, os.W_OK):
+            _remove_temporaries(folder)
+    fcntl.flock(fd, fcntl.LOCK_SH)
+
+
+def _make_folder(folder: Path) -> None:
+    if folder.is_dir():
+        return
+    folder.mkdir(parents=True, exist_ok=True)
+    if os.name == "posix":  # the new folder's own entry, in its parent
+        fd = os.open(folder.parent, os.O_RDONLY)
         try:
-            model = ActionModel.from_arrays(own)
-        except ValueError as exc:
-            raise GraphFileError(f"{models_path}: action {name!r}: {exc}") from None
-        steps = item.get("n_steps")
-        if steps is not None and steps != model.n_steps:
-            raise self.fail(
-                f"{where}.n_steps", f"{steps} disagrees with the model's {model.n_steps} steps"
-            )
-        return Action(
-            name=name,
-            source=item["source"],
-            target=item["target"],
-            model=model,
-            origin=str(item.get("origin", "demonstration")),
-        )
-
-    def edit(self, index: int, item: Any) -> Edit:
-        where = f"edits[{index}]"
-        if not isinstance(item, dict):
-            raise self.fail(where, "expected a mapping")
-        return Edit(
-            revision=self.field(item, "revision", int, where),
-            kind=self.field(item, "kind", str, where),
-            summary=str(item.get("summary", "")),
-            details=dict(item.get("details") or {}),
-            anomaly=item.get("anomaly"),
-        )
+            os.fsync(fd)
+        finally:
+            os.close(fd)
 
 
-def _action_dict(action: Action) -> dict[str, Any]:
-    model = action.model
-    return {
-        "name": action.name,
-        "source": action.source,
-        "target": action.target,
-        "origin": action.origin,
-        "n_steps": int(model.n_steps),
-        "n_trials": len(model.trials),
-        "duration_s": round(action.duration, 3),
-        "thresholds": {k: float(v) for k, v in model.thresholds.items()},
-    }
-
-
-def _edit_dict(edit: Edit) -> dict[str, Any]:
-    return {
-        "revision": edit.revision,
-        "kind": edit.kind,
-        "summary": edit.summary,
-        "details": edit.details,
-        "anomaly": edit.anomaly,
-    }
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def _write_atomically(
+    path: Path, data: bytes, *, before_rename: Callable[[], None] | None = None
+) -> None:
+    """Write ``data`` to a temporary file, fsync it, and rename it to ``path``."""
+    fd, tmp = _create_temporary(path)
     try:
-        # mkstemp makes the file private; a saved graph gets the usual permissions.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
+        if before_rename is not None:
+            before_rename()
         os.replace(tmp, path)
     except BaseException:
-        if os.path.exists(tmp):
+        with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _create_temporary(path: Path) -> tuple[int, Path]:
+    """A new file ``.<name>.<random>.tmp`` beside ``path``, with the usual permissions
+    (0o666 less the umask, as for any new file; mkstemp's would be private)."""
+    while True:
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
+        try:
+            flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+
+
+def _remove_temporaries(folder: Path) -> None:
+    for path in folder.iterdir():
+        if _TEMPORARY.match(path.name):
+            with contextlib.suppress(FileNotFoundError):
+                path.unlink()
+
+
+def _remove_unnamed_arrays(folder: Path, *, keep: str) -> None:
+    """Remove the arrays files of earlier saves; the save has succeeded already."""
+    for path in folder.iterdir():
+        name = path.name
+        if name != keep and (name == MODELS_FILE_V1 or MODELS_FILE.match(name)):
+            try:
+                path.unlink()
+            except FileNotFoundError:
+                pass
+            except OSError as exc:
+                warnings.warn(
+                    f"{path}: saved, but the old arrays file could not be removed ({exc})",
+                    GraphFileWarning,
+                    stacklevel=3,
+                )
+
+
+def _read(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise GraphFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None

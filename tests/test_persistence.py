@@ -1,15 +1,34 @@
-"""Tests of saving and loading task graphs."""
+"""Tests of saving and loading task graphs: layout, strict loading, atomic saves, schema 1."""
 
 from __future__ import annotations
+
+import hashlib
+import io
+import shutil
+import warnings
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from persistence_faults import content
 
-from cip_bt.graph import TaskGraph
-from cip_bt.persistence import GraphFileError, load_graph, save_graph
+from cip_bt.graph import Edit, GraphError, TaskGraph
+from cip_bt.graph_codec import write_arrays
+from cip_bt.graph_schema import document_sha256
+from cip_bt.persistence import (
+    SCHEMA_VERSION,
+    GraphFileError,
+    GraphFileWarning,
+    load_graph,
+    save_graph,
+    saved_files,
+)
 from cip_bt.task_tree import TaskTree
 from cip_bt.testing import grasp_robot, tick_until_done
+
+TREES = Path(__file__).resolve().parents[1] / "trees"
 
 
 def decisions(graph: TaskGraph, condition: str):
@@ -19,57 +38,165 @@ def decisions(graph: TaskGraph, condition: str):
     return result.status, result.ticks, [d.to_dict() for d in task.trace]
 
 
+def document(folder: Path) -> dict:
+    return yaml.safe_load((folder / "graph.yaml").read_text(encoding="utf-8"))
+
+
+def write(folder: Path, doc: dict, *, restamp: bool = True) -> None:
+    """Write ``doc`` as graph.yaml; with ``restamp`` its sha256 matches the new content."""
+    if restamp and "sha256" in doc:
+        try:
+            doc["sha256"] = document_sha256(doc)
+        except ValueError:  # NaN or inf: the loader refuses the field before the checksum
+            pass
+    (folder / "graph.yaml").write_text(
+        yaml.safe_dump(doc, sort_keys=False, allow_unicode=True), encoding="utf-8"
+    )
+
+
+def corrupt(folder: Path, change, *, restamp: bool = True) -> None:
+    doc = document(folder)
+    change(doc)
+    write(folder, doc, restamp=restamp)
+
+
+def replace_arrays(folder: Path, models: bytes) -> None:
+    """Swap in another arrays file and make graph.yaml name it, checksums matching."""
+    doc = document(folder)
+    (folder / doc["models_file"]).unlink()
+    digest = hashlib.sha256(models).hexdigest()
+    doc.update(models_file=f"models-{digest[:16]}.npz", models_sha256=digest)
+    (folder / doc["models_file"]).write_bytes(models)
+    write(folder, doc)
+
+
+def arrays_of(folder: Path) -> dict[str, np.ndarray]:
+    with np.load(folder / document(folder)["models_file"], allow_pickle=False) as npz:
+        return dict(npz)
+
+
 def test_round_trip_keeps_arrays_structure_and_decisions(extended_graph, tmp_path):
     extended_graph.save(tmp_path / "g")
     loaded = TaskGraph.load(tmp_path / "g")
     assert loaded.revision == extended_graph.revision
-    assert [e.summary for e in loaded.edits] == [e.summary for e in extended_graph.edits]
+    assert loaded.edits == extended_graph.edits
     assert dict(loaded.nodes) == dict(extended_graph.nodes)
     assert list(loaded.actions) == list(extended_graph.actions)
     for name, action in extended_graph.actions.items():
         other = loaded.action(name)
         for key, value in action.model.to_arrays().items():
             assert np.array_equal(other.model.to_arrays()[key], value), (name, key)
+        assert np.array_equal(other.model.whitening, action.model.whitening)
         assert other.model.thresholds == action.model.thresholds
+    assert content(loaded) == content(extended_graph)
     for condition in ("wide", "small"):
         assert decisions(loaded, condition) == decisions(extended_graph, condition)
 
 
-def test_graph_yaml_is_readable(extended_graph, tmp_path):
+def test_the_folder_holds_the_manifest_and_the_arrays_file_it_names(extended_graph, tmp_path):
     save_graph(extended_graph, tmp_path)
-    doc = yaml.safe_load((tmp_path / "graph.yaml").read_text())
-    assert doc["schema_version"] == 1
+    doc = document(tmp_path)
+    assert doc["schema_version"] == SCHEMA_VERSION == 2
+    models = (tmp_path / doc["models_file"]).read_bytes()
+    assert doc["models_sha256"] == hashlib.sha256(models).hexdigest()
+    assert doc["models_file"] == f"models-{doc['models_sha256'][:16]}.npz"
+    assert doc["sha256"] == document_sha256(doc)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["graph.yaml", doc["models_file"]]
     assert [n["kind"] for n in doc["nodes"]] == ["start", "end", "decision"]
     ds = doc["nodes"][2]
     assert ds["modality"] == "gripper" and ds["split_action"] == "s1"
     assert {a["name"] for a in doc["actions"]} == {"s1A", "s1B", "s2"}
     assert doc["edits"][-1]["kind"] == "extend"
-    assert not list(tmp_path.glob(".*.tmp")), "no temporary files are left behind"
+    with np.load(tmp_path / doc["models_file"], allow_pickle=False) as npz:
+        assert "s2/mean" in npz.files  # a standard .npz
 
 
-def corrupt(folder, change):
-    doc = yaml.safe_load((folder / "graph.yaml").read_text())
-    change(doc)
-    (folder / "graph.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+def test_saving_is_deterministic_and_replaces_older_arrays_files(
+    extended_graph, s1_model, tmp_path
+):
+    save_graph(TaskGraph.from_action(s1_model), tmp_path / "a")
+    first = document(tmp_path / "a")["models_file"]
+    save_graph(extended_graph, tmp_path / "a")
+    save_graph(extended_graph, tmp_path / "b")
+    files = {p.name: p.read_bytes() for p in (tmp_path / "a").iterdir()}
+    assert files == {p.name: p.read_bytes() for p in (tmp_path / "b").iterdir()}
+    assert first not in files and len(files) == 2
 
 
 @pytest.mark.parametrize(
     ("change", "message"),
     [
         (lambda d: d.update(schema_version=99), "schema_version 99 is not known"),
+        (lambda d: d.update(schema_version="2"), r"schema_version: expected an integer"),
         (
             lambda d: d["nodes"][2].update(kind="junction"),
-            r"nodes\[2\].kind: unknown node kind 'junction'",
+            r"nodes\[2\]\.kind: unknown node kind 'junction'",
         ),
         (
             lambda d: d["actions"][0].update(target="ds9"),
-            r"actions\[0\].target: dangling node id 'ds9'",
+            r"actions\[0\]\.target: dangling node id 'ds9'",
         ),
-        (lambda d: d.pop("nodes"), "nodes: missing"),
-        (lambda d: d["actions"][1].update(n_steps=3), r"actions\[1\].n_steps: 3 disagrees"),
+        (lambda d: d.pop("nodes"), "graph.yaml: nodes: missing"),
+        (lambda d: d["actions"][1].update(n_steps=3), r"actions\[1\]\.n_steps: 3 disagrees"),
+        (
+            lambda d: d["actions"][1]["thresholds"].update(pose=9.0),
+            r"actions\[1\]\.thresholds: .*disagrees",
+        ),
         (lambda d: d["actions"][2].update(name="s7"), "no arrays for action 's7'"),
-        (lambda d: d.update(models_sha256="0" * 64), "do not belong together"),
-        (lambda d: d["nodes"][2].update(modality="smell"), "modality must be one of"),
+        (lambda d: d.update(models_sha256="0" * 64), "models_file: .* is not models-"),
+        (
+            lambda d: d["nodes"][2].update(modality="smell"),
+            r"nodes\[2\]\.modality: unknown modality 'smell' \(expected one of pose",
+        ),
+        (lambda d: d["nodes"][2].update(modality=["pose"]), r"nodes\[2\]\.modality: unknown"),
+        (
+            lambda d: d["nodes"][2].update(split_step="x"),
+            r"nodes\[2\]\.split_step: expected an integer, got str 'x'",
+        ),
+        (lambda d: d["nodes"][2].update(split_step=True), r"nodes\[2\]\.split_step: expected an"),
+        (lambda d: d["nodes"][2].update(split_step=0), r"nodes\[2\]\.split_step: .*>= 1, got 0"),
+        (lambda d: d["nodes"][2].pop("split_step"), r"nodes\[2\]\.split_step: missing"),
+        (
+            lambda d: d["nodes"][2].update(split_step=d["nodes"][2]["split_step"] - 1),
+            "decision state 'ds1' has split_step .* fewer than the .* steps of its incoming",
+        ),
+        (
+            lambda d: d["nodes"][2].update(position=["abc", 0, 0]),
+            r"nodes\[2\]\.position\[0\]: expected a finite number, got str 'abc'",
+        ),
+        (
+            lambda d: d["nodes"][2].update(position=[0.1, float("nan"), 0]),
+            r"nodes\[2\]\.position\[1\]: expected a finite number, got float nan",
+        ),
+        (lambda d: d["nodes"][2].update(position=[0.1, 0.2]), r"nodes\[2\]\.position: expected"),
+        (lambda d: d["nodes"][0].update(modality="pose"), r"nodes\[0\]\.modality: a start node"),
+        (
+            lambda d: d["actions"][0].update(origin="bogus"),
+            r"actions\[0\]\.origin: unknown origin 'bogus' \(expected one of demonstration",
+        ),
+        (
+            lambda d: d["parameters"].update(c8nsecutive=30.0),
+            r"parameters\.c8nsecutive: unknown key \(expected consecutive, alpha\)",
+        ),
+        (lambda d: d["parameters"].pop("alpha"), r"parameters\.alpha: missing"),
+        (lambda d: d["parameters"].update(alpha=1.5), r"parameters\.alpha must be in \(0, 1\)"),
+        (lambda d: d.update(colour="red"), r"graph.yaml: colour: unknown key \(expected"),
+        (lambda d: d["nodes"][1].update(size=3), r"nodes\[1\]\.size: unknown key"),
+        (lambda d: d["actions"][2].update(speed=1), r"actions\[2\]\.speed: unknown key"),
+        (
+            lambda d: d["actions"][2]["thresholds"].update(vision=3.0),
+            r"actions\[2\]\.thresholds\.vision: unknown key",
+        ),
+        (lambda d: d["edits"][0].update(when="now"), r"edits\[0\]\.when: unknown key"),
+        (lambda d: d["edits"][0].update(kind="merge"), r"edits\[0\]\.kind: unknown edit kind"),
+        (lambda d: d["edits"][1].update(revision=1), r"edits\[1\]\.revision must be in \(1, 2\]"),
+        (lambda d: d["edits"][1].update(details=[1]), r"edits\[1\]\.details: expected a mapping"),
+        (
+            lambda d: d["edits"][1]["anomaly"]["ratios"].update(pose=float("inf")),
+            r"edits\[1\]\.anomaly\['ratios'\]\['pose'\]: inf is not finite",
+        ),
+        (lambda d: d.update(revision=-1), r"revision: expected an integer >= 0, got -1"),
+        (lambda d: d.update(name=7), r"graph.yaml: name: expected a string, got int 7"),
     ],
 )
 def test_malformed_files_give_clear_errors(extended_graph, tmp_path, change, message):
@@ -77,24 +204,142 @@ def test_malformed_files_give_clear_errors(extended_graph, tmp_path, change, mes
     corrupt(tmp_path, change)
     with pytest.raises(GraphFileError, match=message) as info:
         load_graph(tmp_path)
-    assert "graph.yaml" in str(info.value) or "models.npz" in str(info.value)
+    text = str(info.value)
+    assert "graph.yaml" in text or ".npz" in text
+    assert "\n" not in text
+
+
+def test_an_edited_file_is_refused_and_a_hand_edit_accepted_without_its_checksum(
+    extended_graph, tmp_path
+):
+    save_graph(extended_graph, tmp_path)
+    corrupt(tmp_path, lambda d: d.update(name="renamed"), restamp=False)
+    with pytest.raises(GraphFileError, match=r"graph.yaml: sha256: .*delete the sha256 line"):
+        load_graph(tmp_path)
+    corrupt(tmp_path, lambda d: d.pop("sha256"), restamp=False)
+    with pytest.warns(GraphFileWarning, match="no sha256 line; loaded as edited by hand"):
+        graph = load_graph(tmp_path)
+    assert graph.name == "renamed"
+    save_graph(graph, tmp_path)  # checksummed again
+    assert document(tmp_path)["sha256"] == document_sha256(document(tmp_path))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert load_graph(tmp_path).name == "renamed"
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        (
+            b"schema_version: 2\nname: \xff\xfe\n",
+            r"graph.yaml: not UTF-8 text \(byte 24: invalid start byte\)",
+        ),
+        (b"nodes: [unclosed", r"graph.yaml: line 1, column 17: not valid YAML: expected ','"),
+        (b"a: &x 1\nb: *x\n", "aliases .* are not allowed"),
+        (b"a: 1\na: 2\n", "duplicate key 'a'"),
+        (b"<<: {a: 1}\n", r"merge keys \(<<\) are not allowed"),
+        (b"- 1\n- 2\n", "expected a mapping at the top level"),
+        (b"schema_version: 2\n", "sha256: missing|name: missing"),
+        (b"name: x\n", "schema_version: missing"),
+        (b"\x00", "not valid YAML"),
+    ],
+)
+def test_undecodable_documents_give_clear_errors(extended_graph, tmp_path, data, message):
+    save_graph(extended_graph, tmp_path)
+    (tmp_path / "graph.yaml").write_bytes(data)
+    with pytest.raises(GraphFileError, match=message) as info:
+        load_graph(tmp_path)
+    assert "\n" not in str(info.value)
+
+
+def _members(folder: Path) -> dict[str, bytes]:
+    doc = document(folder)
+    with zipfile.ZipFile(folder / doc["models_file"]) as archive:
+        return {name: archive.read(name) for name in archive.namelist()}
+
+
+def _zip(members: dict[str, bytes]) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return buffer.getvalue()
+
+
+def _npy(value) -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, value, allow_pickle=True)
+    return buffer.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (lambda m, a: b"not a zip archive", r"\.npz: not a readable \.npz archive"),
+        (lambda m, a: m[: len(m) // 2], r"\.npz: not a readable \.npz archive"),
+        (
+            lambda m, a: m[:200] + bytes([m[200] ^ 0x10]) + m[201:],
+            r"\.npz: array 's1A/[a-z_]+': cannot be read \((BadZipFile|error)",
+        ),
+        (lambda m, a: _zip({**a, "s2/cov.npy": a["s2/cov.npy"][:-8]}), r"array 's2/cov': cannot"),
+        (
+            lambda m, a: _zip({**a, "s2/mean.npy": _npy(np.array([object()]))}),
+            r"array 's2/mean': cannot be read \(ValueError: dtype object",
+        ),
+        (
+            lambda m, a: _zip({**a, "s2/seed.npy": _npy(np.float32(0.0))}),
+            r"array 's2/seed': cannot be read \(ValueError: dtype float32",
+        ),
+        (
+            lambda m, a: _zip({**a, "s2/seed.npy": _npy(np.float64(0.0))}),
+            r"action 's2': .*seed must be an int",
+        ),
+        (
+            lambda m, a: _zip({**a, "s2/version.npy": _npy(np.int32(1))}),
+            r"array s2/version: int32 \(\), expected int64 \(\)",
+        ),
+        (lambda m, a: _zip({**a, "s2/extra.npy": _npy(np.zeros(3))}), r"array s2/extra: unknown"),
+        (lambda m, a: _zip({**a, "s9/mean.npy": _npy(np.zeros(3))}), r"arrays s9/\*: no action"),
+        (lambda m, a: _zip({**a, "s2/mean": a["s2/mean.npy"]}), "not an .npy member"),
+        (
+            lambda m, a: _zip({k: v for k, v in a.items() if k != "s1B/cov.npy"}),
+            r"action 's1B': arrays is missing key 'cov'",
+        ),
+        (
+            lambda m, a: _zip({**a, "s2/cov.npy": _npy(np.full((3, 15, 15), np.nan))}),
+            r"action 's2': arrays\['cov'\] must have shape",
+        ),
+    ],
+)
+def test_corrupt_arrays_with_matching_checksums_give_clear_errors(
+    extended_graph, tmp_path, damage, message
+):
+    save_graph(extended_graph, tmp_path)
+    models = (tmp_path / document(tmp_path)["models_file"]).read_bytes()
+    replace_arrays(tmp_path, damage(models, _members(tmp_path)))
+    with pytest.raises(GraphFileError, match=message) as info:
+        load_graph(tmp_path)
+    assert ".npz" in str(info.value) and "\n" not in str(info.value)
 
 
 def test_wrong_array_shape_names_the_key(extended_graph, tmp_path):
     save_graph(extended_graph, tmp_path)
-    with np.load(tmp_path / "models.npz", allow_pickle=False) as npz:
-        arrays = dict(npz)
+    arrays = arrays_of(tmp_path)
     arrays["s2/cov"] = arrays["s2/cov"][:, :3, :3]
-    np.savez(tmp_path / "models.npz", **arrays)
-    corrupt(
-        tmp_path,
-        lambda d: d.update(
-            models_sha256=__import__("hashlib")
-            .sha256((tmp_path / "models.npz").read_bytes())
-            .hexdigest()
-        ),
-    )
-    with pytest.raises(GraphFileError, match=r"models.npz: action 's2': .*cov"):
+    replace_arrays(tmp_path, write_arrays(arrays))
+    with pytest.raises(GraphFileError, match=r"models-[0-9a-f]{16}\.npz: action 's2': .*cov"):
+        load_graph(tmp_path)
+
+
+def test_arrays_that_do_not_belong_to_the_document_are_refused(extended_graph, tmp_path):
+    save_graph(extended_graph, tmp_path)
+    doc = document(tmp_path)
+    path = tmp_path / doc["models_file"]
+    path.write_bytes(path.read_bytes() + b"\0")
+    with pytest.raises(GraphFileError, match="checksum differs .* do not belong together"):
+        load_graph(tmp_path)
+    path.unlink()
+    with pytest.raises(GraphFileError, match=r"\.npz: missing \(graph.yaml names it"):
         load_graph(tmp_path)
 
 
@@ -103,16 +348,12 @@ def test_missing_folder_and_files(tmp_path):
         load_graph(tmp_path / "nowhere")
     with pytest.raises(GraphFileError, match="graph.yaml: missing"):
         load_graph(tmp_path)
-    (tmp_path / "graph.yaml").write_text("nodes: [unclosed")
-    (tmp_path / "models.npz").write_bytes(b"")
-    with pytest.raises(GraphFileError, match="not valid YAML"):
-        load_graph(tmp_path)
 
 
 def test_failed_save_keeps_previous_files(extended_graph, s1_model, tmp_path, monkeypatch):
     first = TaskGraph.from_action(s1_model)
     save_graph(first, tmp_path)
-    before = (tmp_path / "graph.yaml").read_bytes(), (tmp_path / "models.npz").read_bytes()
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
 
     def broken(*args, **kwargs):
         raise OSError("disk full")
@@ -120,6 +361,82 @@ def test_failed_save_keeps_previous_files(extended_graph, s1_model, tmp_path, mo
     monkeypatch.setattr("cip_bt.persistence.os.replace", broken)
     with pytest.raises(OSError, match="disk full"):
         save_graph(extended_graph, tmp_path)
-    after = (tmp_path / "graph.yaml").read_bytes(), (tmp_path / "models.npz").read_bytes()
-    assert after == before
-    assert not list(tmp_path.glob(".*.tmp"))
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    monkeypatch.undo()
+    assert content(load_graph(tmp_path)) == content(first)
+
+
+def test_a_graph_that_would_not_load_is_not_saved(extended_graph, tmp_path):
+    # Fields changed in place, past the edits' checks: the save refuses before writing.
+    extended_graph.edits.append(
+        Edit(revision=9, kind="refine", summary="", details={"ratio": float("nan")})
+    )
+    with pytest.raises(GraphError, match="edits"):
+        save_graph(extended_graph, tmp_path / "g")
+    extended_graph.edits.pop()
+    extended_graph.parameters["c8nsecutive"] = 30
+    with pytest.raises(GraphError, match="unknown key 'c8nsecutive'"):
+        save_graph(extended_graph, tmp_path / "g")
+    assert not (tmp_path / "g").exists()
+    with pytest.raises(TypeError, match="graph must be a TaskGraph"):
+        save_graph("graph", tmp_path / "g")
+
+
+def test_stale_temporaries_are_removed_by_the_next_load_and_save(extended_graph, tmp_path):
+    save_graph(extended_graph, tmp_path)
+    names = sorted(p.name for p in tmp_path.iterdir())
+    stale = [".graph.yaml.k2j3.tmp", ".models-0123456789abcdef.npz.x1.tmp"]
+    for name in stale:
+        (tmp_path / name).write_bytes(b"half a file")
+    (tmp_path / "notes.txt").write_text("mine")
+    load_graph(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*names, "notes.txt"])
+    for name in stale:
+        (tmp_path / name).write_bytes(b"half a file")
+    save_graph(extended_graph, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*names, "notes.txt"])
+
+
+@pytest.fixture()
+def box_sorting_v1(tmp_path) -> Path:
+    folder = tmp_path / "box-sorting"
+    shutil.copytree(TREES / "box-sorting", folder)
+    assert document(folder)["schema_version"] == 1
+    return folder
+
+
+def test_schema_1_folders_load_and_migrate_by_a_save(box_sorting_v1):
+    shipped = load_graph(TREES / "box-sorting")
+    old = load_graph(box_sorting_v1)
+    assert content(old) == content(shipped)
+    old.save(box_sorting_v1)  # the migration
+    doc = document(box_sorting_v1)
+    assert doc["schema_version"] == 2
+    assert sorted(p.name for p in box_sorting_v1.iterdir()) == ["graph.yaml", doc["models_file"]]
+    migrated = load_graph(box_sorting_v1)
+    assert content(migrated) == content(shipped)
+    assert migrated.edits == shipped.edits and dict(migrated.nodes) == dict(shipped.nodes)
+
+
+def test_schema_1_documents_are_read_strictly(box_sorting_v1):
+    corrupt(box_sorting_v1, lambda d: d["nodes"][2].update(split_step="x"))
+    with pytest.raises(GraphFileError, match=r"nodes\[2\]\.split_step: expected an integer"):
+        load_graph(box_sorting_v1)
+    corrupt(box_sorting_v1, lambda d: d.update(sha256="0" * 64, models_file="models.npz"))
+    with pytest.raises(GraphFileError, match="(sha256|models_file): unknown key"):
+        load_graph(box_sorting_v1)
+
+
+def test_saved_files_names_the_manifest_and_its_arrays_file(extended_graph, tmp_path):
+    save_graph(extended_graph, tmp_path)
+    files = saved_files(tmp_path)
+    assert [p.name for p in files] == ["graph.yaml", document(tmp_path)["models_file"]]
+    assert all(p.is_file() for p in files)
+    assert [p.name for p in saved_files(TREES / "box-sorting")] == ["graph.yaml", "models.npz"]
+
+
+def test_saved_files_get_the_permissions_of_any_new_file(extended_graph, tmp_path):
+    save_graph(extended_graph, tmp_path / "g")
+    (tmp_path / "plain.txt").write_text("x")
+    mode = (tmp_path / "plain.txt").stat().st_mode & 0o777
+    assert {p.stat().st_mode & 0o777 for p in saved_files(tmp_path / "g")} == {mode}

@@ -1,4 +1,4 @@
-"""The task graphs shipped in trees/ stay loadable, current and runnable."""
+"""The task graphs shipped in trees/ stay loadable, savable and runnable."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from persistence_faults import content
 
 from cip_bt.graph import TaskGraph
 from cip_bt.persistence import SCHEMA_VERSION, save_graph
@@ -19,16 +20,19 @@ def test_box_sorting_ships():
 
 
 @pytest.mark.parametrize("folder", SHIPPED, ids=lambda p: p.name)
-def test_shipped_graph_loads_with_the_current_schema(folder, tmp_path):
+def test_shipped_graph_loads_and_saves_with_the_current_schema(folder, tmp_path):
     document = yaml.safe_load((folder / "graph.yaml").read_text())
-    assert document["schema_version"] == SCHEMA_VERSION
+    # Shipped folders are schema 1 (graph.yaml and models.npz); they load by migration.
+    assert document["schema_version"] in (1, SCHEMA_VERSION)
     graph = TaskGraph.load(folder)
     assert graph.name == folder.name and graph.decisions
     # saving it again writes the same structure: the files are in step with the code
     save_graph(graph, tmp_path)
     again = yaml.safe_load((tmp_path / "graph.yaml").read_text())
-    for key in ("nodes", "actions", "parameters", "revision"):
+    assert again["schema_version"] == SCHEMA_VERSION
+    for key in ("nodes", "actions", "parameters", "revision", "edits"):
         assert again[key] == document[key], key
+    assert content(TaskGraph.load(tmp_path)) == content(graph)
 
 
 @pytest.mark.slow

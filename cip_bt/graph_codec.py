@@ -1,0 +1,259 @@
+"""The bytes of a saved task graph: writing graph.yaml and the arrays file, and building
+a graph from them (see :mod:`cip_bt.graph_schema` for the fields).
+
+Writing is deterministic: the same graph gives the same bytes (the arrays archive has
+fixed member timestamps), so the arrays file can be named by its own checksum. The
+arrays file is an ``.npz`` archive with one ``<action>/<key>.npy`` member per array of
+:meth:`ActionModel.to_arrays`. Reading it never unpickles and never trusts a header: a
+member's size must match its header before an array is made, only float64 and integer
+arrays are accepted, and every model's arrays must be exactly what it saves again.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import lzma
+import math
+import struct
+import zipfile
+import zlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import yaml
+
+from cip_bt.graph import Action, Edit, GraphError, TaskGraph
+from cip_bt.graph_schema import (
+    SCHEMA_VERSION,
+    Document,
+    GraphFileError,
+    document_sha256,
+    one_line,
+)
+from cip_bt.learning import ActionModel
+from cip_bt.records import plain
+
+_EPOCH = (1980, 1, 1, 0, 0, 0)
+_DTYPES = (np.dtype(np.float64), np.dtype(np.int64), np.dtype(np.int32))
+# What reading a damaged archive can raise, from zipfile, zlib, lzma, bz2 and numpy.
+_ARCHIVE_ERRORS = (
+    zipfile.BadZipFile,
+    zlib.error,
+    lzma.LZMAError,
+    struct.error,
+    EOFError,
+    ValueError,
+    OSError,
+    KeyError,
+    TypeError,
+    IndexError,
+    NotImplementedError,
+    RuntimeError,
+    OverflowError,
+)
+
+
+@dataclass(frozen=True)
+class Encoded:
+    """A graph as the bytes of its two files."""
+
+    text: bytes
+    models_file: str
+    models: bytes
+
+
+def encode_graph(graph: TaskGraph) -> Encoded:
+    """The schema 2 files of ``graph`` (assumed valid; see TaskGraph's checks)."""
+    models = write_arrays(graph_arrays(graph))
+    digest = hashlib.sha256(models).hexdigest()
+    return Encoded(document_text(graph, models), f"models-{digest[:16]}.npz", models)
+
+
+def graph_arrays(graph: TaskGraph) -> dict[str, np.ndarray]:
+    """Every array of every action's model, keyed ``<action>/<key>``."""
+    return {
+        f"{action.name}/{key}": np.asarray(value)
+        for action in graph.actions.values()
+        for key, value in action.model.to_arrays().items()
+    }
+
+
+def document_text(graph: TaskGraph, models: bytes) -> bytes:
+    """The graph.yaml of ``graph`` whose arrays file holds ``models``."""
+    digest = hashlib.sha256(models).hexdigest()
+    body = plain(
+        {
+            "name": graph.name,
+            "revision": graph.revision,
+            "parameters": {k: float(v) for k, v in graph.parameters.items()},
+            "models_file": f"models-{digest[:16]}.npz",
+            "models_sha256": digest,
+            "nodes": [n.to_dict() for n in graph.nodes.values()],
+            "actions": [_action_dict(a) for a in graph.actions.values()],
+            "edits": [_edit_dict(e) for e in graph.edits],
+        }
+    )
+    document = {"schema_version": SCHEMA_VERSION, "sha256": "", **body}
+    document["sha256"] = document_sha256(document)
+    # No line folding: every scalar stays on one line and reads back unchanged.
+    text = yaml.safe_dump(document, sort_keys=False, allow_unicode=True, width=2**16)
+    return text.encode("utf-8")
+
+
+def write_arrays(arrays: Mapping[str, np.ndarray]) -> bytes:
+    """An ``.npz`` archive of ``arrays``, compressed, with fixed member timestamps."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for key, value in arrays.items():
+            info = zipfile.ZipInfo(f"{key}.npy", date_time=_EPOCH)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            with archive.open(info, "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asarray(value), allow_pickle=False)
+    return buffer.getvalue()
+
+
+def read_arrays(data: bytes, label: str) -> dict[str, np.ndarray]:
+    """The arrays of an ``.npz`` archive; GraphFileError naming the file and the array."""
+    try:
+        archive = zipfile.ZipFile(io.BytesIO(data))
+        infos = archive.infolist()
+    except _ARCHIVE_ERRORS as exc:
+        raise GraphFileError(f"{label}: not a readable .npz archive ({one_line(exc)})") from None
+    arrays: dict[str, np.ndarray] = {}
+    with archive:
+        for info in infos:
+            key = info.filename.removesuffix(".npy")
+            if key == info.filename or key in arrays:
+                reason = "not an .npy member" if key == info.filename else "a second copy"
+                raise GraphFileError(f"{label}: member {info.filename!r}: {reason}")
+            try:
+                arrays[key] = _read_npy(archive.read(info))
+            except _ARCHIVE_ERRORS as exc:
+                raise GraphFileError(
+                    f"{label}: array {key!r}: cannot be read ({one_line(exc)})"
+                ) from None
+    return arrays
+
+
+def build_graph(document: Document, models: bytes, label: str) -> TaskGraph:
+    """The graph of a checked document and the bytes of its arrays file ``label``."""
+    if hashlib.sha256(models).hexdigest() != document.models_sha256:
+        raise GraphFileError(
+            f"{label}: checksum differs from models_sha256 in {document.label}; "
+            "the two files do not belong together"
+        )
+    grouped: dict[str, dict[str, np.ndarray]] = {}
+    for key, value in read_arrays(models, label).items():
+        action, _, part = key.partition("/")
+        grouped.setdefault(action, {})[part] = value
+    actions = []
+    for entry in document.actions:
+        name = entry["name"]
+        own = grouped.pop(name, None)
+        if not own:
+            raise GraphFileError(f"{label}: no arrays for action {name!r} (keys {name}/*)")
+        model = _model(own, name, label)
+        _agree(entry, model, document.label)
+        actions.append(Action(name, entry["source"], entry["target"], model, entry["origin"]))
+    if grouped:
+        extra = sorted(grouped)[0]
+        raise GraphFileError(f"{label}: arrays {extra}/*: no action {extra!r} in {document.label}")
+    try:
+        return TaskGraph(
+            document.nodes,
+            actions,
+            name=document.name,
+            parameters=document.parameters,
+            revision=document.revision,
+            edits=document.edits,
+        )
+    except GraphError as exc:
+        raise GraphFileError(f"{document.label}: {exc}") from None
+
+
+def _read_npy(raw: bytes) -> np.ndarray:
+    """One ``.npy`` member, its header checked against its size before anything is made."""
+    stream = io.BytesIO(raw)
+    version = np.lib.format.read_magic(stream)
+    if version == (1, 0):
+        shape, fortran, dtype = np.lib.format.read_array_header_1_0(stream)
+    elif version == (2, 0):
+        shape, fortran, dtype = np.lib.format.read_array_header_2_0(stream)
+    else:
+        raise ValueError(f".npy format version {version} is not supported")
+    if dtype not in _DTYPES:
+        raise ValueError(f"dtype {dtype} (expected float64 or an integer)")
+    if any(n < 0 for n in shape):
+        raise ValueError(f"shape {shape} has a negative size")
+    count, offset = math.prod(shape), stream.tell()
+    if count * dtype.itemsize != len(raw) - offset:
+        raise ValueError(f"{len(raw) - offset} bytes of data for shape {shape} of {dtype}")
+    flat = np.frombuffer(raw, dtype=dtype, count=count, offset=offset)
+    return flat.reshape(shape, order="F" if fortran else "C").copy(order="C")
+
+
+def _model(own: dict[str, np.ndarray], name: str, label: str) -> ActionModel:
+    """The model of one action; its arrays must be exactly what it saves again."""
+    try:
+        model = ActionModel.from_arrays(own)
+    except ValueError as exc:
+        raise GraphFileError(f"{label}: action {name!r}: {exc}") from None
+    again = model.to_arrays()
+    for key, value in own.items():
+        if key not in again:
+            raise GraphFileError(
+                f"{label}: array {name}/{key}: unknown (a model has {', '.join(again)})"
+            )
+        expected = again[key]
+        if value.dtype != expected.dtype or value.shape != expected.shape:
+            raise GraphFileError(
+                f"{label}: array {name}/{key}: {value.dtype} {value.shape}, expected "
+                f"{expected.dtype} {expected.shape}"
+            )
+        if value.tobytes() != expected.tobytes():
+            raise GraphFileError(f"{label}: array {name}/{key}: does not load as saved")
+    return model
+
+
+def _agree(entry: Mapping[str, Any], model: ActionModel, label: str) -> None:
+    """The action's summary fields in graph.yaml must be those of its model."""
+    where = entry["where"]
+    derived = {
+        "n_steps": model.n_steps,
+        "n_trials": len(model.trials),
+        "duration_s": round(model.n_steps / model.rate_hz, 3),
+        "thresholds": model.thresholds,
+    }
+    for key, value in derived.items():
+        if entry[key] != value:
+            raise GraphFileError(
+                f"{label}: {where}.{key}: {entry[key]} disagrees with the model's {value} "
+                "(learned values; change them by editing the graph, not the file)"
+            )
+
+
+def _action_dict(action: Action) -> dict[str, Any]:
+    model = action.model
+    return {
+        "name": action.name,
+        "source": action.source,
+        "target": action.target,
+        "origin": action.origin,
+        "n_steps": int(model.n_steps),
+        "n_trials": len(model.trials),
+        "duration_s": round(model.n_steps / model.rate_hz, 3),
+        "thresholds": {k: float(v) for k, v in model.thresholds.items()},
+    }
+
+
+def _edit_dict(edit: Edit) -> dict[str, Any]:
+    return {
+        "revision": edit.revision,
+        "kind": edit.kind,
+        "summary": edit.summary,
+        "details": edit.details,
+        "anomaly": edit.anomaly,
+    }

@@ -1,0 +1,357 @@
+"""The ``graph.yaml`` document of a saved task graph: its fields, and strict reading.
+
+Reading is faithful: a document is read into exactly the fields it holds or raises
+:class:`GraphFileError` naming the file and the field; nothing is coerced, defaulted or
+ignored. :mod:`cip_bt.graph_codec` writes documents and arrays and builds graphs.
+
+Schema 2 (written and read). ``graph.yaml`` holds, in this order: ``schema_version``;
+``sha256``, the SHA-256 of the document's canonical content (sorted-key compact JSON of
+every other field); the task's ``name``, ``revision`` and ``parameters``
+(``consecutive``, ``alpha``); ``models_file`` (``models-<first 16 hex digits of its
+SHA-256>.npz``) and ``models_sha256``; the ``nodes`` (``id``, ``kind``, and for a
+decision state ``modality``, ``split_action``, ``split_step``, ``position``); the
+``actions`` (``name``, ``source``, ``target``, ``origin``, and ``n_steps``, ``n_trials``,
+``duration_s`` and ``thresholds``, which must agree with the arrays); and the ``edits``
+(``revision``, ``kind``, ``summary``, ``details``, ``anomaly``). Every key is required
+(``sha256`` aside) and no other key is accepted, at any level. The YAML may not use
+aliases, merge keys or duplicate keys.
+
+A document whose ``sha256`` does not match its content is refused: it was damaged or
+edited by hand. To accept a hand edit, delete the ``sha256`` line: the document then
+loads with a :class:`GraphFileWarning`, and the next save writes a new checksum.
+
+Schema 1 (read; migrated). The same document without ``sha256`` and ``models_file``;
+the arrays file is always ``models.npz``. It is read with the same checks (it has no
+content checksum), and the next save writes schema 2.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import yaml
+
+from cip_bt.graph import Edit, GraphError, Node
+from cip_bt.graph_checks import (
+    DEFAULT_PARAMETERS,
+    EDIT_KINDS,
+    NODE_KINDS,
+    ORIGINS,
+    check_name,
+    check_plain,
+)
+from cip_bt.state import MODALITIES
+
+SCHEMA_VERSION = 2
+"""The version of the graph.yaml layout this code writes (it reads 1 and 2)."""
+
+MODELS_FILE_V1 = "models.npz"
+"""The arrays file of a schema 1 folder."""
+
+MODELS_FILE = re.compile(r"^models-[0-9a-f]{16}\.npz$")
+"""Names of schema 2 arrays files."""
+
+_SHA256 = re.compile(r"^[0-9a-f]{64}$")
+_TOP = {
+    1: ("schema_version", "name", "revision", "parameters", "models_sha256", "nodes")
+    + ("actions", "edits"),
+    2: ("schema_version", "sha256", "name", "revision", "parameters", "models_file")
+    + ("models_sha256", "nodes", "actions", "edits"),
+}
+_NODE = ("id", "kind")
+_DECISION = ("modality", "split_action", "split_step", "position")
+_ACTION = ("name", "source", "target", "origin", "n_steps", "n_trials", "duration_s")
+_ACTION += ("thresholds",)
+_EDIT = ("revision", "kind", "summary", "details", "anomaly")
+
+
+class GraphFileError(ValueError):
+    """A saved graph that cannot be loaded; the message names the file and the field."""
+
+
+class GraphFileWarning(UserWarning):
+    """A saved graph loaded without its checksum (a hand edit), or a save's leftovers."""
+
+
+@dataclass
+class Document:
+    """A checked graph.yaml: every field read, the arrays not yet."""
+
+    label: str
+    version: int
+    models_file: str
+    models_sha256: str
+    name: str
+    revision: int
+    parameters: dict[str, float]
+    nodes: list[Node]
+    actions: list[dict[str, Any]]
+    edits: list[Edit]
+
+
+def document_sha256(document: Mapping[str, Any]) -> str:
+    """SHA-256 of a document's canonical content: every field but ``sha256``, as JSON."""
+    content = {k: v for k, v in document.items() if k != "sha256"}
+    canonical = json.dumps(
+        content, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
+    )
+    return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
+
+
+def parse_document(data: bytes, label: str) -> Document:
+    """Decode, parse and check every field of a graph.yaml (schema 1 or 2)."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise GraphFileError(f"{label}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    try:
+        raw = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        raise GraphFileError(f"{label}: {where}not valid YAML: {exc.problem}") from None
+    except yaml.YAMLError as exc:
+        raise GraphFileError(f"{label}: not valid YAML: {one_line(exc)}") from None
+    except RecursionError:
+        raise GraphFileError(f"{label}: not valid YAML: nested too deeply") from None
+    return _Reader(label).document(raw)
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's type and message on one line, for messages that must be one line."""
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """YAML's safe loader, refusing aliases, merge keys and duplicate keys."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            raise yaml.composer.ComposerError(
+                None, None, "aliases (*name) are not allowed", self.peek_event().start_mark
+            )
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        seen: list[Any] = []
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                raise yaml.constructor.ConstructorError(
+                    None, None, "merge keys (<<) are not allowed", key_node.start_mark
+                )
+            key = self.construct_object(key_node, deep=True)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark
+                )
+            seen.append(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+class _Reader:
+    """Reads a parsed graph.yaml field by field; errors name the file and the field."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+
+    def fail(self, where: str, message: str) -> GraphFileError:
+        return GraphFileError(f"{self.label}: {where}: {message}" if where else message)
+
+    def document(self, raw: Any) -> Document:
+        if type(raw) is not dict:
+            raise GraphFileError(f"{self.label}: expected a mapping at the top level")
+        if "schema_version" not in raw:
+            raise self.fail("schema_version", "missing")
+        version = self.integer(raw["schema_version"], "schema_version", low=0)
+        if version not in _TOP:
+            raise self.fail(
+                "schema_version",
+                f"schema_version {version} is not known (this cip_bt reads "
+                f"{' and '.join(map(str, _TOP))})",
+            )
+        self.mapping(raw, "", _TOP[version], optional=("sha256",))
+        models_sha256 = self.sha(raw["models_sha256"], "models_sha256")
+        models_file = MODELS_FILE_V1
+        if version >= 2:
+            models_file = self.text(raw["models_file"], "models_file")
+            if models_file != f"models-{models_sha256[:16]}.npz":
+                raise self.fail(
+                    "models_file",
+                    f"{models_file!r} is not models-<first 16 digits of models_sha256>.npz",
+                )
+        parameters = self.mapping(raw["parameters"], "parameters", tuple(DEFAULT_PARAMETERS))
+        nodes = [self.node(x, f"nodes[{i}]") for i, x in enumerate(self.items(raw, "nodes"))]
+        known = {node.id for node in nodes}
+        actions = [
+            self.action(item, f"actions[{i}]", known)
+            for i, item in enumerate(self.items(raw, "actions"))
+        ]
+        edits = [self.edit(x, f"edits[{i}]") for i, x in enumerate(self.items(raw, "edits"))]
+        document = Document(
+            label=self.label,
+            version=version,
+            models_file=models_file,
+            models_sha256=models_sha256,
+            name=self.text(raw["name"], "name"),
+            revision=self.integer(raw["revision"], "revision", low=0),
+            parameters={k: self.number(v, f"parameters.{k}") for k, v in parameters.items()},
+            nodes=nodes,
+            actions=actions,
+            edits=edits,
+        )
+        if version >= 2:
+            self.checksum(raw)
+        return document
+
+    def checksum(self, raw: dict[str, Any]) -> None:
+        if "sha256" not in raw:
+            warnings.warn(
+                f"{self.label}: no sha256 line; loaded as edited by hand "
+                "(the next save writes a new checksum)",
+                GraphFileWarning,
+                stacklevel=5,
+            )
+            return
+        expected = self.sha(raw["sha256"], "sha256")
+        if document_sha256(raw) != expected:
+            raise self.fail(
+                "sha256",
+                "the content differs from the checksum written when it was saved "
+                "(damaged, or edited by hand); to accept a hand edit, delete the sha256 "
+                "line: the next save writes a new one",
+            )
+
+    def node(self, item: Any, where: str) -> Node:
+        self.mapping(item, where, _NODE + _DECISION, optional=_DECISION)
+        node_id = self.name(item["id"], f"{where}.id")
+        kind = self.choice(item["kind"], f"{where}.kind", NODE_KINDS, "node kind")
+        if kind != "decision":
+            for key in _DECISION:
+                if key in item:
+                    raise self.fail(f"{where}.{key}", f"a {kind} node has none")
+            return Node(node_id, kind)
+        self.mapping(item, where, _NODE + _DECISION)
+        split_action, step, position = item["split_action"], item["split_step"], item["position"]
+        if position is not None:
+            if type(position) is not list or len(position) != 3:
+                raise self.fail(f"{where}.position", "expected a list of 3 numbers or null")
+            position = tuple(
+                self.number(v, f"{where}.position[{i}]") for i, v in enumerate(position)
+            )
+        if split_action is not None:
+            split_action = self.name(split_action, f"{where}.split_action")
+        if step is not None:
+            step = self.integer(step, f"{where}.split_step", low=1)
+        modality = self.choice(item["modality"], f"{where}.modality", tuple(MODALITIES))
+        return Node(node_id, kind, modality, split_action, step, position)
+
+    def action(self, item: Any, where: str, known: set[str]) -> dict[str, Any]:
+        self.mapping(item, where, _ACTION)
+        entry = {"where": where, "name": self.name(item["name"], f"{where}.name")}
+        for role in ("source", "target"):
+            ref = self.text(item[role], f"{where}.{role}")
+            if ref not in known:
+                raise self.fail(
+                    f"{where}.{role}", f"dangling node id {ref!r} (nodes are {sorted(known)})"
+                )
+            entry[role] = ref
+        entry["origin"] = self.choice(item["origin"], f"{where}.origin", ORIGINS)
+        entry["n_steps"] = self.integer(item["n_steps"], f"{where}.n_steps", low=1)
+        entry["n_trials"] = self.integer(item["n_trials"], f"{where}.n_trials", low=1)
+        entry["duration_s"] = self.number(item["duration_s"], f"{where}.duration_s")
+        thresholds = self.mapping(item["thresholds"], f"{where}.thresholds", tuple(MODALITIES))
+        entry["thresholds"] = {
+            k: self.number(v, f"{where}.thresholds.{k}") for k, v in thresholds.items()
+        }
+        return entry
+
+    def edit(self, item: Any, where: str) -> Edit:
+        self.mapping(item, where, _EDIT)
+        details, anomaly = item["details"], item["anomaly"]
+        if type(details) is not dict:
+            raise self.fail(f"{where}.details", f"expected a mapping, got {_kind(details)}")
+        if anomaly is not None and type(anomaly) is not dict:
+            raise self.fail(f"{where}.anomaly", f"expected a mapping or null, got {_kind(anomaly)}")
+        for key, value in (("details", details), ("anomaly", anomaly)):
+            try:
+                check_plain(value, f"{where}.{key}")
+            except GraphError as exc:
+                raise GraphFileError(f"{self.label}: {exc}") from None
+        return Edit(
+            revision=self.integer(item["revision"], f"{where}.revision", low=1),
+            kind=self.choice(item["kind"], f"{where}.kind", EDIT_KINDS, "edit kind"),
+            summary=self.text(item["summary"], f"{where}.summary"),
+            details=details,
+            anomaly=anomaly,
+        )
+
+    # -- typed fields --------------------------------------------------------------
+
+    def mapping(self, value: Any, where: str, keys: tuple[str, ...], optional=()) -> dict:
+        if type(value) is not dict:
+            raise self.fail(where or "top level", f"expected a mapping, got {_kind(value)}")
+        for key in value:
+            if key not in keys:
+                raise self.fail(_join(where, key), f"unknown key (expected {', '.join(keys)})")
+        for key in keys:
+            if key not in value and key not in optional:
+                raise self.fail(_join(where, key), "missing")
+        return value
+
+    def items(self, raw: dict, key: str) -> list:
+        if type(raw[key]) is not list:
+            raise self.fail(key, f"expected a list, got {_kind(raw[key])}")
+        return raw[key]
+
+    def text(self, value: Any, where: str) -> str:
+        if type(value) is not str:
+            raise self.fail(where, f"expected a string, got {_kind(value)}")
+        return value
+
+    def name(self, value: Any, where: str) -> str:
+        try:
+            return check_name(self.text(value, where), "a name")
+        except GraphError as exc:
+            raise self.fail(where, str(exc)) from None
+
+    def choice(self, value: Any, where: str, choices: tuple[str, ...], what: str = "") -> str:
+        if type(value) is not str or value not in choices:
+            what = what or where.rsplit(".", 1)[-1]
+            raise self.fail(
+                where, f"unknown {what} {value!r} (expected one of {', '.join(choices)})"
+            )
+        return value
+
+    def integer(self, value: Any, where: str, *, low: int) -> int:
+        if type(value) is not int:
+            raise self.fail(where, f"expected an integer, got {_kind(value)}")
+        if value < low:
+            raise self.fail(where, f"expected an integer >= {low}, got {value}")
+        return value
+
+    def number(self, value: Any, where: str) -> float:
+        if type(value) not in (int, float) or not math.isfinite(value):
+            raise self.fail(where, f"expected a finite number, got {_kind(value)}")
+        return float(value)
+
+    def sha(self, value: Any, where: str) -> str:
+        if type(value) is not str or not _SHA256.match(value):
+            raise self.fail(where, f"expected 64 lowercase hex digits, got {_kind(value)}")
+        return value
+
+
+def _join(where: str, key: Any) -> str:
+    return f"{where}.{key}" if where else str(key)
+
+
+def _kind(value: Any) -> str:
+    shown = repr(value)
+    shown = shown if len(shown) <= 40 else shown[:37] + "..."
+    return f"{type(value).__name__} {shown}"
