@@ -40,6 +40,27 @@ FUZZ = settings(
 )
 
 
+@pytest.fixture(autouse=True, scope="module")
+def same_cases_whatever_was_imported():
+    """Hypothesis mixes literals of the project's imported modules into its draws, so the
+    cases would depend on what earlier tests happened to import (under xdist, on the
+    schedule). Fuzz without them: the same cases in every run. A Hypothesis without
+    these internals is left as it is."""
+    try:
+        from hypothesis.internal.conjecture import providers
+
+        empty, cache = providers.Constants(), providers.CONSTANTS_CACHE.cache
+        providers._get_local_constants  # noqa: B018 - present in this version
+    except (ImportError, AttributeError):
+        yield
+        return
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(providers, "_get_local_constants", lambda: empty)
+        cache.clear()
+        yield
+    cache.clear()
+
+
 class Saved:
     """A saved graph and what it should load as."""
 
