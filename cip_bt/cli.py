@@ -4,15 +4,20 @@ Subcommands::
 
     cip-bt demo    [--out DIR] [--seed N] [--gui]        the box-sorting experiment
     cip-bt teach   --scene NAME [--gui] [--out DIR]      teach a task yourself
-    cip-bt run     GRAPH --scene NAME --condition C      execute a saved task
+    cip-bt run     GRAPH --scene NAME --condition C      execute a saved task [--json]
     cip-bt render  GRAPH [--out DIR]                     pictures of a saved task
     cip-bt trees                                         the task graphs that ship
     cip-bt study   [--users N] [--executions K] ...      the simulated user study
+    cip-bt dataset export GRAPH FILE.h5                  trials and log to HDF5
+    cip-bt dataset import FILE.h5 --out DIR              a task graph from HDF5
 
 GRAPH is a folder with ``graph.yaml`` and ``models.npz``, or, when no such folder
 exists, the name of a shipped task graph (``cip-bt trees`` lists them). ``teach`` and
 ``run`` take ``--robot FILE``, a robot description in place of the bundled Panda.
-``teach`` saves what was taught when the input ends or on Ctrl-C, and says where.
+``teach`` saves what was taught when the input ends or on Ctrl-C, and says where;
+``teach --from-dataset FILE.h5`` takes its first demonstration from a recorded file.
+``run --json`` prints one JSON object (see :func:`run_record`); a graph taught in
+another scene than ``--scene`` gets a warning on standard error.
 
 Errors are reported as one line on standard error naming the file (and field) they are
 about, with a non-zero exit status (``--debug`` shows the traceback instead).
@@ -21,6 +26,7 @@ about, with a non-zero exit status (``--debug`` shows the traceback instead).
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 import zipfile
@@ -89,12 +95,18 @@ def _first_line(exc: BaseException) -> str:
 
 def _render(graph, out: Path) -> list[Path]:
     from cip_bt.render import render_task_graph, render_tree
-    from cip_bt.task_tree import TaskTree
-    from cip_bt.testing import FakeRobot
 
-    first = graph.action(graph.outgoing(graph.start.id)[0].name)
-    tree = TaskTree(graph, FakeRobot(initial=first.model.mean[0]), namespace="/render")
-    return render_task_graph(graph, out / "task_graph") + render_tree(tree, out / "behaviour_tree")
+    return render_task_graph(graph, out / "task_graph") + render_tree(graph, out / "behaviour_tree")
+
+
+def _warn_scene(command: str, taught_in: str | None, scene: str, what: str) -> None:
+    """Warn on standard error when something was taught in another scene than ``scene``."""
+    if taught_in is not None and taught_in != scene:
+        print(
+            f"cip-bt {command}: warning: {what} was taught in scene {taught_in!r}, not in "
+            f"{scene!r} (--scene); going on",
+            file=sys.stderr,
+        )
 
 
 # -- subcommands -------------------------------------------------------------------------
@@ -120,10 +132,11 @@ def cmd_teach(args: argparse.Namespace) -> int:
     _check_scene(args.scene)
     out = Path(args.out or f"out/{args.scene}")
     teacher = TerminalTeacher(seed=args.seed)
+    demonstrator = _recorded_teacher(args, teacher) if args.from_dataset else teacher
     ended = None
     with make_world(args.scene, seed=args.seed, gui=args.gui, robot=args.robot) as world:
         world.realtime = args.gui
-        session = CipSession(world, teacher, seed=args.seed, echo=print)
+        session = CipSession(world, demonstrator, seed=args.seed, echo=print)
         try:
             _teach_dialog(session, teacher, world.conditions, out)
         except EOFError:
@@ -139,6 +152,22 @@ def cmd_teach(args: argparse.Namespace) -> int:
     print(session.graph.summary())
     print(f"saved to {out / 'graph'}; pictures: {', '.join(str(f) for f in files)}")
     return EXIT_ERROR if ended == "interrupted" else EXIT_OK
+
+
+def _recorded_teacher(args: argparse.Namespace, teacher):
+    """The teacher of ``teach --from-dataset``: the file's first demonstration, then ``teacher``."""
+    from cip_bt.dataset import read_dataset
+    from cip_bt.teaching import RecordedTeacher
+
+    recording = read_dataset(args.from_dataset, fill=_fills(args.fill))
+    _warn_scene("teach", recording.scene, args.scene, f"the recording {recording.path}")
+    for line in recording.mapping:
+        print(f"{recording.path}: {line}")
+    recorded = RecordedTeacher(
+        teacher, recording.first_demonstration(), source=str(recording.path)
+    )
+    print(recorded.describe())
+    return recorded
 
 
 def _teach_dialog(session, teacher, conditions: Sequence[str], out: Path) -> None:
@@ -165,15 +194,60 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     _check_scene(args.scene, args.condition)
     graph = _load(args.graph)
+    _warn_scene("run", graph.name, args.scene, f"graph {graph.name!r}")
     with make_world(
         args.scene, condition=args.condition, seed=args.seed, gui=args.gui, robot=args.robot
     ) as world:
         world.realtime = args.gui
         tree = TaskTree(graph, world.robot)
-        print(f"running {graph.name} (revision {graph.revision}) on {args.scene}/{args.condition}")
+        if not args.json:
+            print(
+                f"running {graph.name} (revision {graph.revision}) on "
+                f"{args.scene}/{args.condition}"
+            )
+        started = time.perf_counter()
         execution = execute(tree, world)
-    print(execution.describe())
-    return EXIT_OK if execution.success else EXIT_GOAL_NOT_REACHED
+        wall = time.perf_counter() - started
+    code = EXIT_OK if execution.success else EXIT_GOAL_NOT_REACHED
+    if args.json:
+        record = run_record(execution, graph=graph, scene=args.scene, wall_s=wall, code=code)
+        print(json.dumps(record))
+    else:
+        print(execution.describe())
+    return code
+
+
+def run_record(execution, *, graph, scene: str, wall_s: float, code: int) -> dict:
+    """What ``cip-bt run --json`` prints: the outcome of one execution as plain values.
+
+    Keys: ``graph``, ``revision``, ``scene``, ``condition``, ``seed``, ``success`` (the
+    scene's check), ``status``, ``path`` (the branches chosen), ``decisions``,
+    ``anomaly`` and ``fault`` (their ``to_dict()`` or None), ``ticks``, ``duration``
+    (``simulated_s``: ticks at the control rate; ``wall_s``: the execution's wall time)
+    and ``exit_code``.
+    """
+    from cip_bt.robot import CONTROL_RATE_HZ
+
+    done = execution.to_dict()
+    return {
+        "graph": graph.name,
+        "revision": graph.revision,
+        "scene": scene,
+        "condition": done["condition"],
+        "seed": done["seed"],
+        "success": done["success"],
+        "status": done["status"],
+        "path": execution.path,
+        "decisions": done["decisions"],
+        "anomaly": done["anomaly"],
+        "fault": done["fault"],
+        "ticks": done["ticks"],
+        "duration": {
+            "simulated_s": round(execution.ticks / CONTROL_RATE_HZ, 3),
+            "wall_s": round(wall_s, 3),
+        },
+        "exit_code": code,
+    }
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -203,11 +277,62 @@ def cmd_study(args: argparse.Namespace) -> int:
         seed=args.seed,
         workers=args.workers,
     )
+    from cip_bt.progress import ProgressLines
+
     started = time.perf_counter()
-    result = run_study(config, out=args.out, progress=print)
+    result = run_study(config, out=args.out, progress=ProgressLines(print))
     print(result.table())
     print(f"== {time.perf_counter() - started:.0f} s; results in {args.out}")
     return EXIT_OK
+
+
+def cmd_dataset_export(args: argparse.Namespace) -> int:
+    from cip_bt.dataset import export_dataset
+
+    graph = _load(args.graph)
+    path = export_dataset(graph, args.file, scene=args.scene)
+    trials = {a.name: len(a.model.trials) for a in graph.actions.values()}
+    samples = sum(len(t) for a in graph.actions.values() for t in a.model.trials)
+    print(
+        f"wrote {path}: {sum(trials.values())} demos of {len(trials)} actions "
+        f"({', '.join(f'{k} {v}' for k, v in trials.items())}), {samples} samples, "
+        f"the models and {len(graph.edits)} edits"
+    )
+    return EXIT_OK
+
+
+def cmd_dataset_import(args: argparse.Namespace) -> int:
+    from cip_bt.dataset import read_dataset
+
+    recording = read_dataset(args.file, fill=_fills(args.fill), rate_hz=args.rate)
+    print(f"{recording.path}: {len(recording.demonstrations)} demos; observations mapped:")
+    for line in recording.mapping:
+        print(f"  {line}")
+    exact = recording.exact and not args.refit
+    graph = recording.to_graph(refit=args.refit, seed=args.seed)
+    how = (
+        "restored exactly from the stored models and trials" if exact
+        else "encoded again: ActionModel.fit on each action's trials"
+    )
+    print(f"{how}; {graph.summary()}")
+    out = Path(args.out)
+    graph.save(out)
+    print(f"saved to {out}")
+    return EXIT_OK
+
+
+def _fills(items: Sequence[str] | None) -> dict[str, float]:
+    """``--fill NAME=VALUE`` options as a mapping."""
+    fills: dict[str, float] = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            fills[name.strip()] = float(value)
+        except ValueError:
+            raise CliError(f"--fill {item!r}: expected NAME=NUMBER, e.g. wrench=0") from None
+    return fills
 
 
 # -- parser ------------------------------------------------------------------------------
@@ -231,6 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_render(sub)
     _add_trees(sub)
     _add_study(sub)
+    _add_dataset(sub)
     return parser
 
 
@@ -245,6 +371,10 @@ def _graph_help() -> str:
 
 
 _ROBOT_HELP = "robot description (YAML) in place of the bundled Panda"
+_FILL_HELP = (
+    "fill a dimension the file lacks with a constant: wrench, g or h (repeatable; "
+    "e.g. --fill wrench=0 --fill h=-1)"
+)
 
 
 def _add_demo(sub) -> None:
@@ -274,6 +404,12 @@ def _add_teach(sub) -> None:
     teach.add_argument("--out", default=None, help="where the graph goes (default out/SCENE)")
     teach.add_argument("--seed", type=int, default=0, help="seed of the session (default 0)")
     teach.add_argument("--robot", default=None, metavar="FILE", help=_ROBOT_HELP)
+    teach.add_argument(
+        "--from-dataset", default=None, metavar="FILE.h5",
+        help="take the first demonstration from a recorded file (cip-bt dataset export, "
+        "or robomimic-style) instead of the demonstrator",
+    )
+    teach.add_argument("--fill", action="append", metavar="NAME=VALUE", help=_FILL_HELP)
     teach.set_defaults(func=cmd_teach)
 
 
@@ -289,6 +425,10 @@ def _add_run(sub) -> None:
     run.add_argument("--seed", type=int, default=0, help="seed of the placement (default 0)")
     run.add_argument("--gui", action="store_true", help="show the simulation in a window")
     run.add_argument("--robot", default=None, metavar="FILE", help=_ROBOT_HELP)
+    run.add_argument(
+        "--json", action="store_true",
+        help="print one JSON object: success, path, anomaly, fault, duration, exit_code",
+    )
     run.set_defaults(func=cmd_run)
 
 
@@ -328,6 +468,40 @@ def _add_study(sub) -> None:
                        help="worker processes (default: one per core)")
     study.add_argument("--out", default="out/study", help="where results go (default out/study)")
     study.set_defaults(func=cmd_study)
+
+
+def _add_dataset(sub) -> None:
+    dataset = sub.add_parser(
+        "dataset", help="recorded demonstrations in HDF5 (robomimic's layout)",
+        description="Export a task graph's trials, models and edit log to HDF5, or "
+        "import a task graph from such a file (see cip_bt.dataset for the layout).",
+    )
+    actions = dataset.add_subparsers(dest="dataset_command", metavar="ACTION", required=True)
+    export = actions.add_parser(
+        "export", help="write every action's trials and the session log to FILE.h5",
+        description="Write every trial of every action, the models and the edit log.",
+    )
+    export.add_argument("graph", help=_graph_help())
+    export.add_argument("file", help="the HDF5 file to write (replaced whole)")
+    export.add_argument("--scene", default=None,
+                        help="the scene it was taught in (default: the graph's name)")
+    export.set_defaults(func=cmd_dataset_export)
+    load = actions.add_parser(
+        "import", help="a task graph from FILE.h5",
+        description="Encode a task graph from a demonstration file and save it. A file "
+        "written by export is restored exactly; --refit, or a file without models, "
+        "encodes every action again from its trials. Prints which observation key "
+        "became which state dimension.",
+    )
+    load.add_argument("file", help="the HDF5 file")
+    load.add_argument("--out", required=True, help="the graph folder to write")
+    load.add_argument("--refit", action="store_true",
+                      help="encode every action again even when its model is stored")
+    load.add_argument("--fill", action="append", metavar="NAME=VALUE", help=_FILL_HELP)
+    load.add_argument("--rate", type=float, default=None, metavar="HZ",
+                      help="sample rate of a file that states none")
+    load.add_argument("--seed", type=int, default=0, help="seed of a fit (default 0)")
+    load.set_defaults(func=cmd_dataset_import)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

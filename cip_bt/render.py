@@ -2,7 +2,9 @@
 
 Both functions write ``<path>.dot`` always and ``<path>.svg`` and ``<path>.png`` when
 the graphviz ``dot`` binary is installed; without it they say so in a warning and
-return only the .dot file.
+return only the .dot file. :func:`render_tree` draws a task graph's compiled tree
+without any robot: the behaviours are built around :class:`DrawingOnly`, a stand-in
+that refuses to be measured or commanded.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import warnings
 from pathlib import Path
 
 import graphviz
+import numpy as np
 import py_trees
 
 from cip_bt.graph import TaskGraph
@@ -66,16 +69,44 @@ def render_task_graph(graph: TaskGraph, path: str | Path) -> list[Path]:
     return _write(task_graph_source(graph).source, Path(path))
 
 
+class DrawingOnly:
+    """A robot stand-in for trees that are only drawn: every call raises RuntimeError."""
+
+    def measure(self) -> np.ndarray:
+        """Refuse: a tree built for a picture measures nothing."""
+        raise RuntimeError("this tree was compiled only to be drawn; it has no robot")
+
+    def command(self, target: np.ndarray) -> None:
+        """Refuse: a tree built for a picture commands nothing."""
+        raise RuntimeError("this tree was compiled only to be drawn; it has no robot")
+
+    def hold(self) -> None:
+        """Refuse: a tree built for a picture holds nothing."""
+        raise RuntimeError("this tree was compiled only to be drawn; it has no robot")
+
+
+def drawing_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
+    """The :class:`~cip_bt.task_tree.TaskTree` of ``graph`` as ``cip-bt run`` ticks it, with
+    :class:`DrawingOnly` for its robot: the same nodes, for pictures only."""
+    from cip_bt.task_tree import TaskTree
+
+    return TaskTree(graph, DrawingOnly(), namespace=f"/cip_bt/render/{graph.name}")
+
+
 def render_tree(
-    tree: py_trees.behaviour.Behaviour | py_trees.trees.BehaviourTree, path: str | Path
+    tree: TaskGraph | py_trees.behaviour.Behaviour | py_trees.trees.BehaviourTree,
+    path: str | Path,
 ) -> list[Path]:
     """Draw a behaviour tree through ``py_trees.display``; return the files written.
 
     Args:
-        tree: a root behaviour (for example a :class:`~cip_bt.task_tree.TaskTree` or the
-            result of :func:`~cip_bt.compiler.compile_tree`) or a BehaviourTree.
+        tree: a task graph (its compiled tree is drawn, see :func:`drawing_tree`), a root
+            behaviour (for example a :class:`~cip_bt.task_tree.TaskTree` or the result of
+            :func:`~cip_bt.compiler.compile_tree`) or a BehaviourTree.
         path: the output path without suffix.
     """
+    if isinstance(tree, TaskGraph):
+        tree = drawing_tree(tree)
     root = tree.root if isinstance(tree, py_trees.trees.BehaviourTree) else tree
     source = py_trees.display.dot_tree(root).to_string()
     # py_trees marks memory composites with a unicode glyph most dot fonts lack.

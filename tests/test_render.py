@@ -37,3 +37,26 @@ def test_without_dot_writes_source_and_warns(extended_graph, tmp_path, monkeypat
     with pytest.warns(UserWarning, match="'dot' binary not found"):
         files = render.render_task_graph(extended_graph, tmp_path / "graph")
     assert [f.name for f in files] == ["graph.dot"]
+
+
+def test_a_task_graph_is_drawn_without_a_robot(extended_graph, tmp_path):
+    from cip_bt.testing import FakeRobot
+
+    drawn = render.render_tree(extended_graph, tmp_path / "graph_tree")[0].read_text()
+    robot = FakeRobot(initial=extended_graph.action("s1A").model.mean[0])
+    task = TaskTree(extended_graph, robot, namespace="/with_robot")
+    assert drawn == render.render_tree(task, tmp_path / "task_tree")[0].read_text()
+    assert robot.commands == [] and robot.holds == []  # drawing ticks nothing
+
+
+def test_the_drawing_stand_in_refuses_to_be_used(extended_graph):
+    from py_trees.common import Status
+
+    stand_in = render.DrawingOnly()
+    for call in (stand_in.measure, stand_in.hold, lambda: stand_in.command(None)):
+        with pytest.raises(RuntimeError, match="only to be drawn"):
+            call()
+    tree = render.drawing_tree(extended_graph)
+    tree.tick_once()  # a tree built for a picture fails safely when ticked anyway
+    assert tree.status == Status.FAILURE
+    assert "only to be drawn" in tree.fault.reason
