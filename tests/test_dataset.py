@@ -168,6 +168,7 @@ def test_robomimic_names_map_with_each_key_named(trials, tmp_path):
         "robot0_gripper_qpos (N, 2), two finger positions -> g = qpos[:, 0] - qpos[:, 1]",
         "h: filled with -1 (fill h=-1)",
         "ignored: object, robot0_joint_pos",
+        "not read: actions (cip_bt learns from observations)",
     )
     for demo, trial in zip(recording.demonstrations, trials, strict=True):
         assert np.array_equal(demo.states[:, :7], trial[:, :7])  # quaternion back to w first

@@ -60,8 +60,12 @@ either order when ``quat_order`` says which (xyzw assumed when nothing says). Mi
 wrench, g or h are refused with an error naming the file and the key, unless ``fill``
 sets them to a constant (``--fill wrench=0``): a constant dimension then has only the
 sensor noise floor as its spread, so on a robot whose sensor reads otherwise the first
-execution stops at once with an anomaly in that modality. Trials must be sampled at the
-50 Hz control rate.
+execution stops at once with an anomaly in that modality. The grasp status also drives
+the gripper (:class:`~cip_bt.robot.GripperRule` closes when h leaves -1): with ``h``
+filled with -1 the gripper is never commanded to close, so a file whose task grasps
+needs a recorded grasp status. Datasets of a demo besides ``obs`` (robomimic's
+``actions``, ``rewards``, ``dones``, ``states``) are not read, and the mapping says so.
+Trials must be sampled at the 50 Hz control rate.
 """
 
 from cip_bt.dataset.layout import FILLABLE, QUAT_ORDER, ObsMapping

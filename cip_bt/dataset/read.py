@@ -263,7 +263,7 @@ def _read(handle: Any, path: Path, fill: dict[str, float], rate_hz: float | None
         graph=graph,
         edits=tuple(edits),
         models=models,
-        mapping=mapping.lines,
+        mapping=mapping.lines + _unread(data[names[0]]),
     )
 
 
@@ -298,6 +298,12 @@ def _demo(data, name, index, path, mapping: ObsMapping, rate, graph) -> Demonstr
         raise DatasetError(f"{where}: attrs['action'] {action!r} is not an action of the graph")
     trial = int(group.attrs.get("trial", index))
     return Demonstration(name=name, action=action, trial=trial, states=states, rate_hz=demo_rate)
+
+
+def _unread(demo) -> tuple[str, ...]:
+    """A line naming a demo's datasets besides ``obs`` (robomimic's actions, rewards...)."""
+    other = sorted(key for key in demo if key != "obs")
+    return (f"not read: {', '.join(other)} (cip_bt learns from observations)",) if other else ()
 
 
 def _obs(data, name: str, path: Path):
