@@ -1,0 +1,188 @@
+"""A task graph's behaviour tree as BehaviorTree.CPP v4 XML, for BT.CPP and Groot2.
+
+The XML has the shape of :func:`cip_bt.compiler.compile_tree`'s tree:
+
+* an action becomes ``<Sequence name="s1A">`` holding
+  ``<SubTree ID="CipAction" name="track s1A" action="s1A"/>`` (the guarded tracker)
+  and the subtree of the node it reaches;
+* a decision state becomes ``<Sequence name="ds1">`` holding
+  ``<SubTree ID="CipDecide" name="decide ds1" decision="ds1" modality="gripper"
+  chosen="{ds1_chosen}"/>``, which writes the chosen action's name to the blackboard,
+  and a BT.CPP ``Switch`` on that entry, which ticks exactly the chosen branch; its
+  default child, ``CipNoBranch``, runs only if the choice matches no case (an XML
+  edited apart from its task graph) and fails with the robot held;
+* an end state becomes ``<AlwaysSuccess name="end after s1B"/>``.
+
+Why subtrees: the Python bindings register node types without ports, and BT.CPP refuses
+attributes a node type does not declare, while a ``SubTree`` takes any port declared in
+the ``<TreeNodesModel>``. So ``CipAction`` and ``CipDecide`` are one-leaf subtrees
+(``CipTrack``, ``CipChoose``) whose leaves read the ports from their subtree's
+blackboard; Groot2 shows them as nodes with their ports.
+
+This module needs nothing but the standard library: exporting works without the
+``btcpp`` extra.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from cip_bt.graph import Action, TaskGraph
+
+FORMAT = "4"
+"""The ``BTCPP_format`` of the exported XML."""
+ACTION = "CipAction"
+"""Subtree ID of a guarded action tracker; port ``action``."""
+DECIDE = "CipDecide"
+"""Subtree ID of a decision state's choice; ports ``decision``, ``modality``, ``chosen``."""
+TRACK = "CipTrack"
+"""Stateful action inside ``CipAction``: tracks the action, one step per tick."""
+CHOOSE = "CipChoose"
+"""Synchronous action inside ``CipDecide``: measures and chooses (Eq. 6)."""
+NO_BRANCH = "CipNoBranch"
+"""Synchronous action, a switch's default: holds the robot and fails."""
+MAX_CASES = 6
+"""BT.CPP ships ``Switch2`` to ``Switch6``; a decision with more branches nests switches."""
+
+NODE_TYPES = (TRACK, CHOOSE, NO_BRANCH)
+"""The node types :func:`cip_bt.btcpp.register` registers in a factory."""
+
+_PORTS = {
+    ACTION: [("input_port", "action", "the task graph's action to track under its guard")],
+    DECIDE: [
+        ("input_port", "decision", "the task graph's decision state"),
+        ("input_port", "modality", "the modality it compares: pose, wrench or gripper"),
+        ("output_port", "chosen", "the name of the chosen outgoing action"),
+    ],
+}
+_LEAVES = {
+    TRACK: "follows the action's mean, monitored; holds the robot at an anomaly or halt",
+    CHOOSE: "measures and picks the outgoing action nearest on the modality (Eq. 6)",
+    NO_BRANCH: "the choice matched no case of the switch: holds the robot and fails",
+}
+
+
+def chosen_key(decision: str) -> str:
+    """The blackboard entry that holds what decision state ``decision`` chose."""
+    return f"{decision}_chosen"
+
+
+def tree_id(graph: TaskGraph) -> str:
+    """The ID of the task's ``<BehaviorTree>``: the graph's name, unless that is taken."""
+    return graph.name if graph.name not in _PORTS else f"{graph.name}_task"
+
+
+def to_xml(graph: TaskGraph) -> str:
+    """The compiled tree of ``graph`` as BehaviorTree.CPP v4 XML text.
+
+    The main tree is named after the graph; the ``<TreeNodesModel>`` declares every
+    node type that is not built into BT.CPP, with its ports, so Groot2 knows them all.
+
+    Raises:
+        TypeError: ``graph`` is not a :class:`~cip_bt.graph.TaskGraph`.
+        GraphError: the graph is invalid.
+    """
+    if not isinstance(graph, TaskGraph):
+        raise TypeError(f"graph must be a TaskGraph, got {type(graph).__name__}")
+    graph.validate()
+    main = tree_id(graph)
+    root = ET.Element("root", {"BTCPP_format": FORMAT, "main_tree_to_execute": main})
+    root.append(
+        ET.Comment(
+            f" task graph {graph.name}, revision {graph.revision}; run it with "
+            "cip_bt.btcpp.register(factory, graph, robot) "
+        )
+    )
+    task = ET.SubElement(root, "BehaviorTree", {"ID": main})
+    task.append(_node(graph, graph.start.id, after=""))
+    for subtree, leaf in ((ACTION, TRACK), (DECIDE, CHOOSE)):
+        definition = ET.SubElement(root, "BehaviorTree", {"ID": subtree})
+        ET.SubElement(definition, leaf, {"name": leaf})
+    root.append(_models())
+    ET.indent(root, space="  ")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def write_xml(graph: TaskGraph, path: str | Path) -> Path:
+    """Write :func:`to_xml` of ``graph`` to ``path``, whole or not at all."""
+    path = Path(path)
+    text = to_xml(graph)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as out:
+            out.write(text)
+            out.flush()
+            os.fsync(out.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _node(graph: TaskGraph, node_id: str, *, after: str) -> ET.Element:
+    node = graph.nodes[node_id]
+    leaving = graph.outgoing(node_id)
+    if node.kind == "end":
+        return ET.Element("AlwaysSuccess", {"name": f"{node_id} after {after}"})
+    if node.kind == "decision":
+        sequence = ET.Element("Sequence", {"name": node_id})
+        ET.SubElement(
+            sequence,
+            "SubTree",
+            {
+                "ID": DECIDE,
+                "name": f"decide {node_id}",
+                "decision": node_id,
+                "modality": str(node.modality),
+                "chosen": "{" + chosen_key(node_id) + "}",
+            },
+        )
+        branches = [(a.name, _action(graph, a)) for a in leaving]
+        sequence.append(_switch(node_id, branches) if len(branches) > 1 else branches[0][1])
+        return sequence
+    return _action(graph, leaving[0])
+
+
+def _action(graph: TaskGraph, action: Action) -> ET.Element:
+    sequence = ET.Element("Sequence", {"name": action.name})
+    ET.SubElement(
+        sequence, "SubTree", {"ID": ACTION, "name": f"track {action.name}", "action": action.name}
+    )
+    sequence.append(_node(graph, action.target, after=action.name))
+    return sequence
+
+
+def _switch(decision: str, branches: list[tuple[str, ET.Element]]) -> ET.Element:
+    """``SwitchN`` over the branches (2 <= N <= 6); more nest in the default child."""
+    head = branches if len(branches) <= MAX_CASES else branches[: MAX_CASES - 1]
+    rest = branches[len(head) :]
+    attributes = {"name": f"branch of {decision}", "variable": "{" + chosen_key(decision) + "}"}
+    attributes.update({f"case_{i}": label for i, (label, _) in enumerate(head, start=1)})
+    switch = ET.Element(f"Switch{len(head)}", attributes)
+    for _, element in head:
+        switch.append(element)
+    if rest:
+        switch.append(_switch(decision, rest))
+    else:
+        ET.SubElement(switch, NO_BRANCH, {"name": f"{decision} chose no listed branch"})
+    return switch
+
+
+def _models() -> ET.Element:
+    models = ET.Element("TreeNodesModel")
+    for subtree, ports in _PORTS.items():
+        element = ET.SubElement(models, "SubTree", {"ID": subtree})
+        for direction, name, description in ports:
+            port = ET.SubElement(element, direction, {"name": name, "type": "std::string"})
+            port.text = description
+    for leaf, description in _LEAVES.items():
+        element = ET.SubElement(models, "Action", {"ID": leaf})
+        ET.SubElement(element, "MetadataFields").append(
+            ET.Element("Metadata", {"description": description})
+        )
+    return models

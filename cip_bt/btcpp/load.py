@@ -1,0 +1,258 @@
+"""The py_trees tree of an exported BT.CPP XML: :func:`from_xml`.
+
+py_trees 2.6 has an experimental BT.CPP XML parser (``py_trees.parsers``), but it
+cannot load the exported XML: it knows only ``Sequence``, ``Selector``/``Fallback``,
+``Parallel``, py_trees' own decorators, ``SubTree`` and ``PortsMixin`` leaves; it has no
+``Switch`` and no ``AlwaysSuccess``, ignores BT.CPP's ``_skipIf``-style scripting, and a
+leaf learns a subtree's port only through an attribute of its own, which the Python
+BT.CPP bindings forbid. :func:`from_xml` reads the XML by its node types and ports and
+builds the tree :func:`cip_bt.compiler.compile_tree` would, with the same behaviours,
+so an XML rearranged in Groot2 runs in py_trees as well.
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+
+import numpy as np
+import py_trees
+
+from cip_bt.behaviours import DecisionSelector, TaskBoard
+from cip_bt.btcpp.export import ACTION, DECIDE, FORMAT, NO_BRANCH
+from cip_bt.compiler import compile_action
+from cip_bt.graph import TaskGraph
+from cip_bt.robot import Robot
+
+_CONTROLS = {
+    "Sequence": (py_trees.composites.Sequence, True),
+    "ReactiveSequence": (py_trees.composites.Sequence, False),
+    "Fallback": (py_trees.composites.Selector, True),
+    "ReactiveFallback": (py_trees.composites.Selector, False),
+}
+_LEAVES = {
+    "AlwaysSuccess": py_trees.behaviours.Success,
+    "AlwaysFailure": py_trees.behaviours.Failure,
+}
+_SWITCH = re.compile(r"^Switch([2-6])$")
+SUPPORTED = (*_CONTROLS, *_LEAVES, "SubTree", "Switch2..Switch6 after CipDecide")
+"""The node types :func:`from_xml` reads."""
+
+
+def decision_selector(
+    graph: TaskGraph,
+    decision: str,
+    robot: Robot,
+    board: TaskBoard,
+    *,
+    labels: Sequence[str],
+    children: Sequence[py_trees.behaviour.Behaviour],
+) -> DecisionSelector:
+    """The ``DecisionSelector`` of a decision state, as ``compile_tree`` builds it.
+
+    ``labels`` name the outgoing actions in the order of ``children``.
+    """
+    leaving = [graph.action(label) for label in labels]
+    return DecisionSelector(
+        decision,
+        modality=str(graph.nodes[decision].modality),
+        robot=robot,
+        references=[a.model.mean[0] for a in leaving],
+        labels=list(labels),
+        scale=np.max([a.model.noise_floor for a in leaving], axis=0),
+        board=board,
+        children=list(children),
+    )
+
+
+def from_xml(
+    text: str,
+    graph: TaskGraph,
+    robot: Robot,
+    *,
+    board: TaskBoard | None = None,
+    namespace: str | None = None,
+    monitoring: bool = True,
+) -> py_trees.behaviour.Behaviour:
+    """Build the py_trees tree of a BT.CPP v4 XML written by :func:`to_xml`.
+
+    The XML may be rearranged: branches reordered, nodes renamed, the task put under
+    the standard control nodes listed in :data:`SUPPORTED`, other ``<BehaviorTree>``
+    definitions used as subtrees (without ports). Its actions and decision states must
+    be the graph's: each decision lists exactly the graph's branches and modality.
+
+    Args:
+        text: the XML text.
+        graph: the task graph whose models the actions and decisions use.
+        robot: what the behaviours command and measure.
+        board: where the records go (as for ``compile_tree``); a new one by default.
+        namespace: its namespace, ``/cip_bt/<graph name>`` by default.
+        monitoring: False runs every action without anomaly detection.
+
+    Returns:
+        The root behaviour; the records are on ``board`` (reset it between runs).
+
+    Raises:
+        TypeError: ``text`` is not a string or ``graph`` not a TaskGraph.
+        ValueError: the XML is malformed, not BT.CPP v4, uses a node type that is not
+            supported, or disagrees with the graph; the message names the element.
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"text must be XML text (str), got {type(text).__name__}")
+    if not isinstance(graph, TaskGraph):
+        raise TypeError(f"graph must be a TaskGraph, got {type(graph).__name__}")
+    graph.validate()
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ValueError(f"XML: {exc}") from None
+    if root.tag != "root" or root.get("BTCPP_format") != FORMAT:
+        raise ValueError(f'XML: expected <root BTCPP_format="{FORMAT}">, got <{root.tag}>')
+    trees = {tree.get("ID"): tree for tree in root.findall("BehaviorTree")}
+    main = root.get("main_tree_to_execute")
+    if main not in trees:
+        raise ValueError(f"XML: main_tree_to_execute {main!r} is not a <BehaviorTree> ID")
+    board = board or TaskBoard(namespace or f"/cip_bt/{graph.name}")
+    builder = _Builder(graph, robot, board, trees, monitoring=bool(monitoring))
+    return builder.tree(main, path="")
+
+
+class _Builder:
+    def __init__(self, graph, robot, board, trees, *, monitoring: bool) -> None:
+        self.graph = graph
+        self.robot = robot
+        self.board = board
+        self.trees = trees
+        self.monitoring = monitoring
+        self.open: list[str] = []
+
+    def tree(self, tree: str, *, path: str) -> py_trees.behaviour.Behaviour:
+        here = f"{path}/BehaviorTree[{tree}]"
+        if tree in self.open:
+            raise ValueError(f"{here}: the subtree includes itself")
+        children = list(self.trees[tree])
+        if len(children) != 1:
+            raise ValueError(f"{here}: needs exactly one child, has {len(children)}")
+        self.open.append(tree)
+        try:
+            return self.build(children[0], path=here)
+        finally:
+            self.open.pop()
+
+    def build(self, element: ET.Element, *, path: str) -> py_trees.behaviour.Behaviour:
+        tag = element.tag
+        name = element.get("name", tag)
+        here = f"{path}/{tag}[{name}]"
+        if tag in _CONTROLS:
+            children = list(element)
+            if tag == "Sequence" and children and _is_subtree(children[0], DECIDE):
+                return self.decision(children, path=here)
+            composite, memory = _CONTROLS[tag]
+            return composite(
+                name, memory=memory, children=[self.build(c, path=here) for c in children]
+            )
+        if tag in _LEAVES:
+            return _LEAVES[tag](name=name)
+        if tag == "SubTree":
+            return self.subtree(element, path=here)
+        raise ValueError(
+            f"{here}: node type {tag!r} is not supported here; from_xml reads "
+            f"{', '.join(SUPPORTED)}"
+        )
+
+    def subtree(self, element: ET.Element, *, path: str) -> py_trees.behaviour.Behaviour:
+        subtree = element.get("ID")
+        if subtree == ACTION:
+            action = self.graph.actions.get(_attribute(element, "action", path))
+            if action is None:
+                raise ValueError(
+                    f"{path}: action {element.get('action')!r} is not in the task graph "
+                    f"{sorted(self.graph.actions)}"
+                )
+            return compile_action(
+                action,
+                self.robot,
+                board=self.board,
+                alpha=self.graph.alpha,
+                consecutive=self.graph.consecutive,
+                monitoring=self.monitoring,
+            )
+        if subtree == DECIDE:
+            raise ValueError(f"{path}: {DECIDE} must open a Sequence, followed by its Switch")
+        if subtree not in self.trees:
+            raise ValueError(f"{path}: no <BehaviorTree ID={subtree!r}> in the XML")
+        ports = sorted(set(element.attrib) - {"ID", "name"})
+        if ports:
+            raise ValueError(f"{path}: ports of subtree {subtree!r} are not supported: {ports}")
+        return self.tree(subtree, path=path)
+
+    def decision(self, children: list[ET.Element], *, path: str) -> DecisionSelector:
+        if len(children) != 2:
+            raise ValueError(f"{path}: a decision is {DECIDE} and its Switch, nothing else")
+        decide, branches = children
+        here = f"{path}/SubTree[{decide.get('name', DECIDE)}]"
+        decision = _attribute(decide, "decision", here)
+        node = self.graph.nodes.get(decision)
+        if node is None or node.kind != "decision":
+            raise ValueError(
+                f"{here}: {decision!r} is not a decision state of the task graph "
+                f"{[d.id for d in self.graph.decisions]}"
+            )
+        modality = _attribute(decide, "modality", here)
+        if modality != node.modality:
+            raise ValueError(
+                f"{here}: modality {modality!r}, but {decision} decides on {node.modality!r}"
+            )
+        expected = [a.name for a in self.graph.outgoing(decision)]
+        if len(expected) == 1 and not _SWITCH.match(branches.tag):
+            cases = [(expected[0], branches)]
+        else:
+            variable = _attribute(decide, "chosen", here)
+            cases = _cases(branches, variable, path=path)
+        labels = [label for label, _ in cases]
+        if sorted(labels) != sorted(expected):
+            raise ValueError(
+                f"{path}: {decision} switches on {labels}; its branches in the task graph "
+                f"are {expected}"
+            )
+        return decision_selector(
+            self.graph,
+            decision,
+            self.robot,
+            self.board,
+            labels=labels,
+            children=[self.build(element, path=path) for _, element in cases],
+        )
+
+
+def _cases(switch: ET.Element, variable: str, *, path: str) -> list[tuple[str, ET.Element]]:
+    """The (case, branch) pairs of a switch, through switches nested in its default."""
+    here = f"{path}/{switch.tag}[{switch.get('name', switch.tag)}]"
+    match = _SWITCH.match(switch.tag)
+    if match is None:
+        raise ValueError(f"{here}: expected Switch2..Switch6 after {DECIDE}")
+    if switch.get("variable") != variable:
+        raise ValueError(
+            f"{here}: switches on {switch.get('variable')!r}, but the decision writes {variable!r}"
+        )
+    n = int(match.group(1))
+    children = list(switch)
+    if len(children) != n + 1:
+        raise ValueError(f"{here}: needs {n + 1} children ({n} cases and a default)")
+    cases = [(_attribute(switch, f"case_{i}", here), children[i - 1]) for i in range(1, n + 1)]
+    default = children[n]
+    if default.tag == NO_BRANCH:
+        return cases
+    return cases + _cases(default, variable, path=here)
+
+
+def _is_subtree(element: ET.Element, subtree: str) -> bool:
+    return element.tag == "SubTree" and element.get("ID") == subtree
+
+
+def _attribute(element: ET.Element, name: str, path: str) -> str:
+    value = element.get(name)
+    if not value:
+        raise ValueError(f"{path}: attribute {name!r} is missing")
+    return value
