@@ -102,6 +102,19 @@ def test_write_xml_replaces_whole_file(box_graph, tmp_path):
     assert [p.name for p in path.parent.iterdir()] == ["task.xml"]
 
 
+def test_a_failed_write_leaves_the_previous_file(box_graph, single_graph, tmp_path, monkeypatch):
+    path = write_xml(box_graph, tmp_path / "task.xml")
+
+    def refuse(*args):
+        raise OSError("disk full")
+
+    monkeypatch.setattr("cip_bt.btcpp.export.os.replace", refuse)
+    with pytest.raises(OSError, match="disk full"):
+        write_xml(single_graph, path)
+    assert path.read_text(encoding="utf-8") == to_xml(box_graph)
+    assert [p.name for p in tmp_path.iterdir()] == ["task.xml"]
+
+
 def test_without_the_extra_register_says_what_to_install(monkeypatch):
     import sys
 
