@@ -7,6 +7,7 @@ Subcommands::
     cip-bt run     GRAPH --scene NAME --condition C      execute a saved task
     cip-bt render  GRAPH [--out DIR]                     pictures of a saved task
     cip-bt trees                                         the task graphs that ship
+    cip-bt export  GRAPH --btcpp FILE.xml                the tree as BehaviorTree.CPP XML
     cip-bt study   [--users N] [--executions K] ...      the simulated user study
 
 GRAPH is a folder with ``graph.yaml`` and ``models.npz``, or, when no such folder
@@ -194,6 +195,14 @@ def cmd_trees(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from cip_bt.btcpp import write_xml
+
+    graph = _load(args.graph)
+    print(write_xml(graph, args.btcpp))
+    return EXIT_OK
+
+
 def cmd_study(args: argparse.Namespace) -> int:
     from cip_bt.study import StudyConfig, run_study
 
@@ -231,6 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_render(sub)
     _add_trees(sub)
     _add_study(sub)
+    _add_export(sub)
     return parser
 
 
@@ -328,6 +338,17 @@ def _add_study(sub) -> None:
                        help="worker processes (default: one per core)")
     study.add_argument("--out", default="out/study", help="where results go (default out/study)")
     study.set_defaults(func=cmd_study)
+
+
+def _add_export(sub) -> None:
+    export = sub.add_parser(
+        "export", help="write the behaviour tree as BehaviorTree.CPP v4 XML",
+        description="Write the compiled tree as BehaviorTree.CPP v4 XML (for BT.CPP and "
+        "Groot2); run it with cip_bt.btcpp.register.",
+    )
+    export.add_argument("graph", help=_graph_help())
+    export.add_argument("--btcpp", required=True, metavar="FILE.xml", help="the XML file")
+    export.set_defaults(func=cmd_export)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
