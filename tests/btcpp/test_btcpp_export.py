@@ -122,6 +122,7 @@ def test_without_the_extra_register_says_what_to_install(monkeypatch):
 
     monkeypatch.setitem(sys.modules, "behaviortreepy", None)
     monkeypatch.delitem(sys.modules, "cip_bt.btcpp.nodes", raising=False)
-    monkeypatch.delattr(cip_bt.btcpp, "register", raising=False)
+    if "register" in vars(cip_bt.btcpp):  # cached by an earlier import
+        monkeypatch.delattr(cip_bt.btcpp, "register")
     with pytest.raises(ModuleNotFoundError, match=r"pip install 'cip-bt\[btcpp\]'"):
         cip_bt.btcpp.register  # noqa: B018
