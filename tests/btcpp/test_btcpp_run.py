@@ -19,8 +19,9 @@ from cip_bt.btcpp.compare import (  # noqa: E402
     run_btcpp,
     run_py_trees,
 )
+from cip_bt.graph import TaskGraph  # noqa: E402
 from cip_bt.task_tree import TaskTree  # noqa: E402
-from cip_bt.testing import FakeRobot, tick_until_done  # noqa: E402
+from cip_bt.testing import FakeRobot, grasp_robot, tick_until_done  # noqa: E402
 
 RUNNING = bt.NodeStatus.RUNNING
 
@@ -84,6 +85,36 @@ def test_nested_switch_and_single_branch_run_as_in_py_trees(request, graph_name)
         outcomes.append(run(graph, robot, step=robot.step))
     assert outcomes[0] == outcomes[1]
     assert outcomes[1].status == "SUCCESS" and outcomes[1].path == ("s1B",)
+
+
+@pytest.mark.parametrize("condition", ["wide", "small"])
+def test_grasp_task_before_and_after_its_extension(s1_model, extended_graph, condition):
+    taught = TaskGraph.from_action(s1_model, task_name="grasp")
+    seen = []
+    for graph in (taught, extended_graph):
+        outcomes = []
+        for run in (run_py_trees, run_btcpp):
+            robot = grasp_robot(s1_model, condition)
+            outcomes.append(run(graph, robot, step=robot.step))
+        assert outcomes[0] == outcomes[1]
+        seen.append(outcomes[1])
+    before, after = seen
+    if condition == "small":
+        # the gripper anomaly that made the user extend the graph; then the new branch
+        assert before.status == "FAILURE" and before.anomaly[0] == "s1"
+        assert before.anomaly[3] == "gripper" and before.holds == (before.anomaly[2],)
+        assert after.status == "SUCCESS" and after.path == ("s2",)
+    else:
+        assert before.status == after.status == "SUCCESS" and after.path == ("s1B",)
+
+
+def test_without_monitoring_a_collision_goes_unnoticed(box_graph):
+    robot = box_robot(box_graph, "wide-collision")
+    factory = bt.BehaviorTreeFactory()
+    nodes = register(factory, box_graph, robot, monitoring=False)
+    status, ticks = tick(factory.create_tree_from_text(to_xml(box_graph)), robot)
+    assert status == bt.NodeStatus.SUCCESS and ticks == 567
+    assert nodes.anomaly is None and robot.holds == []
 
 
 HOST = """<root BTCPP_format="4" main_tree_to_execute="cell">
