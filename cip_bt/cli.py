@@ -7,6 +7,7 @@ Subcommands::
     cip-bt run     GRAPH --scene NAME --condition C      execute a saved task [--json]
     cip-bt render  GRAPH [--out DIR]                     pictures of a saved task
     cip-bt trees                                         the task graphs that ship
+    cip-bt export  GRAPH --btcpp FILE.xml                the tree as BehaviorTree.CPP XML
     cip-bt study   [--users N] [--executions K] ...      the simulated user study
     cip-bt dataset export GRAPH FILE.h5                  trials and log to HDF5
     cip-bt dataset import FILE.h5 --out DIR              a task graph from HDF5
@@ -268,6 +269,14 @@ def cmd_trees(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from cip_bt.btcpp import write_xml
+
+    graph = _load(args.graph)
+    print(write_xml(graph, args.btcpp))
+    return EXIT_OK
+
+
 def cmd_study(args: argparse.Namespace) -> int:
     from cip_bt.study import StudyConfig, run_study
 
@@ -360,6 +369,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_trees(sub)
     _add_study(sub)
     _add_dataset(sub)
+    _add_export(sub)
     return parser
 
 
@@ -505,6 +515,17 @@ def _add_dataset(sub) -> None:
                       help="sample rate of a file that states none")
     load.add_argument("--seed", type=int, default=0, help="seed of a fit (default 0)")
     load.set_defaults(func=cmd_dataset_import)
+
+
+def _add_export(sub) -> None:
+    export = sub.add_parser(
+        "export", help="write the behaviour tree as BehaviorTree.CPP v4 XML",
+        description="Write the compiled tree as BehaviorTree.CPP v4 XML (for BT.CPP and "
+        "Groot2); run it with cip_bt.btcpp.register.",
+    )
+    export.add_argument("graph", help=_graph_help())
+    export.add_argument("--btcpp", required=True, metavar="FILE.xml", help="the XML file")
+    export.set_defaults(func=cmd_export)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -94,7 +94,8 @@ class FaultRecord:
         reason: a one-line description, including the exception's message; when the
             hold that followed failed too, it says both.
         call: what failed: the robot call ``"measure"``, ``"command"`` or ``"hold"``,
-            or ``"monitor"`` (the anomaly monitor).
+            ``"monitor"`` (the anomaly monitor), or ``"node"`` (the code of a node
+            hosting cip_bt behaviours in another runtime, such as BehaviorTree.CPP).
     """
 
     node: str
