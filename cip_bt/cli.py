@@ -34,14 +34,12 @@ import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 
+from cip_bt.errors import CliError
+
 EXIT_OK = 0
 EXIT_GOAL_NOT_REACHED = 1
 """``cip-bt run``: the task ran but the scene's goal was not reached."""
 EXIT_ERROR = 2
-
-
-class CliError(Exception):
-    """A problem the user can fix, reported as one line."""
 
 
 def _check_scene(scene: str, condition: str | None = None) -> None:

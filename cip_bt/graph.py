@@ -11,37 +11,40 @@ compiled from it (:mod:`cip_bt.compiler`). It grows by edits that mirror the pap
 Every edit checks its arguments and the resulting graph before changing anything, so a
 failed edit leaves the graph exactly as it was; a successful one increments
 :attr:`TaskGraph.revision` and appends an :class:`Edit` to :attr:`TaskGraph.edits`.
+
+The parts (:class:`Node`, :class:`Action`, :class:`Edit`) are defined in
+:mod:`cip_bt.graph_parts`, the invariants in :mod:`cip_bt.graph_checks`, the edits'
+steps in :mod:`cip_bt.graph_edits`, and the saved folder in :mod:`cip_bt.graph_folder`;
+all of them are importable from here.
 """
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
+from cip_bt.errors import GraphError
 from cip_bt.graph_checks import (
     DEFAULT_PARAMETERS,
     EDIT_KINDS,
     NODE_KINDS,
     ORIGINS,
-    GraphError,
-    check_compatible,
-    check_edits,
     check_graph,
     check_model,
     check_name,
-    check_parameters,
+    check_parts,
     check_record,
-    check_revision,
 )
+from cip_bt.graph_edits import anomaly_fields, anomaly_record, attach_action, split_action
+from cip_bt.graph_folder import read_graph, write_graph
+from cip_bt.graph_parts import Action, Edit, GraphParts, Node
 from cip_bt.learning import ActionModel
 from cip_bt.records import split_step
-from cip_bt.state import POSITION, check_modality
 
 __all__ = [
     "DEFAULT_PARAMETERS",
@@ -51,91 +54,10 @@ __all__ = [
     "Action",
     "Edit",
     "GraphError",
+    "GraphParts",
     "Node",
     "TaskGraph",
 ]
-
-
-@dataclass(frozen=True)
-class Node:
-    """A node of the task graph.
-
-    Attributes:
-        id: unique id, such as "start", "end" or "ds1".
-        kind: "start", "end" or "decision".
-        modality: for a decision state, the modality its choice compares (Eq. 6).
-        split_action: for a decision state, the action that was split to make it.
-        split_step: for a decision state, the step of that action where it was split.
-        position: for a decision state, the mean end-effector position there [m].
-    """
-
-    id: str
-    kind: str
-    modality: str | None = None
-    split_action: str | None = None
-    split_step: int | None = None
-    position: tuple[float, float, float] | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain values for YAML and JSON: id and kind, and a decision state's fields."""
-        out: dict[str, Any] = {"id": self.id, "kind": self.kind}
-        if self.kind == "decision":
-            out.update(
-                modality=self.modality,
-                split_action=self.split_action,
-                split_step=self.split_step,
-                position=list(self.position) if self.position is not None else None,
-            )
-        return out
-
-
-@dataclass(frozen=True)
-class Action:
-    """A link of the task graph: an encoded action leading from one node to another.
-
-    Attributes:
-        name: unique name, such as "s1", "s1A" or "s2".
-        source: id of the node it leaves.
-        target: id of the node it reaches.
-        model: the probabilistic encoding the robot tracks and is monitored against.
-        origin: how it came to be: "demonstration", "split", "extension" or
-            "refinement" (the latest edit that gave it its model).
-    """
-
-    name: str
-    source: str
-    target: str
-    model: ActionModel = field(repr=False)
-    origin: str = "demonstration"
-
-    @property
-    def n_steps(self) -> int:
-        """Number of 50 Hz steps of the action."""
-        return int(self.model.n_steps)
-
-    @property
-    def duration(self) -> float:
-        """Duration of the action in seconds."""
-        return self.model.n_steps / float(self.model.rate_hz)
-
-
-@dataclass(frozen=True)
-class Edit:
-    """One entry of the edit log.
-
-    Attributes:
-        revision: the graph revision this edit produced.
-        kind: "create", "split", "add_action", "extend" or "refine".
-        summary: one line for a person.
-        details: the edit's arguments and results, as plain values.
-        anomaly: the anomaly that caused the edit, as plain values, or None.
-    """
-
-    revision: int
-    kind: str
-    summary: str
-    details: dict[str, Any] = field(default_factory=dict)
-    anomaly: dict[str, Any] | None = None
 
 
 class TaskGraph:
@@ -165,19 +87,8 @@ class TaskGraph:
         revision: int = 0,
         edits: Iterable[Edit] = (),
     ) -> None:
-        nodes, actions = list(nodes), list(actions)
-        node_map = _unique({n.id: n for n in nodes}, nodes, "node id", lambda n: n.id)
-        action_map = _unique({a.name: a for a in actions}, actions, "action name", lambda a: a.name)
-        params = check_parameters(parameters)
-        revision = check_revision(revision)
-        edit_log = check_edits(list(edits), revision)
-        check_graph(node_map, action_map)
-        self.name = str(name)
-        self.parameters = params
-        self.revision = revision
-        self.edits: list[Edit] = edit_log
-        self._nodes = node_map
-        self._actions = action_map
+        parts = GraphParts(list(nodes), list(actions), name, parameters, revision, list(edits))
+        self._adopt(check_parts(parts))
 
     # -- construction ---------------------------------------------------------------
 
@@ -312,8 +223,8 @@ class TaskGraph:
             GraphError: unknown action, ``t`` outside (0, N), a bad modality, or names
                 already taken. The graph is unchanged.
         """
-        record = _anomaly_record(anomaly)
-        nodes, actions, details = _split_action(
+        record = anomaly_record(anomaly)
+        nodes, actions, details = split_action(
             self._nodes, self._actions, action, t, modality=modality
         )
         self._commit(
@@ -349,8 +260,8 @@ class TaskGraph:
                 dimension, sample rate or noise floor), a taken name, or an anomaly
                 that cannot be saved.
         """
-        record = _anomaly_record(anomaly)
-        actions, name = _attach_action(self._nodes, self._actions, decision, model, name=name)
+        record = anomaly_record(anomaly)
+        actions, name = attach_action(self._nodes, self._actions, decision, model, name=name)
         self._commit(
             dict(self._nodes),
             actions,
@@ -391,8 +302,8 @@ class TaskGraph:
             GraphError: see :meth:`split` and :meth:`add_action`; an anomaly of another
                 action, without an int ``t_thresh``, or that cannot be saved.
         """
-        fields = _anomaly_fields(anomaly)
-        record = _anomaly_record(anomaly)
+        fields = anomaly_fields(anomaly)
+        record = anomaly_record(anomaly)
         if fields.get("action") not in (None, action):
             raise GraphError(
                 f"anomaly was sensed in action {fields['action']!r}, not in {action!r}"
@@ -402,11 +313,11 @@ class TaskGraph:
             t_alpha = split_step(fields["t_thresh"], consecutive=self.consecutive, alpha=alpha)
         except ValueError as exc:
             raise GraphError(str(exc)) from None
-        nodes, actions, details = _split_action(
+        nodes, actions, details = split_action(
             self._nodes, self._actions, action, t_alpha, modality=fields["modality"]
         )
         decision = details["decision"]
-        actions, new = _attach_action(nodes, actions, decision, model, name=name)
+        actions, new = attach_action(nodes, actions, decision, model, name=name)
         details.update({"action": new, "alpha": alpha})
         self._commit(
             nodes,
@@ -433,7 +344,7 @@ class TaskGraph:
                 finite.
         """
         current = self.action(action)
-        record = _anomaly_record(anomaly)
+        record = anomaly_record(anomaly)
         model = current.model.refine(trial)
         actions = dict(self._actions)
         actions[action] = replace(current, model=model, origin="refinement")
@@ -449,22 +360,58 @@ class TaskGraph:
             anomaly=record,
         )
 
-    # -- persistence ------------------------------------------------------------------
+    # -- parts and files ------------------------------------------------------------
+
+    def to_parts(self) -> GraphParts:
+        """The graph's parts, as its constructor takes them (new lists of the same
+        immutable nodes, actions and edits)."""
+        return GraphParts(
+            nodes=list(self._nodes.values()),
+            actions=list(self._actions.values()),
+            name=self.name,
+            parameters=dict(self.parameters),
+            revision=self.revision,
+            edits=list(self.edits),
+        )
 
     def save(self, folder: str | Path) -> None:
-        """Save to ``folder`` in one atomic step; see :mod:`cip_bt.persistence`."""
-        from cip_bt.persistence import save_graph
+        """Save to ``folder`` in one atomic step; see :mod:`cip_bt.graph_folder`.
 
-        save_graph(self, folder)
+        Raises:
+            GraphError: the graph is invalid or would not load back equal; nothing is
+                written.
+            OSError: the files cannot be written; the folder keeps the previous graph.
+        """
+        write_graph(self.to_parts(), folder)
 
     @classmethod
     def load(cls, folder: str | Path) -> TaskGraph:
-        """Load a graph saved by :meth:`save`; see :mod:`cip_bt.persistence`."""
-        from cip_bt.persistence import load_graph
+        """Load a graph saved by :meth:`save`; see :mod:`cip_bt.graph_folder`.
 
-        return load_graph(folder)
+        Raises:
+            GraphFileError: anything that is not a graph this code would have saved;
+                the message names the file and the field.
+        """
+        return cls._from_checked(read_graph(folder))
 
     # -- internals ----------------------------------------------------------------------
+
+    @classmethod
+    def _from_checked(cls, parts: GraphParts) -> TaskGraph:
+        """The graph of parts :func:`~cip_bt.graph_checks.check_parts` returned, without
+        checking them again."""
+        graph = cls.__new__(cls)
+        graph._adopt(parts)
+        return graph
+
+    def _adopt(self, parts: GraphParts) -> None:
+        """Take checked parts as this graph's."""
+        self.name = parts.name
+        self.parameters: dict[str, float] = dict(parts.parameters or {})
+        self.revision = parts.revision
+        self.edits: list[Edit] = list(parts.edits)
+        self._nodes = {node.id: node for node in parts.nodes}
+        self._actions = {action.name: action for action in parts.actions}
 
     def _require_node(self, node: str) -> Node:
         try:
@@ -499,138 +446,3 @@ class TaskGraph:
             )
         )
 
-
-def _split_action(
-    nodes: Mapping[str, Node],
-    actions: Mapping[str, Action],
-    action: str,
-    t: int,
-    *,
-    modality: str,
-) -> tuple[dict[str, Node], dict[str, Action], dict[str, Any]]:
-    """New node and action maps with ``action`` split at ``t``; the inputs stay as they are."""
-    if action not in actions:
-        raise GraphError(f"unknown action {action!r}; the graph has {sorted(actions)}")
-    current = actions[action]
-    try:
-        check_modality(modality)
-    except ValueError as exc:
-        raise GraphError(str(exc)) from None
-    if isinstance(t, bool) or not isinstance(t, (int, np.integer)):
-        raise GraphError(f"t must be an integer step, got {t!r}")
-    t = int(t)
-    if not 0 < t < current.n_steps:
-        raise GraphError(f"t must be in (0, {current.n_steps}) to split {action}, got {t}")
-    head_name, tail_name = f"{action}A", f"{action}B"
-    for taken in (head_name, tail_name):
-        if taken in actions:
-            raise GraphError(f"cannot split {action}: an action {taken!r} exists")
-    head, tail = current.model.split(t)
-    decision = _next_id(nodes, "ds")
-    position = tuple(float(v) for v in current.model.mean[t, POSITION])
-    new_nodes = dict(nodes)
-    new_nodes[decision] = Node(
-        id=decision,
-        kind="decision",
-        modality=modality,
-        split_action=action,
-        split_step=t,
-        position=position,  # type: ignore[arg-type]
-    )
-    new_actions: dict[str, Action] = {}
-    for name, act in actions.items():
-        if name == action:
-            new_actions[head_name] = Action(head_name, act.source, decision, head, "split")
-            new_actions[tail_name] = Action(tail_name, decision, act.target, tail, "split")
-        else:
-            new_actions[name] = act
-    details = {
-        "split": action,
-        "t": t,
-        "head": head_name,
-        "tail": tail_name,
-        "decision": decision,
-        "modality": modality,
-    }
-    return new_nodes, new_actions, details
-
-
-def _attach_action(
-    nodes: Mapping[str, Node],
-    actions: Mapping[str, Action],
-    decision: str,
-    model: ActionModel,
-    *,
-    name: str | None,
-) -> tuple[dict[str, Action], str]:
-    """A new action map with ``model`` leaving ``decision`` for the end state."""
-    if decision not in nodes:
-        raise GraphError(f"unknown node {decision!r}; the graph has {sorted(nodes)}")
-    node = nodes[decision]
-    if node.kind != "decision":
-        raise GraphError(f"{decision!r} is a {node.kind} node, not a decision state")
-    check_model(model, "model")
-    first = next(iter(actions.values()))
-    check_compatible(model, first.model, "model", f"the graph's action {first.name!r}")
-    if name is None:
-        name = _next_action_name(actions)
-    check_name(name, "name")
-    if name in actions:
-        raise GraphError(f"an action called {name!r} exists already")
-    end = next(n.id for n in nodes.values() if n.kind == "end")
-    new_actions = dict(actions)
-    new_actions[name] = Action(name, decision, end, model, "extension")
-    return new_actions, name
-
-
-def _unique(mapping: dict, items: Iterable, what: str, key) -> dict:
-    keys = [key(item) for item in items]
-    if len(keys) != len(mapping):
-        dupes = sorted({k for k in keys if keys.count(k) > 1})
-        raise GraphError(f"duplicate {what}s: {dupes}")
-    return mapping
-
-
-def _next_id(nodes: Mapping[str, Node], prefix: str) -> str:
-    k = 1
-    while f"{prefix}{k}" in nodes:
-        k += 1
-    return f"{prefix}{k}"
-
-
-def _next_action_name(actions: Mapping[str, Action]) -> str:
-    numbers = [int(m.group(1)) for m in (re.match(r"^s(\d+)", n) for n in actions) if m]
-    return f"s{max(numbers, default=0) + 1}"
-
-
-def _anomaly_fields(anomaly: Any) -> dict[str, Any]:
-    if anomaly is None:
-        raise GraphError("anomaly must be given to extend the graph")
-    if isinstance(anomaly, Mapping):
-        fields = dict(anomaly)
-    else:
-        fields = {
-            k: getattr(anomaly, k)
-            for k in ("action", "t_thresh", "modality")
-            if hasattr(anomaly, k)
-        }
-    for key in ("t_thresh", "modality"):
-        if key not in fields:
-            raise GraphError(f"anomaly must carry {key!r}, got {sorted(fields)}")
-    t_thresh = fields["t_thresh"]
-    if isinstance(t_thresh, bool) or not isinstance(t_thresh, (int, np.integer)):
-        raise GraphError(f"anomaly t_thresh must be an int step, got {t_thresh!r}")
-    return fields
-
-
-def _anomaly_record(anomaly: Any) -> dict[str, Any] | None:
-    """The plain mapping the edit log keeps of ``anomaly``; GraphError if it cannot be saved."""
-    if anomaly is None:
-        return None
-    if isinstance(anomaly, Mapping):
-        record = dict(anomaly)
-    elif hasattr(anomaly, "to_dict"):
-        record = anomaly.to_dict()
-    else:
-        record = _anomaly_fields(anomaly)
-    return check_record(record, "anomaly")

@@ -22,12 +22,14 @@ from __future__ import annotations
 import math
 import operator
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import is_dataclass, replace
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
+from cip_bt.errors import GraphError
+from cip_bt.graph_parts import GraphParts
 from cip_bt.learning import ActionModel
 from cip_bt.records import plain
 from cip_bt.state import MODALITIES, STATE_DIM
@@ -49,8 +51,28 @@ _PLAIN_DEPTH = 32
 _EDIT_FIELDS = ("revision", "kind", "summary", "details", "anomaly")
 
 
-class GraphError(ValueError):
-    """An invalid task graph or an edit that would make one; nothing was changed."""
+def check_parts(parts: GraphParts) -> GraphParts:
+    """The parts as a task graph holds them, or GraphError: what the graph's constructor
+    checks, also run on a saved graph's parts before it is written.
+
+    The result has unique node ids and action names, the default parameters filled
+    in, an int revision and the edit log with plain details and anomalies.
+    """
+    nodes, actions = list(parts.nodes), list(parts.actions)
+    node_map = _unique(nodes, "node id", lambda n: n.id)
+    action_map = _unique(actions, "action name", lambda a: a.name)
+    params = check_parameters(parts.parameters)
+    revision = check_revision(parts.revision)
+    edits = check_edits(list(parts.edits), revision)
+    check_graph(node_map, action_map)
+    return GraphParts(
+        nodes=nodes,
+        actions=actions,
+        name=str(parts.name),
+        parameters=params,
+        revision=revision,
+        edits=edits,
+    )
 
 
 def check_name(name: Any, what: str) -> str:
@@ -226,6 +248,18 @@ def check_graph(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> None:
                     f"{incoming.name!r} (the split action up to the decision state)"
                 )
     _check_acyclic_and_reachable(nodes, actions, leaving, starts[0])
+
+
+_Item = TypeVar("_Item")
+
+
+def _unique(items: Sequence[_Item], what: str, key: Callable[[_Item], str]) -> dict[str, _Item]:
+    mapping = {key(item): item for item in items}
+    keys = [key(item) for item in items]
+    if len(keys) != len(mapping):
+        dupes = sorted({k for k in keys if keys.count(k) > 1})
+        raise GraphError(f"duplicate {what}s: {dupes}")
+    return mapping
 
 
 def _check_node(node: Any) -> None:

@@ -1,5 +1,5 @@
-"""The bytes of a saved task graph: writing graph.yaml and the arrays file, and building
-a graph from them (see :mod:`cip_bt.graph_schema` for the fields).
+"""The bytes of a saved task graph: writing graph.yaml and the arrays file, and reading
+a graph's parts back from them (see :mod:`cip_bt.graph_schema` for the fields).
 
 Writing is deterministic: the same graph gives the same bytes (the arrays archive has
 fixed member timestamps), so the arrays file can be named by its own checksum. The
@@ -25,14 +25,10 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cip_bt.graph import Action, Edit, GraphError, TaskGraph
-from cip_bt.graph_schema import (
-    SCHEMA_VERSION,
-    Document,
-    GraphFileError,
-    document_sha256,
-    one_line,
-)
+from cip_bt.errors import GraphError, GraphFileError
+from cip_bt.graph_checks import check_parts
+from cip_bt.graph_parts import Action, GraphParts, model_summary
+from cip_bt.graph_schema import SCHEMA_VERSION, Document, document_sha256, one_line
 from cip_bt.learning import ActionModel
 from cip_bt.records import plain
 
@@ -65,35 +61,35 @@ class Encoded:
     models: bytes
 
 
-def encode_graph(graph: TaskGraph) -> Encoded:
-    """The schema 2 files of ``graph`` (assumed valid; see TaskGraph's checks)."""
+def encode_graph(graph: GraphParts) -> Encoded:
+    """The schema 2 files of ``graph`` (assumed checked: see ``check_parts``)."""
     models = write_arrays(graph_arrays(graph))
     digest = hashlib.sha256(models).hexdigest()
     return Encoded(document_text(graph, models), f"models-{digest[:16]}.npz", models)
 
 
-def graph_arrays(graph: TaskGraph) -> dict[str, np.ndarray]:
+def graph_arrays(graph: GraphParts) -> dict[str, np.ndarray]:
     """Every array of every action's model, keyed ``<action>/<key>``."""
     return {
         f"{action.name}/{key}": np.asarray(value)
-        for action in graph.actions.values()
+        for action in graph.actions
         for key, value in action.model.to_arrays().items()
     }
 
 
-def document_text(graph: TaskGraph, models: bytes) -> bytes:
+def document_text(graph: GraphParts, models: bytes) -> bytes:
     """The graph.yaml of ``graph`` whose arrays file holds ``models``."""
     digest = hashlib.sha256(models).hexdigest()
     body = plain(
         {
             "name": graph.name,
             "revision": graph.revision,
-            "parameters": {k: float(v) for k, v in graph.parameters.items()},
+            "parameters": {k: float(v) for k, v in (graph.parameters or {}).items()},
             "models_file": f"models-{digest[:16]}.npz",
             "models_sha256": digest,
-            "nodes": [n.to_dict() for n in graph.nodes.values()],
-            "actions": [_action_dict(a) for a in graph.actions.values()],
-            "edits": [_edit_dict(e) for e in graph.edits],
+            "nodes": [n.to_dict() for n in graph.nodes],
+            "actions": [{**a.to_dict(), **model_summary(a.model)} for a in graph.actions],
+            "edits": [e.to_dict() for e in graph.edits],
         }
     )
     document = {"schema_version": SCHEMA_VERSION, "sha256": "", **body}
@@ -138,8 +134,9 @@ def read_arrays(data: bytes, label: str) -> dict[str, np.ndarray]:
     return arrays
 
 
-def build_graph(document: Document, models: bytes, label: str) -> TaskGraph:
-    """The graph of a checked document and the bytes of its arrays file ``label``."""
+def decode_graph(document: Document, models: bytes, label: str) -> GraphParts:
+    """The checked parts (``check_parts``) of a checked document and the bytes of its
+    arrays file ``label``."""
     if hashlib.sha256(models).hexdigest() != document.models_sha256:
         raise GraphFileError(
             f"{label}: checksum differs from models_sha256 in {document.label}; "
@@ -157,19 +154,20 @@ def build_graph(document: Document, models: bytes, label: str) -> TaskGraph:
             raise GraphFileError(f"{label}: no arrays for action {name!r} (keys {name}/*)")
         model = _model(own, name, label)
         _agree(entry, model, document.label)
-        actions.append(Action(name, entry["source"], entry["target"], model, entry["origin"]))
+        actions.append(Action.from_dict(entry, model))
     if grouped:
         extra = sorted(grouped)[0]
         raise GraphFileError(f"{label}: arrays {extra}/*: no action {extra!r} in {document.label}")
+    parts = GraphParts(
+        document.nodes,
+        actions,
+        name=document.name,
+        parameters=document.parameters,
+        revision=document.revision,
+        edits=document.edits,
+    )
     try:
-        return TaskGraph(
-            document.nodes,
-            actions,
-            name=document.name,
-            parameters=document.parameters,
-            revision=document.revision,
-            edits=document.edits,
-        )
+        return check_parts(parts)
     except GraphError as exc:
         raise GraphFileError(f"{document.label}: {exc}") from None
 
@@ -221,39 +219,10 @@ def _model(own: dict[str, np.ndarray], name: str, label: str) -> ActionModel:
 def _agree(entry: Mapping[str, Any], model: ActionModel, label: str) -> None:
     """The action's summary fields in graph.yaml must be those of its model."""
     where = entry["where"]
-    derived = {
-        "n_steps": model.n_steps,
-        "n_trials": len(model.trials),
-        "duration_s": round(model.n_steps / model.rate_hz, 3),
-        "thresholds": model.thresholds,
-    }
-    for key, value in derived.items():
+    for key, value in model_summary(model).items():
         if entry[key] != value:
             raise GraphFileError(
                 f"{label}: {where}.{key}: {entry[key]} disagrees with the model's {value} "
                 "(learned values; change them by editing the graph, not the file)"
             )
 
-
-def _action_dict(action: Action) -> dict[str, Any]:
-    model = action.model
-    return {
-        "name": action.name,
-        "source": action.source,
-        "target": action.target,
-        "origin": action.origin,
-        "n_steps": int(model.n_steps),
-        "n_trials": len(model.trials),
-        "duration_s": round(model.n_steps / model.rate_hz, 3),
-        "thresholds": {k: float(v) for k, v in model.thresholds.items()},
-    }
-
-
-def _edit_dict(edit: Edit) -> dict[str, Any]:
-    return {
-        "revision": edit.revision,
-        "kind": edit.kind,
-        "summary": edit.summary,
-        "details": edit.details,
-        "anomaly": edit.anomaly,
-    }

@@ -38,7 +38,7 @@ from typing import Any
 
 import yaml
 
-from cip_bt.graph import Edit, GraphError, Node
+from cip_bt.errors import GraphError, GraphFileError, GraphFileWarning
 from cip_bt.graph_checks import (
     DEFAULT_PARAMETERS,
     EDIT_KINDS,
@@ -47,6 +47,7 @@ from cip_bt.graph_checks import (
     check_name,
     check_plain,
 )
+from cip_bt.graph_parts import Edit, Node
 from cip_bt.state import MODALITIES
 
 SCHEMA_VERSION = 2
@@ -70,14 +71,6 @@ _DECISION = ("modality", "split_action", "split_step", "position")
 _ACTION = ("name", "source", "target", "origin", "n_steps", "n_trials", "duration_s")
 _ACTION += ("thresholds",)
 _EDIT = ("revision", "kind", "summary", "details", "anomaly")
-
-
-class GraphFileError(ValueError):
-    """A saved graph that cannot be loaded; the message names the file and the field."""
-
-
-class GraphFileWarning(UserWarning):
-    """A saved graph loaded without its checksum (a hand edit), or a save's leftovers."""
 
 
 @dataclass
@@ -236,7 +229,7 @@ class _Reader:
             for key in _DECISION:
                 if key in item:
                     raise self.fail(f"{where}.{key}", f"a {kind} node has none")
-            return Node(node_id, kind)
+            return Node.from_dict({"id": node_id, "kind": kind})
         self.mapping(item, where, _NODE + _DECISION)
         split_action, step, position = item["split_action"], item["split_step"], item["position"]
         if position is not None:
@@ -250,7 +243,9 @@ class _Reader:
         if step is not None:
             step = self.integer(step, f"{where}.split_step", low=1)
         modality = self.choice(item["modality"], f"{where}.modality", tuple(MODALITIES))
-        return Node(node_id, kind, modality, split_action, step, position)
+        checked: dict[str, Any] = {"id": node_id, "kind": kind, "modality": modality}
+        checked.update(split_action=split_action, split_step=step, position=position)
+        return Node.from_dict(checked)
 
     def action(self, item: Any, where: str, known: set[str]) -> dict[str, Any]:
         self.mapping(item, where, _ACTION)
@@ -284,13 +279,14 @@ class _Reader:
                 check_plain(value, f"{where}.{key}")
             except GraphError as exc:
                 raise GraphFileError(f"{self.label}: {exc}") from None
-        return Edit(
-            revision=self.integer(item["revision"], f"{where}.revision", low=1),
-            kind=self.choice(item["kind"], f"{where}.kind", EDIT_KINDS, "edit kind"),
-            summary=self.text(item["summary"], f"{where}.summary"),
-            details=details,
-            anomaly=anomaly,
-        )
+        checked = {
+            "revision": self.integer(item["revision"], f"{where}.revision", low=1),
+            "kind": self.choice(item["kind"], f"{where}.kind", EDIT_KINDS, "edit kind"),
+            "summary": self.text(item["summary"], f"{where}.summary"),
+            "details": details,
+            "anomaly": anomaly,
+        }
+        return Edit.from_dict(checked)
 
     # -- typed fields --------------------------------------------------------------
 

@@ -27,6 +27,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from cip_bt.errors import RobotCheckError
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift, time_warp
@@ -200,10 +201,6 @@ def tick_until_done(
             root.stop(Status.INVALID)  # as a host loop must: the robot is held
         raise
     return TickResult(status=root.status, ticks=len(visited), visited=visited)
-
-
-class RobotCheckError(ValueError):
-    """A robot does not behave as cip_bt's behaviours need; the message says what to fix."""
 
 
 def check_robot(robot: object) -> None:

@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cip_bt import persistence
+from cip_bt import graph_folder
 from cip_bt.graph import TaskGraph
 from cip_bt.persistence import load_graph, save_graph
 
@@ -58,7 +58,7 @@ def _save_slowly(source: str, target: str, fsync_delay: float, conn) -> None:
         real_fsync(fd)
 
     os.fsync = slow_fsync
-    make_folder = getattr(persistence, "_make_folder", None)
+    make_folder = getattr(graph_folder, "_make_folder", None)
     if make_folder is None:  # a save without that seam: ready before it starts
         conn.send("ready")
     else:
@@ -67,7 +67,7 @@ def _save_slowly(source: str, target: str, fsync_delay: float, conn) -> None:
             conn.send("ready")
             make_folder(folder)
 
-        persistence._make_folder = ready_then_make
+        graph_folder._make_folder = ready_then_make
     save_graph(graph, target)
     conn.send("saved")
 

@@ -93,7 +93,6 @@ def test_refine_replaces_model_and_logs(s1_model):
         (lambda g, m: g.split("s9", 10, modality="pose"), "unknown action 's9'"),
         (lambda g, m: g.split("s1B", 0, modality="pose"), r"t must be in \(0, \d+\)"),
         (lambda g, m: g.split("s1B", 10**6, modality="pose"), r"t must be in \(0, \d+\)"),
-        (lambda g, m: g.split("s1B", 1.5, modality="pose"), "t must be an integer"),
         (lambda g, m: g.split("s1B", 10, modality="vision"), "modality must be one of"),
         (lambda g, m: g.add_action("start", m), "is a start node, not a decision state"),
         (lambda g, m: g.add_action("ds7", m), "unknown node 'ds7'"),
@@ -112,6 +111,14 @@ def test_invalid_edits_raise_and_change_nothing(extended_graph, s2_model, edit, 
     before = snapshot(extended_graph)
     with pytest.raises(ValueError, match=message):
         edit(extended_graph, s2_model)
+    assert snapshot(extended_graph) == before
+
+
+@pytest.mark.parametrize("t", [1.5, "10", True, None])
+def test_split_at_a_step_that_is_no_int_raises_type_error_and_changes_nothing(extended_graph, t):
+    before = snapshot(extended_graph)
+    with pytest.raises(TypeError, match="t must be an int, got"):
+        extended_graph.split("s1B", t, modality="pose")
     assert snapshot(extended_graph) == before
 
 
@@ -266,7 +273,7 @@ class _Opaque:
             r"anomaly\['ratios'\]\['pose'\]: nan is not finite",
         ),
         ({"t_thresh": 150, "modality": "pose", "at": np.float64(np.inf)}, "inf is not finite"),
-        ({"t_thresh": "150", "modality": "pose"}, "anomaly t_thresh must be an int step"),
+        ({"t_thresh": "150", "modality": "pose"}, "anomaly t_thresh must be an int, got str"),
         ({"t_thresh": 150, "modality": "pose", "who": "\ud800"}, "not valid Unicode text"),
         ([("t_thresh", 150)], "anomaly must carry 't_thresh'"),
     ],

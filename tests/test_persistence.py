@@ -359,7 +359,7 @@ def test_failed_save_keeps_previous_files(extended_graph, s1_model, tmp_path, mo
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr("cip_bt.persistence.os.replace", broken)
+    monkeypatch.setattr("cip_bt.graph_folder.os.replace", broken)
     with pytest.raises(OSError, match="disk full"):
         save_graph(extended_graph, tmp_path)
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before

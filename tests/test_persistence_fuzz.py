@@ -107,7 +107,7 @@ def outcome(saved: Saved, *, expected: dict | None = None) -> tuple[str, str]:
     if expected is not None:
         warned = any(issubclass(w.category, GraphFileWarning) for w in caught)
         models = (saved.folder / graph_models_file(saved.folder)).read_bytes()
-        again = yaml.safe_load(document_text(graph, models))
+        again = yaml.safe_load(document_text(graph.to_parts(), models))
         if warned and _canonical(again, drop="sha256") == _canonical(expected, drop="sha256"):
             return "faithful", ""
     return "changed", "loaded a graph that differs from the file or the original"

@@ -22,23 +22,12 @@ import math
 import numpy as np
 
 from cip_bt.behaviours.board import TaskBoard
+from cip_bt.errors import RobotFault
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
 from cip_bt.state import STATE_DIM
 
 _SAMPLE = (STATE_DIM,)
-
-
-class RobotFault(Exception):
-    """A robot call failed; the robot has been held (or the hold attempted).
-
-    Args:
-        record: the published record of the fault.
-    """
-
-    def __init__(self, record: FaultRecord) -> None:
-        super().__init__(record.reason)
-        self.record = record
 
 
 def _described(exc: BaseException) -> str:

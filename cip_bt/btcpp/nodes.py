@@ -26,6 +26,7 @@ from cip_bt.behaviours.robot_io import RobotIO
 from cip_bt.btcpp.export import CHOOSE, NO_BRANCH, NODE_TYPES, TRACK
 from cip_bt.btcpp.load import decision_selector
 from cip_bt.compiler import compile_action
+from cip_bt.errors import CipBtError, XmlMismatch
 from cip_bt.graph import Node, TaskGraph
 from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
 from cip_bt.robot import Robot
@@ -35,10 +36,6 @@ _STATUS = {
     Status.FAILURE: bt.NodeStatus.FAILURE,
     Status.RUNNING: bt.NodeStatus.RUNNING,
 }
-
-
-class XmlMismatch(ValueError):
-    """A node's ports name something its task graph does not have."""
 
 
 class CipNodes:
@@ -249,7 +246,7 @@ def register(
     return nodes
 
 
-class _Failure(Exception):
+class _Failure(CipBtError):
     """A behaviour raised ``cause`` at ``step``; ``held`` tells if the robot was held."""
 
     def __init__(self, cause: BaseException, *, step: int, held: bool) -> None:

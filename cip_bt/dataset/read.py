@@ -13,7 +13,8 @@ import numpy as np
 
 from cip_bt.dataset.layout import QUAT, ObsMapping, check_fill, resolve_mapping
 from cip_bt.dataset.write import FORMAT, FORMAT_VERSION, require_h5py
-from cip_bt.graph import Action, Edit, GraphError, Node, TaskGraph
+from cip_bt.errors import DatasetError, GraphError
+from cip_bt.graph import Action, Edit, Node, TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.state import check_states
@@ -22,10 +23,6 @@ DEFAULT_ACTION = "s1"
 """The action that demos of a file naming no actions belong to."""
 
 _DEMO = re.compile(r"^demo_(\d+)$")
-
-
-class DatasetError(ValueError):
-    """A demonstration file that cannot be read; the message names the file and the key."""
 
 
 @dataclass(frozen=True)
@@ -342,25 +339,9 @@ def _graph(
 ) -> TaskGraph:
     where = f"{path}: data.attrs['graph']"
     try:
-        nodes = [
-            Node(
-                id=n["id"],
-                kind=n["kind"],
-                modality=n.get("modality"),
-                split_action=n.get("split_action"),
-                split_step=n.get("split_step"),
-                position=tuple(n["position"]) if n.get("position") is not None else None,
-            )
-            for n in described["nodes"]
-        ]
-        actions = [
-            Action(a["name"], a["source"], a["target"], models[a["name"]], a["origin"])
-            for a in described["actions"]
-        ]
-        log = [
-            Edit(e["revision"], e["kind"], e["summary"], e.get("details") or {}, e.get("anomaly"))
-            for e in edits
-        ]
+        nodes = [Node.from_dict(n) for n in described["nodes"]]
+        actions = [Action.from_dict(a, models[a["name"]]) for a in described["actions"]]
+        log = [Edit.from_dict(e) for e in edits]
         return TaskGraph(
             nodes,
             actions,

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import tempfile
@@ -118,7 +117,7 @@ def _write(handle: Any, graph: TaskGraph, scene: str) -> None:
     attrs["state_layout"] = json.dumps(_layout())
     attrs["quat_order"] = QUAT_ORDER
     attrs["graph"] = json.dumps(plain(_describe(graph, demos)))
-    attrs["edits"] = json.dumps(plain([dataclasses.asdict(e) for e in graph.edits]))
+    attrs["edits"] = json.dumps(plain([e.to_dict() for e in graph.edits]))
 
 
 def _write_demo(group: Any, states: np.ndarray, action: str, trial: int, rate: float) -> None:
@@ -149,14 +148,5 @@ def _describe(graph: TaskGraph, demos: dict[str, list[str]]) -> dict[str, Any]:
         "revision": graph.revision,
         "parameters": dict(graph.parameters),
         "nodes": [node.to_dict() for node in graph.nodes.values()],
-        "actions": [
-            {
-                "name": a.name,
-                "source": a.source,
-                "target": a.target,
-                "origin": a.origin,
-                "demos": demos[a.name],
-            }
-            for a in graph.actions.values()
-        ],
+        "actions": [{**a.to_dict(), "demos": demos[a.name]} for a in graph.actions.values()],
     }

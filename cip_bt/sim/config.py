@@ -21,6 +21,7 @@ import pybullet_data
 import yaml
 
 from cip_bt.data import ROBOTS_DIR
+from cip_bt.errors import RobotConfigError
 from cip_bt.robot import CONTROL_RATE_HZ
 
 DEFAULT_ROBOT = ROBOTS_DIR / "panda.yaml"
@@ -32,10 +33,6 @@ TIME_STEP_RANGE = (1e-4, 1e-2)
 ARM_JOINT_KINDS = ("revolute", "continuous")
 FINGER_JOINT_KINDS = ("prismatic",)
 SENSOR_JOINT_KINDS = ("fixed",)
-
-
-class RobotConfigError(ValueError):
-    """A robot description that cannot be used; the message names the file and the field."""
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ import pinocchio as pin
 import pybullet as pb
 import pybullet_data
 
+from cip_bt.errors import SimulationError
 from cip_bt.robot import CONTROL_RATE_HZ, GripperRule
 from cip_bt.sim.config import RobotConfig
 from cip_bt.sim.controller import ImpedanceController
@@ -38,10 +39,6 @@ from cip_bt.state import (
 HEMISPHERE = np.array([0.0, 1.0, 0.0, 0.0])
 """Orientation samples after a reset are put on the hemisphere of this quaternion
 (the hand pointing down), later ones on the hemisphere of their predecessor."""
-
-
-class SimulationError(RuntimeError):
-    """The simulation blew up: NaN states or runaway joint velocities."""
 
 
 def urdf_path(config: RobotConfig) -> Path:

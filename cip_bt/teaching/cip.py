@@ -26,6 +26,7 @@ from py_trees.common import Status
 
 from cip_bt.behaviours import TaskBoard
 from cip_bt.compiler import compile_action
+from cip_bt.errors import SessionError
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.records import AnomalyRecord
@@ -43,11 +44,6 @@ kinesthetic demonstrations of about 20 s; the scripted demonstrator does the box
 task in about 10 s, so 2 keeps the paper's number of components per motion. With 1 the
 mean cut corners by up to 2.5 cm at the grasp and knocked boxes (2 of 6 seeds of the
 box-sorting experiment failed)."""
-
-
-class SessionError(RuntimeError):
-    """A teaching step that cannot go on (for example, the robot could not be brought
-    back to the state where a decision state goes)."""
 
 
 class CipSession:

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import py_trees
 
 from cip_bt.behaviours import SolutionPool, Transition
+from cip_bt.errors import SessionError
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
 from cip_bt.teaching.execution import Execution, settle, tick_in_world
@@ -118,7 +119,7 @@ class SbpSession:
     def run(self, condition: str, *, seed: int | None = None) -> Execution:
         """Execute the pool once on ``condition``."""
         if not self.solutions:
-            raise RuntimeError("nothing programmed yet: call program() first")
+            raise SessionError("nothing programmed yet: call program() first")
         world = self.world
         world.reset(condition, self.next_seed() if seed is None else seed)
         root = self.tree()

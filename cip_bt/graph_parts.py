@@ -1,0 +1,202 @@
+"""The parts of a task graph (nodes, actions, edits) and their plain forms.
+
+:class:`Node`, :class:`Action` and :class:`Edit` are what a
+:class:`~cip_bt.graph.TaskGraph` is made of; :class:`GraphParts` holds all of them with
+the graph's name, revision and parameters, as its constructor takes them and a saved
+folder holds them. This module is the one place where the parts become plain values
+(``to_dict``) and plain values become parts again (``from_dict``): the saved
+``graph.yaml`` (:mod:`cip_bt.graph_codec`, :mod:`cip_bt.graph_schema`), the HDF5
+datasets (:mod:`cip_bt.dataset`) and the demo's summary all go through it.
+
+``from_dict`` builds a part from the fields it names and checks nothing: the graph's
+invariants are checked where a graph is made (:mod:`cip_bt.graph_checks`), and the
+readers of files check each field first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, cast
+
+from cip_bt.learning import ActionModel
+
+__all__ = ["Action", "Edit", "GraphParts", "Node", "model_summary"]
+
+Position = tuple[float, float, float]
+"""A decision state's mean end-effector position [m]."""
+
+
+@dataclass(frozen=True)
+class Node:
+    """A node of the task graph.
+
+    Attributes:
+        id: unique id, such as "start", "end" or "ds1".
+        kind: "start", "end" or "decision".
+        modality: for a decision state, the modality its choice compares (Eq. 6).
+        split_action: for a decision state, the action that was split to make it.
+        split_step: for a decision state, the step of that action where it was split.
+        position: for a decision state, the mean end-effector position there [m].
+    """
+
+    id: str
+    kind: str
+    modality: str | None = None
+    split_action: str | None = None
+    split_step: int | None = None
+    position: Position | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for YAML and JSON: id and kind, and a decision state's fields."""
+        out: dict[str, Any] = {"id": self.id, "kind": self.kind}
+        if self.kind == "decision":
+            out.update(
+                modality=self.modality,
+                split_action=self.split_action,
+                split_step=self.split_step,
+                position=list(self.position) if self.position is not None else None,
+            )
+        return out
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> Node:
+        """The node of :meth:`to_dict`'s values; a decision state's fields may be absent.
+
+        Raises:
+            KeyError: no ``id`` or ``kind``.
+            TypeError: a ``position`` that is not a sequence.
+        """
+        position = values.get("position")
+        return cls(
+            id=values["id"],
+            kind=values["kind"],
+            modality=values.get("modality"),
+            split_action=values.get("split_action"),
+            split_step=values.get("split_step"),
+            position=cast(Position, tuple(position)) if position is not None else None,
+        )
+
+
+@dataclass(frozen=True)
+class Action:
+    """A link of the task graph: an encoded action leading from one node to another.
+
+    Attributes:
+        name: unique name, such as "s1", "s1A" or "s2".
+        source: id of the node it leaves.
+        target: id of the node it reaches.
+        model: the probabilistic encoding the robot tracks and is monitored against.
+        origin: how it came to be: "demonstration", "split", "extension" or
+            "refinement" (the latest edit that gave it its model).
+    """
+
+    name: str
+    source: str
+    target: str
+    model: ActionModel = field(repr=False)
+    origin: str = "demonstration"
+
+    @property
+    def n_steps(self) -> int:
+        """Number of 50 Hz steps of the action."""
+        return int(self.model.n_steps)
+
+    @property
+    def duration(self) -> float:
+        """Duration of the action in seconds."""
+        return self.model.n_steps / float(self.model.rate_hz)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The link as plain values: name, source, target and origin (not the model)."""
+        return {
+            "name": self.name,
+            "source": self.source,
+            "target": self.target,
+            "origin": self.origin,
+        }
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any], model: ActionModel) -> Action:
+        """The action of :meth:`to_dict`'s values with its ``model``.
+
+        Raises:
+            KeyError: a field missing.
+        """
+        return cls(values["name"], values["source"], values["target"], model, values["origin"])
+
+
+def model_summary(model: ActionModel) -> dict[str, Any]:
+    """What a saved graph tells of a model besides its arrays, as plain values: the
+    number of steps and trials, the duration [s] and the thresholds."""
+    return {
+        "n_steps": int(model.n_steps),
+        "n_trials": len(model.trials),
+        "duration_s": round(model.n_steps / model.rate_hz, 3),
+        "thresholds": {k: float(v) for k, v in model.thresholds.items()},
+    }
+
+
+@dataclass(frozen=True)
+class Edit:
+    """One entry of the edit log.
+
+    Attributes:
+        revision: the graph revision this edit produced.
+        kind: "create", "split", "add_action", "extend" or "refine".
+        summary: one line for a person.
+        details: the edit's arguments and results, as plain values.
+        anomaly: the anomaly that caused the edit, as plain values, or None.
+    """
+
+    revision: int
+    kind: str
+    summary: str
+    details: dict[str, Any] = field(default_factory=dict)
+    anomaly: dict[str, Any] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values: revision, kind, summary, details and anomaly."""
+        return {
+            "revision": self.revision,
+            "kind": self.kind,
+            "summary": self.summary,
+            "details": self.details,
+            "anomaly": self.anomaly,
+        }
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> Edit:
+        """The edit of :meth:`to_dict`'s values; details and anomaly may be absent.
+
+        Raises:
+            KeyError: no ``revision``, ``kind`` or ``summary``.
+        """
+        return cls(
+            values["revision"],
+            values["kind"],
+            values["summary"],
+            values.get("details") or {},
+            values.get("anomaly"),
+        )
+
+
+@dataclass(frozen=True)
+class GraphParts:
+    """Everything a task graph is made of, as :class:`~cip_bt.graph.TaskGraph` takes it.
+
+    Attributes:
+        nodes: the nodes.
+        actions: the actions, in the order their decision states list them.
+        name: the task's name.
+        parameters: ``consecutive`` (e) and ``alpha`` of Eq. 5; None for the defaults.
+        revision: the graph's revision.
+        edits: the edit log.
+    """
+
+    nodes: Sequence[Node]
+    actions: Sequence[Action]
+    name: str = "task"
+    parameters: Mapping[str, float] | None = None
+    revision: int = 0
+    edits: Sequence[Edit] = ()
