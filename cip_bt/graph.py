@@ -21,13 +21,13 @@ all of them are importable from here.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
+from cip_bt import graph_edits
 from cip_bt.errors import GraphError
 from cip_bt.graph_checks import (
     DEFAULT_PARAMETERS,
@@ -40,11 +40,10 @@ from cip_bt.graph_checks import (
     check_parts,
     check_record,
 )
-from cip_bt.graph_edits import anomaly_fields, anomaly_record, attach_action, split_action
+from cip_bt.graph_edits import anomaly_fields, anomaly_record
 from cip_bt.graph_folder import read_graph, write_graph
 from cip_bt.graph_parts import Action, Edit, GraphParts, Node
 from cip_bt.learning import ActionModel
-from cip_bt.records import split_step
 
 __all__ = [
     "DEFAULT_PARAMETERS",
@@ -110,13 +109,11 @@ class TaskGraph:
             name=task_name,
             parameters=parameters,
         )
-        graph._commit(
-            graph._nodes,
-            graph._actions,
-            kind="create",
-            summary=f"created {name} ({model.n_steps} steps) from a demonstration",
-            details={"action": name},
+        summary = f"created {name} ({model.n_steps} steps) from a demonstration"
+        created = graph_edits.Change(
+            graph._nodes, graph._actions, "create", summary, {"action": name}
         )
+        graph._commit(created, None)
         return graph
 
     # -- queries --------------------------------------------------------------------
@@ -224,21 +221,8 @@ class TaskGraph:
                 already taken. The graph is unchanged.
         """
         record = anomaly_record(anomaly)
-        nodes, actions, details = split_action(
-            self._nodes, self._actions, action, t, modality=modality
-        )
-        self._commit(
-            nodes,
-            actions,
-            kind="split",
-            summary=(
-                f"split {action} at step {details['t']} into {details['head']} and "
-                f"{details['tail']} around {details['decision']} ({modality})"
-            ),
-            details=details,
-            anomaly=record,
-        )
-        return details["decision"]
+        change = graph_edits.split(self._nodes, self._actions, action, t, modality=modality)
+        return self._commit(change, record)
 
     def add_action(
         self,
@@ -261,16 +245,8 @@ class TaskGraph:
                 that cannot be saved.
         """
         record = anomaly_record(anomaly)
-        actions, name = attach_action(self._nodes, self._actions, decision, model, name=name)
-        self._commit(
-            dict(self._nodes),
-            actions,
-            kind="add_action",
-            summary=f"added {name} ({model.n_steps} steps) leaving {decision}",
-            details={"decision": decision, "action": name},
-            anomaly=record,
-        )
-        return name
+        change = graph_edits.add_action(self._nodes, self._actions, decision, model, name=name)
+        return self._commit(change, record)
 
     def extend(
         self,
@@ -304,33 +280,18 @@ class TaskGraph:
         """
         fields = anomaly_fields(anomaly)
         record = anomaly_record(anomaly)
-        if fields.get("action") not in (None, action):
-            raise GraphError(
-                f"anomaly was sensed in action {fields['action']!r}, not in {action!r}"
-            )
         alpha = self.alpha if alpha is None else float(alpha)
-        try:
-            t_alpha = split_step(fields["t_thresh"], consecutive=self.consecutive, alpha=alpha)
-        except ValueError as exc:
-            raise GraphError(str(exc)) from None
-        nodes, actions, details = split_action(
-            self._nodes, self._actions, action, t_alpha, modality=fields["modality"]
+        change = graph_edits.extend(
+            self._nodes,
+            self._actions,
+            action,
+            fields,
+            model,
+            alpha=alpha,
+            consecutive=self.consecutive,
+            name=name,
         )
-        decision = details["decision"]
-        actions, new = attach_action(nodes, actions, decision, model, name=name)
-        details.update({"action": new, "alpha": alpha})
-        self._commit(
-            nodes,
-            actions,
-            kind="extend",
-            summary=(
-                f"extended at {action} step {t_alpha}: {details['head']} -> {decision} "
-                f"({fields['modality']}) -> {details['tail']} | {new}"
-            ),
-            details=details,
-            anomaly=record,
-        )
-        return decision
+        return self._commit(change, record)
 
     def refine(self, action: str, trial: np.ndarray, *, anomaly: Any = None) -> None:
         """Re-encode ``action`` with one more trial (action refinement, Sect. 4.3).
@@ -345,20 +306,7 @@ class TaskGraph:
         """
         current = self.action(action)
         record = anomaly_record(anomaly)
-        model = current.model.refine(trial)
-        actions = dict(self._actions)
-        actions[action] = replace(current, model=model, origin="refinement")
-        self._commit(
-            dict(self._nodes),
-            actions,
-            kind="refine",
-            summary=(
-                f"refined {action} with a trial of {len(trial)} samples "
-                f"({len(model.trials)} trials now)"
-            ),
-            details={"action": action, "n_trials": len(model.trials)},
-            anomaly=record,
-        )
+        self._commit(graph_edits.refine(self._nodes, self._actions, current, trial), record)
 
     # -- parts and files ------------------------------------------------------------
 
@@ -421,28 +369,20 @@ class TaskGraph:
                 f"unknown node {node!r}; the graph has {sorted(self._nodes)}"
             ) from None
 
-    def _commit(
-        self,
-        nodes: dict[str, Node],
-        actions: dict[str, Action],
-        *,
-        kind: str,
-        summary: str,
-        details: dict[str, Any],
-        anomaly: dict[str, Any] | None = None,
-    ) -> None:
-        check_graph(nodes, actions)
-        details = check_record(details, "details", optional=False)
-        self._nodes = nodes
-        self._actions = actions
+    def _commit(self, change: graph_edits.Change, anomaly: dict[str, Any] | None) -> str:
+        """Check the changed graph, then make it this graph's: a new revision, logged."""
+        check_graph(change.nodes, change.actions)
+        details = check_record(change.details, "details", optional=False) or {}
+        self._nodes = change.nodes
+        self._actions = change.actions
         self.revision += 1
         self.edits.append(
             Edit(
                 revision=self.revision,
-                kind=kind,
-                summary=summary,
+                kind=change.kind,
+                summary=change.summary,
                 details=details,
                 anomaly=anomaly,
             )
         )
-
+        return change.result

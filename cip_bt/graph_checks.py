@@ -138,13 +138,13 @@ def check_model(model: Any, what: str) -> ActionModel:
     if not (model.noise_floor > 0).all():
         raise GraphError(f"{what} noise_floor must be > 0 in every dimension")
     trials = model.trials
-    if not isinstance(trials, list) or not trials:
-        raise GraphError(f"{what} must hold a non-empty list of trials")
+    if not isinstance(trials, (list, tuple)) or not trials:
+        raise GraphError(f"{what} must hold a non-empty sequence of trials")
     for i, trial in enumerate(trials):
         _check_array(trial, (n, STATE_DIM), f"{what} trials[{i}]")
     thresholds = model.thresholds
-    if not isinstance(thresholds, dict) or list(thresholds) != list(MODALITIES):
-        keys = list(thresholds) if isinstance(thresholds, dict) else thresholds
+    if not isinstance(thresholds, Mapping) or list(thresholds) != list(MODALITIES):
+        keys = list(thresholds) if isinstance(thresholds, Mapping) else thresholds
         raise GraphError(f"{what} thresholds must name {list(MODALITIES)} in order, got {keys}")
     for name, value in thresholds.items():
         if not (_is_real(value) and math.isfinite(value) and value > 0):

@@ -225,4 +225,3 @@ def _agree(entry: Mapping[str, Any], model: ActionModel, label: str) -> None:
                 f"{label}: {where}.{key}: {entry[key]} disagrees with the model's {value} "
                 "(learned values; change them by editing the graph, not the file)"
             )
-

@@ -1,22 +1,117 @@
-"""The graph edits' steps, as functions that return new node and action maps.
+"""The edits of a task graph (Sect. 4.3), as functions from node and action maps to a
+:class:`Change`.
 
-:class:`~cip_bt.graph.TaskGraph` composes them into its edits (split, add an action,
-extend, refine) and commits the result only once every check has passed; the maps
-given here are never changed, so a failed edit leaves the graph as it was.
+Each function checks its arguments and builds the new maps; the maps it is given are
+never changed. :class:`~cip_bt.graph.TaskGraph` runs them, checks the resulting graph
+and only then commits the change (a new revision and an edit-log entry), so a failed
+edit leaves the graph as it was.
 """
 
 from __future__ import annotations
 
 import re
 from collections.abc import Mapping
+from dataclasses import dataclass, replace
 from typing import Any
+
+import numpy as np
 
 from cip_bt.errors import GraphError
 from cip_bt.graph_checks import check_compatible, check_model, check_name, check_record
 from cip_bt.graph_parts import Action, Node, Position
 from cip_bt.learning import ActionModel
+from cip_bt.records import split_step
 from cip_bt.state import POSITION, check_modality
 from cip_bt.validation import check_scalar
+
+Nodes = Mapping[str, Node]
+Actions = Mapping[str, Action]
+
+
+@dataclass(frozen=True)
+class Change:
+    """What an edit makes: the new maps, its log entry's fields, and what it returns.
+
+    Attributes:
+        nodes: the nodes after the edit.
+        actions: the actions after the edit.
+        kind: the edit's kind for the log ("split", "add_action", "extend", "refine").
+        summary: one line for a person.
+        details: the edit's arguments and results.
+        result: the new decision state's id or action's name ("" for a refinement).
+    """
+
+    nodes: dict[str, Node]
+    actions: dict[str, Action]
+    kind: str
+    summary: str
+    details: dict[str, Any]
+    result: str = ""
+
+
+def split(nodes: Nodes, actions: Actions, action: str, t: int, *, modality: str) -> Change:
+    """Split ``action`` at step ``t`` around a new decision state (Fig. 3g)."""
+    new_nodes, new_actions, details = split_action(nodes, actions, action, t, modality=modality)
+    summary = (
+        f"split {action} at step {details['t']} into {details['head']} and "
+        f"{details['tail']} around {details['decision']} ({modality})"
+    )
+    return Change(new_nodes, new_actions, "split", summary, details, details["decision"])
+
+
+def add_action(
+    nodes: Nodes, actions: Actions, decision: str, model: ActionModel, *, name: str | None
+) -> Change:
+    """Attach ``model`` as a new action leaving ``decision`` for the end (Fig. 3h)."""
+    new_actions, name = attach_action(nodes, actions, decision, model, name=name)
+    summary = f"added {name} ({model.n_steps} steps) leaving {decision}"
+    details = {"decision": decision, "action": name}
+    return Change(dict(nodes), new_actions, "add_action", summary, details, name)
+
+
+def extend(
+    nodes: Nodes,
+    actions: Actions,
+    action: str,
+    fields: Mapping[str, Any],
+    model: ActionModel,
+    *,
+    alpha: float,
+    consecutive: int,
+    name: str | None,
+) -> Change:
+    """Graph extension (Eq. 5): split at ``t_alpha = t_thresh + alpha * e`` on the
+    anomaly's modality and attach ``model``; ``fields`` are :func:`anomaly_fields`'."""
+    if fields.get("action") not in (None, action):
+        raise GraphError(f"anomaly was sensed in action {fields['action']!r}, not in {action!r}")
+    try:
+        t_alpha = split_step(fields["t_thresh"], consecutive=consecutive, alpha=alpha)
+    except ValueError as exc:
+        raise GraphError(str(exc)) from None
+    new_nodes, new_actions, details = split_action(
+        nodes, actions, action, t_alpha, modality=fields["modality"]
+    )
+    decision = details["decision"]
+    new_actions, new = attach_action(new_nodes, new_actions, decision, model, name=name)
+    details.update({"action": new, "alpha": alpha})
+    summary = (
+        f"extended at {action} step {t_alpha}: {details['head']} -> {decision} "
+        f"({fields['modality']}) -> {details['tail']} | {new}"
+    )
+    return Change(new_nodes, new_actions, "extend", summary, details, decision)
+
+
+def refine(nodes: Nodes, actions: Actions, current: Action, trial: np.ndarray) -> Change:
+    """Re-encode the action ``current`` with one more trial (action refinement)."""
+    model = current.model.refine(trial)
+    new_actions = dict(actions)
+    new_actions[current.name] = replace(current, model=model, origin="refinement")
+    summary = (
+        f"refined {current.name} with a trial of {len(trial)} samples "
+        f"({len(model.trials)} trials now)"
+    )
+    details = {"action": current.name, "n_trials": len(model.trials)}
+    return Change(dict(nodes), new_actions, "refine", summary, details)
 
 
 def split_action(
@@ -27,16 +122,9 @@ def split_action(
     *,
     modality: str,
 ) -> tuple[dict[str, Node], dict[str, Action], dict[str, Any]]:
-    """New node and action maps with ``action`` split at ``t``; the inputs stay as they are.
-
-    Returns:
-        The nodes, the actions and the edit's details (``split``, ``t``, ``head``,
-        ``tail``, ``decision``, ``modality``).
-
-    Raises:
-        TypeError: ``t`` is not an int.
-        GraphError: unknown action, ``t`` outside (0, N), a bad modality, or the
-            names of the parts taken.
+    """New node and action maps with ``action`` split at ``t``, and the details (split,
+    t, head, tail, decision, modality). TypeError for a ``t`` that is not an int;
+    GraphError for an unknown action, ``t`` outside (0, N), a bad modality, taken names.
     """
     if action not in actions:
         raise GraphError(f"unknown action {action!r}; the graph has {sorted(actions)}")
@@ -67,13 +155,13 @@ def split_action(
         position=position,
     )
     new_actions: dict[str, Action] = {}
-    for name, act in actions.items():
-        if name == action:
-            new_actions[head_name] = Action(head_name, act.source, decision, head, "split")
-            new_actions[tail_name] = Action(tail_name, decision, act.target, tail, "split")
-        else:
+    for name, act in actions.items():  # the parts take the split action's place
+        if name != action:
             new_actions[name] = act
-    details = {
+            continue
+        new_actions[head_name] = Action(head_name, act.source, decision, head, "split")
+        new_actions[tail_name] = Action(tail_name, decision, act.target, tail, "split")
+    details: dict[str, Any] = {
         "split": action,
         "t": t,
         "head": head_name,
@@ -92,15 +180,10 @@ def attach_action(
     *,
     name: str | None,
 ) -> tuple[dict[str, Action], str]:
-    """A new action map with ``model`` leaving ``decision`` for the end state.
-
-    Returns:
-        The actions and the new action's name (``s<k>``, the next free number, by
-        default).
-
-    Raises:
-        GraphError: an unknown or non-decision node, a bad model (not the graph's
-            sample rate or noise floor) or a taken or bad name.
+    """A new action map with ``model`` leaving ``decision`` for the end state, and the
+    new action's name (``s<k>``, the next free number, by default). GraphError for an
+    unknown or non-decision node, a bad model (not the graph's sample rate or noise
+    floor), or a taken or bad name.
     """
     if decision not in nodes:
         raise GraphError(f"unknown node {decision!r}; the graph has {sorted(nodes)}")

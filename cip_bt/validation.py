@@ -113,9 +113,7 @@ def _describe(types: tuple[type, ...]) -> str:
     return " or ".join(_WORDS.get(kind, f"a {kind.__name__}") for kind in types)
 
 
-def _interval(
-    low: float | None, high: float | None, low_open: bool, high_open: bool
-) -> str:
+def _interval(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:
     if low is not None and high is not None:
         return f"in {'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
     if low is not None:

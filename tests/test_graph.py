@@ -224,7 +224,7 @@ def fourteen_d(model):
             lambda m: resampled(m, mean=m.mean.astype(np.float32)),
             "model mean must be float64",
         ),
-        (lambda m: resampled(m, trials=[]), "model must hold a non-empty list of trials"),
+        (lambda m: resampled(m, trials=[]), "model must hold a non-empty sequence of trials"),
     ],
 )
 def test_add_action_refuses_models_that_do_not_fit_the_graph(

@@ -6,11 +6,13 @@ execution of the model step by step. Only numpy, scipy, scikit-learn and
 :mod:`cip_bt.state` are used.
 """
 
-from cip_bt.learning.action_model import MIN_THRESHOLDS, ActionModel, min_trial_steps
+from cip_bt.learning.action_model import ActionModel, min_trial_steps
 from cip_bt.learning.align import align, align_to, check_trial, check_trials, dtw_path
+from cip_bt.learning.distance import StepDistances
 from cip_bt.learning.gmm import TimeGMM, fit_time_gmm, gmr
-from cip_bt.learning.monitor import DEFAULT_CONSECUTIVE, Anomaly, AnomalyMonitor
+from cip_bt.learning.monitor import Anomaly, AnomalyMonitor
 from cip_bt.learning.noise import DEFAULT_NOISE_FLOOR
+from cip_bt.learning.thresholds import DEFAULT_CONSECUTIVE, MIN_THRESHOLDS
 
 __all__ = [
     "DEFAULT_CONSECUTIVE",
@@ -19,6 +21,7 @@ __all__ = [
     "ActionModel",
     "Anomaly",
     "AnomalyMonitor",
+    "StepDistances",
     "TimeGMM",
     "align",
     "align_to",

@@ -14,17 +14,16 @@ non-None result therefore never misses the anomaly by calling once too often.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from cip_bt.learning.action_model import ActionModel
+from cip_bt.learning.thresholds import DEFAULT_CONSECUTIVE
 from cip_bt.state import MODALITIES
+from cip_bt.validation import check_scalar
 
-if TYPE_CHECKING:
-    from cip_bt.learning.action_model import ActionModel
-
-DEFAULT_CONSECUTIVE = 30
-"""Steps in a row over threshold that make an anomaly (the paper's e)."""
+__all__ = ["DEFAULT_CONSECUTIVE", "Anomaly", "AnomalyMonitor"]
 
 _NAMES = tuple(MODALITIES)
 _INDICES = tuple(range(len(_NAMES)))
@@ -76,10 +75,7 @@ class AnomalyMonitor:
     """
 
     def __init__(self, model: ActionModel, *, consecutive: int = DEFAULT_CONSECUTIVE) -> None:
-        if isinstance(consecutive, bool) or not isinstance(consecutive, (int, np.integer)):
-            raise ValueError(f"consecutive must be an int >= 1, got {consecutive!r}")
-        if consecutive < 1:
-            raise ValueError(f"consecutive must be an int >= 1, got {consecutive}")
+        check_scalar(consecutive, "consecutive", int, min_val=1)
         self.model = model
         self.consecutive = int(consecutive)
         self.anomaly: Anomaly | None = None
@@ -87,7 +83,8 @@ class AnomalyMonitor:
         self._runs = [0] * len(_NAMES)
         self._starts = [0] * len(_NAMES)
         self._ratios = [0.0] * len(_NAMES)
-        model._step_tables  # noqa: B018 - build the per-step tables now, not at step 0
+        # Built now, not at step 0; the model's arrays are read-only, so they stay valid.
+        self._distances = model.step_distances
 
     def reset(self) -> None:
         """Forget all runs and any latched anomaly, for a new execution."""
@@ -118,10 +115,11 @@ class AnomalyMonitor:
             :meth:`reset`; otherwise None.
 
         Raises:
-            ValueError: ``t`` not an int in [0, n_steps), ``x`` not shape (15,), NaN or
-                inf in ``x``, or its quaternion's norm far from 1. Nothing changes.
+            TypeError: ``t`` not an int.
+            ValueError: ``t`` not in [0, n_steps), ``x`` not shape (15,), NaN or inf in
+                ``x``, or its quaternion's norm far from 1. Nothing changes.
         """
-        distances = self.model._distances_at(t, x)
+        distances = self._distances.at(t, x)
         if self.anomaly is not None:
             return self.anomaly
         ratios, runs, starts = self._ratios, self._runs, self._starts

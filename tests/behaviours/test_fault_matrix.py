@@ -27,8 +27,6 @@ exception out of ``BehaviourTree.tick()``.
 
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 import py_trees
 import pytest
@@ -43,6 +41,7 @@ from cip_bt.behaviours import (
 )
 from cip_bt.compiler import compile_action
 from cip_bt.graph import TaskGraph
+from cip_bt.learning import ActionModel
 from cip_bt.testing import FakeRobot
 
 AT = 5
@@ -99,14 +98,22 @@ class Misbehaving(FakeRobot):
 
 def corrupted(model, kind: str):
     """A copy of ``model`` whose mean is corrupted: NaN at step 50, or 14 columns."""
-    bad = copy.copy(model)
     mean = model.mean.copy()
     if kind == "nan":
         mean[50, 2] = np.nan
     else:
         mean = mean[:, :14]
-    bad.mean = mean
-    return bad
+    return ActionModel(
+        mean=mean,
+        cov=model.cov,
+        thresholds=model.thresholds,
+        trials=model.trials,
+        rate_hz=model.rate_hz,
+        components_per_second=model.components_per_second,
+        seed=model.seed,
+        noise_floor=model.noise_floor,
+        whitening=model.whitening,
+    )
 
 
 def build(behaviour: str, robot: Misbehaving, s1, s2, board: TaskBoard, corrupt: str):

@@ -232,9 +232,9 @@ def test_same_seed_gives_identical_arrays(lift_trials):
 
 
 def test_thread_limit_does_not_change_the_result(lift_trials, lift_model, monkeypatch):
-    from cip_bt.learning import action_model
+    from cip_bt.learning import encoding
 
-    monkeypatch.setattr(action_model, "FIT_THREADS", None)
+    monkeypatch.setattr(encoding, "FIT_THREADS", None)
     unlimited = ActionModel.fit(list(lift_trials))
     assert np.array_equal(unlimited.cov, lift_model.cov)
     assert unlimited.thresholds == lift_model.thresholds
@@ -269,7 +269,8 @@ def test_arrays_round_trip_through_npz(lift_model):
         (lambda a: a.update(thresholds=np.ones(2)), r"'thresholds'\] must have shape \(3,\)"),
         (lambda a: a.update(thresholds=-np.ones(3)), "every threshold must be > 0"),
         (lambda a: a.update(rate_hz=np.array([50.0])), r"arrays\['rate_hz'\] must have shape \(\)"),
-        (lambda a: a.update(rate_hz=np.array(-1.0)), "rate_hz must be a finite number > 0"),
+        (lambda a: a.update(rate_hz=np.array(-1.0)), "rate_hz must be > 0, got -1.0"),
+        (lambda a: a.update(seed=np.array(1.5)), "arrays: seed must be an int, got float 1.5"),
         (lambda a: a.update(noise_floor=np.ones(3)), r"arrays\['noise_floor'\] must have shape"),
         (lambda a: a.update(cov=-a["cov"]), "positive definite in every pose block"),
         (lambda a: a.update(version=np.array(9)), r"arrays\['version'\] must be 1"),
@@ -291,12 +292,12 @@ def _short(n: int) -> list[np.ndarray]:
     ("trials", "kwargs", "message"),
     [
         ([], {}, "trials must contain at least one trial"),
-        ("lift", {"rate_hz": 0.0}, "rate_hz must be a finite number > 0, got 0.0"),
-        ("lift", {"rate_hz": float("nan")}, "rate_hz must be a finite number > 0"),
-        ("lift", {"components_per_second": -1.0}, "components_per_second must be a finite"),
+        ("lift", {"rate_hz": 0.0}, "rate_hz must be > 0, got 0.0"),
+        ("lift", {"rate_hz": float("nan")}, "rate_hz must be finite, got nan"),
+        ("lift", {"components_per_second": -1.0}, "components_per_second must be > 0, got -1.0"),
         ("lift", {"components_per_second": 60.0}, "expected at most one component per step"),
-        ("lift", {"seed": -1}, r"seed must be an int in \[0, 2\*\*32\)"),
-        ("lift", {"seed": 1.5}, "seed must be an int"),
+        ("lift", {"seed": -1}, r"seed must be in \[0, 4294967296\), got -1"),
+        ("lift", {"seed": 2**32}, r"seed must be in \[0, 4294967296\), got 4294967296"),
         ("lift", {"noise_floor": np.ones(14)}, r"noise_floor must have shape \(15,\)"),
         ("lift", {"noise_floor": np.zeros(15)}, "noise_floor must be finite and > 0"),
         (_short(45), {}, r"trials\[0\] must have at least 50 samples, got 45"),
@@ -322,6 +323,29 @@ def test_fit_rejects_bad_input(lift_trials, trials, kwargs, message):
         ActionModel.fit(trials, **kwargs)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"rate_hz": "50"}, "rate_hz must be a number, got str '50'"),
+        ({"rate_hz": True}, "rate_hz must be a number, got bool True"),
+        ({"components_per_second": None}, "components_per_second must be a number, got NoneType"),
+        ({"seed": 1.5}, "seed must be an int, got float 1.5"),
+        ({"seed": np.float64(2.0)}, "seed must be an int, got float64"),
+        ({"seed": False}, "seed must be an int, got bool False"),
+    ],
+)
+def test_fit_refuses_arguments_of_a_wrong_type_with_type_error(lift_trials, kwargs, message):
+    with pytest.raises(TypeError, match=message):
+        ActionModel.fit(list(lift_trials), **kwargs)
+
+
+def test_fit_takes_numpy_scalars(lift_trials, lift_model):
+    model = ActionModel.fit(list(lift_trials), rate_hz=np.float64(50.0), seed=np.int64(0))
+    assert (model.rate_hz, model.seed) == (50.0, 0)
+    assert type(model.rate_hz) is float and type(model.seed) is int
+    assert np.array_equal(model.cov, lift_model.cov)
+
+
 def test_short_trials_need_one_more_step_than_the_monitor_run():
     with pytest.raises(ValueError, match=r"must have at least 31 samples, got 30"):
         ActionModel.fit(_short(30), rate_hz=10.0)
@@ -331,13 +355,17 @@ def test_short_trials_need_one_more_step_than_the_monitor_run():
 def test_split_and_distance_arguments_are_checked(lift_model):
     n = lift_model.n_steps
     for t in (0, n, -1, n + 5):
-        with pytest.raises(ValueError, match=rf"t must be an int in \[1, {n - 1}\], got {t}"):
+        with pytest.raises(ValueError, match=rf"t must be in \[1, {n - 1}\], got {t}"):
             lift_model.split(t)
-    with pytest.raises(ValueError, match="t must be an int"):
-        lift_model.split(2.5)
+    for t in (2.5, "3", True, None):
+        with pytest.raises(TypeError, match="t must be an int, got"):
+            lift_model.split(t)
     x = lift_model.mean[0]
-    with pytest.raises(ValueError, match=rf"t must be an int in \[0, {n - 1}\], got {n}"):
+    with pytest.raises(ValueError, match=rf"t must be in \[0, {n - 1}\], got {n}"):
         lift_model.mahalanobis(n, x)
+    with pytest.raises(TypeError, match="t must be an int, got float 1.0"):
+        lift_model.mahalanobis(1.0, x)
+    assert lift_model.mahalanobis(np.int64(3), x) == lift_model.mahalanobis(3, x)
     with pytest.raises(ValueError, match=r"x must have shape \(15,\), got \(14,\)"):
         lift_model.mahalanobis(0, x[:14])
     with pytest.raises(ValueError, match="x must be finite"):
@@ -390,3 +418,68 @@ def test_large_but_encodable_values_fit_finitely(lift_trials):
     model = ActionModel.fit([demo, rep])
     assert np.isfinite(model.mean).all() and np.isfinite(model.cov).all()
     assert all(np.isfinite(v) for v in model.thresholds.values())
+
+
+@pytest.mark.parametrize("name", ["mean", "cov", "whitening", "noise_floor"])
+def test_learned_arrays_are_read_only(lift_model, name):
+    array = getattr(lift_model, name)
+    assert not array.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        array[0] = 0.0
+    with pytest.raises(ValueError, match="read-only"):
+        array += 1.0
+
+
+def test_trials_and_thresholds_are_read_only(lift_model):
+    assert isinstance(lift_model.trials, tuple)
+    with pytest.raises(ValueError, match="read-only"):
+        lift_model.trials[0][0, 0] = 1.0
+    with pytest.raises(TypeError):
+        lift_model.thresholds["pose"] = 1.0  # type: ignore[index]
+    assert dict(lift_model.thresholds) == lift_model.thresholds
+
+
+@pytest.mark.parametrize("name", ["mean", "thresholds", "n_steps", "seed", "step_distances"])
+def test_a_model_cannot_be_changed_after_it_is_made(lift_model, name):
+    with pytest.raises(AttributeError, match="cannot be changed"):
+        setattr(lift_model, name, getattr(lift_model, name))
+
+
+def test_the_constructor_keeps_copies_so_the_callers_arrays_stay_theirs(lift_model):
+    mean = lift_model.mean.copy()
+    model = ActionModel(
+        mean=mean,
+        cov=lift_model.cov,
+        thresholds=lift_model.thresholds,
+        trials=lift_model.trials,
+        rate_hz=50.0,
+        components_per_second=1.0,
+        seed=0,
+        noise_floor=lift_model.noise_floor,
+        whitening=lift_model.whitening,
+    )
+    before = model.mahalanobis(10, lift_model.trials[1][10])
+    mean[10, 0] += 1.0  # the caller's array, still writable, is not the model's
+    assert mean.flags.writeable and model.mahalanobis(10, lift_model.trials[1][10]) == before
+
+
+def test_copies_and_pickles_are_equal_and_read_only(lift_model):
+    import copy
+    import pickle
+
+    x = lift_model.trials[1][40]
+    for other in (copy.copy(lift_model), copy.deepcopy(lift_model), pickle.loads(
+        pickle.dumps(lift_model)
+    )):
+        assert not other.mean.flags.writeable and not other.trials[0].flags.writeable
+        assert other.mahalanobis(40, x) == lift_model.mahalanobis(40, x)
+        assert other.thresholds == lift_model.thresholds
+
+
+def test_step_distances_are_the_series_distances_step_by_step(lift_model):
+    series = lift_model.trials[1]
+    table = lift_model.step_distances
+    assert table is lift_model.step_distances  # built once
+    expected = lift_model.mahalanobis_series(series)
+    got = np.array([table.at(t, x) for t, x in enumerate(series)])
+    assert np.allclose(got, expected, rtol=1e-12, atol=1e-12)

@@ -107,9 +107,10 @@ def test_anomaly_to_dict():
 @pytest.mark.parametrize(
     ("t", "x", "message"),
     [
-        (-1, None, r"t must be an int in \[0, 300\], got -1"),
-        (301, None, r"t must be an int in \[0, 300\], got 301"),
-        (1.0, None, "t must be an int"),
+        (-1, None, r"t must be in \[0, 300\], got -1"),
+        (301, None, r"t must be in \[0, 300\], got 301"),
+        (1.0, None, "t must be an int, got float 1.0"),
+        (True, None, "t must be an int, got bool True"),
         (0, np.zeros(14), r"x must have shape \(15,\), got \(14,\)"),
         (0, "nan", "x must be finite"),
         (0, "inf", "x must be finite"),
@@ -131,12 +132,19 @@ def test_bad_input_raises_and_changes_nothing(lift_model, t, x, message):
         x = sample
     elif x is None:
         x = sample
-    with pytest.raises(ValueError, match=message):
+    error = TypeError if message.startswith("t must be an int") else ValueError
+    with pytest.raises(error, match=message):
         monitor.update(t, x)
     assert monitor.runs == runs and monitor.anomaly is None
 
 
-@pytest.mark.parametrize("consecutive", [0, -3, 2.5, True])
+@pytest.mark.parametrize("consecutive", [0, -3])
 def test_bad_run_length_is_rejected(lift_model, consecutive):
-    with pytest.raises(ValueError, match="consecutive must be an int >= 1"):
+    with pytest.raises(ValueError, match=f"consecutive must be >= 1, got {consecutive}"):
+        AnomalyMonitor(lift_model, consecutive=consecutive)
+
+
+@pytest.mark.parametrize("consecutive", [2.5, True, "30", None])
+def test_run_length_of_a_wrong_type_is_a_type_error(lift_model, consecutive):
+    with pytest.raises(TypeError, match="consecutive must be an int, got"):
         AnomalyMonitor(lift_model, consecutive=consecutive)

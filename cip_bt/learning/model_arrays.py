@@ -1,0 +1,119 @@
+"""An action model as plain arrays, for ``np.savez`` and saved graphs, and back.
+
+Layout (version :data:`FORMAT_VERSION`): 0-d arrays for ``version``, ``rate_hz``,
+``components_per_second`` and ``seed``; ``mean`` (N, 15); ``cov`` (N, 15, 15);
+``thresholds`` (3,) in ``MODALITIES`` order; ``trials`` (M, N, 15); ``noise_floor`` (15,).
+The whitening factors are not stored: they are computed again from ``cov``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from cip_bt.learning.distance import whitening_factors
+from cip_bt.learning.encoding import check_params
+from cip_bt.learning.noise import check_noise_floor
+from cip_bt.state import MODALITIES, STATE_DIM, check_states
+
+__all__ = ["FORMAT_VERSION", "read_arrays"]
+
+FORMAT_VERSION = 1
+"""Version of the :meth:`ActionModel.to_arrays <cip_bt.learning.ActionModel.to_arrays>`
+layout."""
+
+_NAMES = tuple(MODALITIES)
+_SHAPES = {
+    "version": "()",
+    "mean": "(N, 15)",
+    "cov": "(N, 15, 15)",
+    "thresholds": f"({len(_NAMES)},) in order {_NAMES}",
+    "trials": "(M, N, 15)",
+    "rate_hz": "()",
+    "components_per_second": "()",
+    "seed": "()",
+    "noise_floor": f"({STATE_DIM},)",
+}
+
+
+def read_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """The checked keyword arguments of the ActionModel constructor of saved arrays.
+
+    Raises:
+        ValueError: a key missing or an array of the wrong shape, type or values; the
+            message names the key and the expected shape.
+    """
+    missing = [key for key in _SHAPES if key not in arrays]
+    if missing:
+        key = missing[0]
+        raise ValueError(f"arrays is missing key {key!r} (expected shape {_SHAPES[key]})")
+    got = {key: np.asarray(arrays[key]) for key in _SHAPES}
+    _check_layout(got)
+    mean, trials = got["mean"], got["trials"]
+    floor = check_noise_floor(got["noise_floor"], name="arrays['noise_floor']")
+    # Validate only: renormalising quaternions could change the last bit of saved data.
+    check_states(mean, name="arrays['mean']")
+    for i, trial in enumerate(trials):
+        check_states(trial, name=f"arrays['trials'][{i}]")
+    trial_list = [np.array(trial, dtype=np.float64) for trial in trials]
+    params = _params(got)
+    cov = np.array(got["cov"], dtype=np.float64)
+    try:
+        whitening = whitening_factors(cov)
+    except ValueError as error:
+        raise ValueError(f"arrays['cov']: {error}") from None
+    return {
+        "mean": np.array(mean, dtype=np.float64),
+        "cov": cov,
+        "thresholds": dict(zip(_NAMES, got["thresholds"].astype(np.float64).tolist(), strict=True)),
+        "trials": trial_list,
+        "noise_floor": floor,
+        "whitening": whitening,
+        **params,
+    }
+
+
+def _check_layout(got: Mapping[str, np.ndarray]) -> None:
+    """Shapes, finiteness and the version of the arrays; ValueError naming the key."""
+
+    def bad(key: str, why: str = "") -> ValueError:
+        detail = why or f"got shape {got[key].shape}"
+        return ValueError(f"arrays[{key!r}] must have shape {_SHAPES[key]}; {detail}")
+
+    for key in ("version", "rate_hz", "components_per_second", "seed"):
+        if got[key].shape != ():
+            raise bad(key)
+    if int(got["version"]) != FORMAT_VERSION:
+        raise ValueError(
+            f"arrays['version'] must be {FORMAT_VERSION}, got {got['version'].item()!r}"
+        )
+    mean = got["mean"]
+    if mean.ndim != 2 or mean.shape[1] != STATE_DIM or len(mean) < 1:
+        raise bad("mean")
+    n = len(mean)
+    if got["cov"].shape != (n, STATE_DIM, STATE_DIM):
+        raise bad("cov", f"N = {n} from 'mean', got shape {got['cov'].shape}")
+    trials = got["trials"]
+    if trials.ndim != 3 or trials.shape[1:] != (n, STATE_DIM) or len(trials) < 1:
+        raise bad("trials", f"N = {n} from 'mean', got shape {trials.shape}")
+    if got["thresholds"].shape != (len(_NAMES),):
+        raise bad("thresholds")
+    for key in ("cov", "thresholds", "noise_floor"):
+        if not np.isfinite(got[key]).all():
+            raise bad(key, "got NaN or inf")
+    if not (got["thresholds"] > 0).all():
+        raise bad("thresholds", f"every threshold must be > 0, got {got['thresholds']}")
+
+
+def _params(got: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """The scalar parameters; a value of the wrong type is a bad array (ValueError)."""
+    try:
+        return check_params(
+            rate_hz=got["rate_hz"].item(),
+            components_per_second=got["components_per_second"].item(),
+            seed=got["seed"].item(),
+        )
+    except TypeError as exc:
+        raise ValueError(f"arrays: {exc}") from None
