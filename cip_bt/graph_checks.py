@@ -20,7 +20,6 @@ or the field, and the graph being edited is unchanged.
 from __future__ import annotations
 
 import math
-import operator
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import is_dataclass, replace
@@ -30,9 +29,10 @@ import numpy as np
 
 from cip_bt.errors import GraphError
 from cip_bt.graph_parts import GraphParts
-from cip_bt.learning import ActionModel
+from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.records import plain
 from cip_bt.state import MODALITIES, STATE_DIM
+from cip_bt.validation import check_scalar
 
 NODE_KINDS = ("start", "end", "decision")
 """The kinds of nodes a task graph holds."""
@@ -43,7 +43,7 @@ ORIGINS = ("demonstration", "split", "extension", "refinement")
 EDIT_KINDS = ("create", "split", "add_action", "extend", "refine")
 """The kinds of entries of the edit log."""
 
-DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": 30, "alpha": 1.0 / 3.0}
+DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": DEFAULT_CONSECUTIVE, "alpha": 1.0 / 3.0}
 """Anomaly run length e and decision-state placement alpha (Sect. 4.3)."""
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]*$")
@@ -97,25 +97,18 @@ def check_parameters(parameters: Mapping[str, Any] | None) -> dict[str, float]:
     params = dict(DEFAULT_PARAMETERS)
     params.update(parameters or {})
     for key, value in params.items():
-        if not _is_real(value) or not math.isfinite(value):
-            raise GraphError(f"parameters.{key} must be a finite number, got {value!r}")
+        _scalar(value, f"parameters.{key}", float)
     consecutive = params["consecutive"]
     if int(consecutive) != consecutive or consecutive < 1:
         raise GraphError(f"parameters.consecutive must be a positive integer, got {consecutive}")
-    if not 0.0 < float(params["alpha"]) < 1.0:
-        raise GraphError(f"parameters.alpha must be in (0, 1), got {params['alpha']}")
+    _scalar(params["alpha"], "parameters.alpha", float, min_val=0, max_val=1, open=True)
     return params
 
 
 def check_revision(revision: Any) -> int:
-    """Return ``revision`` as an int if it is a non-negative integer."""
-    try:
-        value = operator.index(revision)
-    except TypeError:
-        raise GraphError(f"revision must be an int >= 0, got {revision!r}") from None
-    if isinstance(revision, bool) or value < 0:
-        raise GraphError(f"revision must be an int >= 0, got {revision!r}")
-    return value
+    """Return ``revision`` as an int if it is a non-negative integer (TypeError if it is
+    not an int)."""
+    return int(_scalar(revision, "revision", int, min_val=0))
 
 
 def check_model(model: Any, what: str) -> ActionModel:
@@ -248,6 +241,16 @@ def check_graph(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> None:
                     f"{incoming.name!r} (the split action up to the decision state)"
                 )
     _check_acyclic_and_reachable(nodes, actions, leaving, starts[0])
+
+
+def _scalar(value: Any, name: str, kind: type, *, open: bool = False, **bounds: Any) -> Any:
+    """:func:`~cip_bt.validation.check_scalar`, a bad value being a GraphError."""
+    try:
+        return check_scalar(
+            value, name, kind, include_boundaries="neither" if open else "both", **bounds
+        )
+    except ValueError as exc:
+        raise GraphError(str(exc)) from None
 
 
 _Item = TypeVar("_Item")

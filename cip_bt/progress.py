@@ -14,6 +14,8 @@ import re
 import time
 from collections.abc import Callable
 
+from cip_bt.validation import check_scalar
+
 _COUNTER = re.compile(r"^\[\s*(\d+)\s*/\s*(\d+)\s*\]\s?")
 
 
@@ -82,5 +84,4 @@ class ProgressLines:
 def _check(done: int, total: int, elapsed: float) -> None:
     if not 0 <= done <= total:
         raise ValueError(f"expected 0 <= done <= total, got done={done}, total={total}")
-    if not elapsed >= 0:
-        raise ValueError(f"elapsed must be >= 0 seconds, got {elapsed}")
+    check_scalar(elapsed, "elapsed", float, min_val=0)

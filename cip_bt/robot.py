@@ -39,6 +39,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from cip_bt.state import GRASP_STATUS, GRIPPER_WIDTH
+from cip_bt.validation import check_scalar
 
 CONTROL_RATE_HZ = 50.0
 """The rate of ticks, measurements and commands."""
@@ -92,9 +93,10 @@ class GripperRule:
     """
 
     def __init__(self, *, threshold: float = 0.5) -> None:
-        if not 0.0 < threshold < 1.0:
-            raise ValueError(f"threshold must be in (0, 1), got {threshold}")
-        self.threshold = threshold
+        check_scalar(
+            threshold, "threshold", float, min_val=0, max_val=1, include_boundaries="neither"
+        )
+        self.threshold = float(threshold)
         self._closed: bool | None = None
         self._last_h: float | None = None
 

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from cip_bt.validation import check_scalar
+
 STATE_DIM = 15
 """Length of a state sample."""
 
@@ -59,6 +61,7 @@ QUATERNION_NORM_TOLERANCE = 0.05
 
 def modality_of(index: int) -> str:
     """Return the name of the modality that dimension ``index`` belongs to."""
+    check_scalar(index, "index", int, min_val=0, max_val=STATE_DIM - 1)
     for name, part in MODALITIES.items():
         if part.start <= index < part.stop:
             return name

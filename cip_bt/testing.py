@@ -44,6 +44,7 @@ from cip_bt.state import (
     check_states,
 )
 from cip_bt.task_tree import TaskTree
+from cip_bt.validation import check_scalar
 
 WIDE_OBJECT = 0.04
 """Width of the object of the first demonstration of :func:`grasp_task` [m]."""
@@ -287,8 +288,7 @@ def _index(dimension: int | str) -> int:
         if dimension not in DIMENSION_NAMES:
             raise ValueError(f"dimension must be one of {DIMENSION_NAMES}, got {dimension!r}")
         return DIMENSION_NAMES.index(dimension)
-    if not 0 <= int(dimension) < STATE_DIM:
-        raise ValueError(f"dimension must be in [0, {STATE_DIM}), got {dimension}")
+    check_scalar(dimension, "dimension", int, min_val=0, max_val=STATE_DIM - 1)
     return int(dimension)
 
 

@@ -341,14 +341,21 @@ def test_the_constructor_checks_parameters_origins_and_the_edit_log(s1_model):
     act = Action("s1", "start", "end", s1_model)
     with pytest.raises(GraphError, match=r"parameters: unknown key 'c8nsecutive'"):
         TaskGraph(nodes, [act], parameters={"c8nsecutive": 30})
-    with pytest.raises(GraphError, match="parameters.alpha must be a finite number"):
+    with pytest.raises(TypeError, match="parameters.alpha must be a number, got str '0.3'"):
         TaskGraph(nodes, [act], parameters={"alpha": "0.3"})
+    with pytest.raises(GraphError, match=r"parameters.alpha must be in \(0, 1\), got 1.0"):
+        TaskGraph(nodes, [act], parameters={"alpha": 1.0})
+    with pytest.raises(GraphError, match="parameters.consecutive must be finite, got inf"):
+        TaskGraph(nodes, [act], parameters={"consecutive": float("inf")})
     with pytest.raises(GraphError, match="origin must be one of"):
         TaskGraph(nodes, [Action("s1", "start", "end", s1_model, origin="bogus")])
     with pytest.raises(GraphError, match="action name must start with a letter"):
         TaskGraph(nodes, [Action("1s", "start", "end", s1_model)])
-    with pytest.raises(GraphError, match="revision must be an int >= 0"):
+    with pytest.raises(GraphError, match="revision must be >= 0, got -1"):
         TaskGraph(nodes, [act], revision=-1)
+    for revision in ("3", 3.0, True):
+        with pytest.raises(TypeError, match="revision must be an int, got"):
+            TaskGraph(nodes, [act], revision=revision)
     edits = [Edit(2, "create", "a"), Edit(2, "refine", "b")]
     with pytest.raises(GraphError, match=r"edits\[1\].revision must be in \(2, 3\]"):
         TaskGraph(nodes, [act], revision=3, edits=edits)

@@ -27,6 +27,7 @@ from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel, AnomalyMonitor
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
 from cip_bt.state import ORIENTATION, POSITION, STATE_DIM, quat_angle
+from cip_bt.validation import check_scalar
 
 ARRIVAL_POSITION = 0.005
 """The robot has reached an entry state when it is this close [m] ..."""
@@ -137,7 +138,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
             weakref.finalize(self, board.close)  # released if dropped without shutdown()
         self.board = board
         self.io = RobotIO(robot, node=name, board=self.board)
-        self.max_switches = int(max_switches)
+        self.max_switches = int(check_scalar(max_switches, "max_switches", int, min_val=0))
         self.monitors = [AnomalyMonitor(m, consecutive=consecutive) for m in self.solutions]
         self.current = 0
         self.step = 0

@@ -13,6 +13,7 @@ from cip_bt.learning import ActionModel
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
 from cip_bt.state import STATE_DIM
+from cip_bt.validation import check_scalar
 
 
 class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
@@ -51,8 +52,7 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
     ) -> None:
         super().__init__(name=name)
         self.action = name if action is None else action
-        if not 0 <= start_step < model.n_steps:
-            raise ValueError(f"start_step must be in [0, {model.n_steps}), got {start_step}")
+        check_scalar(start_step, "start_step", int, min_val=0, max_val=model.n_steps - 1)
         self.model = model
         self.robot = robot
         self.io = RobotIO(robot, node=name, board=board)

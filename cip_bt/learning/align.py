@@ -21,6 +21,7 @@ from scipy.spatial.distance import cdist
 
 from cip_bt.learning.noise import check_noise_floor
 from cip_bt.state import ORIENTATION, STATE_DIM, check_states, quat_continuous
+from cip_bt.validation import check_scalar
 
 
 def check_trials(
@@ -194,10 +195,7 @@ def align(
     """
     checked = check_trials(trials)
     floor = check_noise_floor(std_floor, name="std_floor")
-    if isinstance(reference, bool) or not isinstance(reference, (int, np.integer)):
-        raise ValueError(f"reference must be an int, got {reference!r}")
-    if not 0 <= reference < len(checked):
-        raise ValueError(f"reference must be in [0, {len(checked)}), got {reference}")
+    check_scalar(reference, "reference", int, min_val=0, max_val=len(checked) - 1)
     first_quaternion = checked[0][0, ORIENTATION]
     prepared = [_continuous(trial, first_quaternion) for trial in checked]
     mean, std = _z_scale(prepared, floor)

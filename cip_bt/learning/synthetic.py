@@ -37,6 +37,7 @@ from cip_bt.state import (
     TORQUE,
     quat_from_axis_angle,
 )
+from cip_bt.validation import check_scalar
 
 GRAVITY = 9.81
 """Gravitational acceleration [m/s^2]."""
@@ -174,8 +175,7 @@ def _grasp_keys(width: float) -> list[tuple[float, ...]]:
 
 def _warp(u: np.ndarray, *, warp: float, rng: np.random.Generator) -> np.ndarray:
     """Monotone map of [0, 1] onto itself whose slope is 1 + a cos(.), |a| <= warp < 1."""
-    if not 0.0 <= warp < 1.0:
-        raise ValueError(f"warp must be in [0, 1), got {warp}")
+    check_scalar(warp, "warp", float, min_val=0, max_val=1, include_boundaries="left")
     a = rng.uniform(-warp, warp)
     phase = rng.uniform(0.0, 2.0 * np.pi)
     return u + a * (np.sin(2.0 * np.pi * u + phase) - np.sin(phase)) / (2.0 * np.pi)
@@ -192,11 +192,10 @@ def _render(
     offset: float = 0.0,
     rate_hz: float = 50.0,
 ) -> np.ndarray:
-    if time_scale <= 0.0 or rate_hz <= 0.0 or noise < 0.0 or offset < 0.0:
-        raise ValueError(
-            "time_scale and rate_hz must be > 0, noise and offset >= 0; got "
-            f"time_scale={time_scale}, rate_hz={rate_hz}, noise={noise}, offset={offset}"
-        )
+    for name, value in (("time_scale", time_scale), ("rate_hz", rate_hz)):
+        check_scalar(value, name, float, min_val=0, include_boundaries="right")
+    for name, value in (("noise", noise), ("offset", offset)):
+        check_scalar(value, name, float, min_val=0)
     rng = np.random.default_rng(seed)
     table = np.array(keys, dtype=np.float64)
     table[1:, 1:3] += rng.uniform(-offset, offset, size=2)  # the object moved; home did not

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from cip_bt.validation import check_scalar
+
 TASKS = ("reorientation", "contact-sorting")
 """Task 1 and task 2 of the paper (Sect. 6.4), as simulated scenes."""
 METHODS = ("CIP", "SBP", "UIP")
@@ -35,12 +37,11 @@ class StudyConfig:
     methods: tuple[str, ...] = METHODS
 
     def __post_init__(self) -> None:
-        if self.users < 1:
-            raise ValueError(f"users must be at least 1, got {self.users}")
-        if self.executions < 1:
-            raise ValueError(f"executions must be at least 1, got {self.executions}")
-        if self.workers is not None and self.workers < 1:
-            raise ValueError(f"workers must be at least 1, got {self.workers}")
+        check_scalar(self.users, "users", int, min_val=1)
+        check_scalar(self.executions, "executions", int, min_val=1)
+        check_scalar(self.seed, "seed", int, min_val=0)
+        if self.workers is not None:
+            check_scalar(self.workers, "workers", int, min_val=1)
         unknown = sorted(set(self.methods) - set(METHODS))
         if unknown:
             raise ValueError(f"unknown methods {unknown}; valid: {', '.join(METHODS)}")

@@ -99,8 +99,8 @@ def test_constant_dimensions_do_not_break_alignment():
         ([], {}, "trials must contain at least one trial"),
         (np.zeros((40, 15)), {}, r"sequence of \(N, 15\) arrays, got one array"),
         ([np.zeros((40, 14))], {}, r"trials\[0\] must have shape \(N, 15\), got \(40, 14\)"),
-        ("grasp", {"reference": 2}, r"reference must be in \[0, 2\), got 2"),
-        ("grasp", {"reference": 0.0}, "reference must be an int"),
+        ("grasp", {"reference": 2}, r"reference must be in \[0, 1\], got 2"),
+        ("grasp", {"reference": -1}, r"reference must be in \[0, 1\], got -1"),
         ("grasp", {"std_floor": np.zeros(15)}, "std_floor must be finite and > 0"),
     ],
 )
@@ -109,6 +109,13 @@ def test_bad_input_is_rejected(trials, kwargs, message):
         trials = [synthetic.grasp(seed=0), synthetic.grasp(seed=1)]
     with pytest.raises(ValueError, match=message):
         align(trials, **kwargs)
+
+
+@pytest.mark.parametrize("reference", [0.0, "0", True])
+def test_a_reference_that_is_no_int_is_a_type_error(reference):
+    trials = [synthetic.grasp(seed=0), synthetic.grasp(seed=1)]
+    with pytest.raises(TypeError, match="reference must be an int, got"):
+        align(trials, reference=reference)
 
 
 def test_nan_sample_is_named():

@@ -11,8 +11,14 @@ from cip_bt.study import Job, StudyConfig, StudyResult, report, run_program, run
 
 
 def test_bad_configurations_are_named():
-    with pytest.raises(ValueError, match="users must be at least 1"):
+    with pytest.raises(ValueError, match="users must be >= 1, got 0"):
         StudyConfig(users=0)
+    with pytest.raises(ValueError, match="workers must be >= 1, got 0"):
+        StudyConfig(workers=0)
+    with pytest.raises(TypeError, match="executions must be an int, got float 2.5"):
+        StudyConfig(executions=2.5)
+    with pytest.raises(TypeError, match="users must be an int, got str '3'"):
+        StudyConfig(users="3")
     with pytest.raises(ValueError, match=r"unknown methods \['XYZ'\]"):
         StudyConfig(methods=("CIP", "XYZ"))
     with pytest.raises(ValueError, match=r"unknown tasks \['kitchen'\]"):
