@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import weakref
-from collections.abc import Iterator
 from typing import Any
 
 import py_trees
@@ -89,12 +88,6 @@ class TaskTree(StopOnShutdown, py_trees.decorators.Decorator):
         """The decisions taken in the current (or last) run."""
         return list(self.board.trace)
 
-    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
-        """Swap in a recompiled tree if the graph changed, then tick it."""
-        if self.status != Status.RUNNING and self.graph.revision != self.compiled_revision:
-            self.recompile()
-        yield from super().tick()
-
     def recompile(self) -> None:
         """Compile the graph now and replace the child (not while RUNNING)."""
         if self.status == Status.RUNNING:
@@ -131,7 +124,13 @@ class TaskTree(StopOnShutdown, py_trees.decorators.Decorator):
         self.close()
 
     def initialise(self) -> None:
-        """Clear the records of the previous run."""
+        """Start a run: swap in a recompiled tree if the graph changed, clear the records.
+
+        py_trees' ``Decorator.tick`` calls ``initialise()`` when a run starts and only
+        then ticks ``self.decorated``, so the tree swapped in here is the one ticked.
+        """
+        if self.graph.revision != self.compiled_revision:
+            self.recompile()
         self.board.reset()
         self.feedback_message = f"revision {self.compiled_revision}"
 

@@ -121,6 +121,30 @@ def test_recompiles_on_revision_change_between_runs_only(s1_model, small_anomaly
     assert [c.name for c in task.decorated.children] == ["guard s1A", "ds1"]
 
 
+def test_the_new_tree_is_swapped_in_by_initialise_and_ticked_in_that_tick(
+    s1_model, small_anomaly, s2_model
+):
+    assert TaskTree.tick is py_trees.decorators.Decorator.tick  # the life cycle, no override
+    graph = TaskGraph.from_action(s1_model)
+    robot = grasp_robot(s1_model, "small")
+    task = TaskTree(graph, robot)
+    old = task.decorated
+    graph.extend("s1", small_anomaly, s2_model)
+    visited = [node.name for node in task.tick()]
+    new = task.decorated
+    assert new is not old and old.parent is None and new.parent is task
+    assert old.status == Status.INVALID and old.children[0].status == Status.INVALID
+    assert visited == ["track s1A", "guard s1A", "s1A", task.name]
+    assert [new.status, new.children[0].status, new.children[1].status] == [
+        Status.RUNNING,
+        Status.RUNNING,
+        Status.INVALID,
+    ]
+    assert task.status == Status.RUNNING and task.compiled_revision == graph.revision
+    assert task.feedback_message.startswith("track s1A")
+    assert len(robot.commands) == 1 and robot.holds == []
+
+
 def test_two_task_trees_keep_separate_blackboard_keys(s1_model):
     graph = TaskGraph.from_action(s1_model)
     disturbed = FakeRobot(initial=s1_model.mean[0]).deviate("fz", -30.0, start=50)

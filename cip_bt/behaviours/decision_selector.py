@@ -37,7 +37,17 @@ class DecisionSelector(StopOnShutdown, py_trees.composites.Selector):
     A robot that raises or measures a bad sample at entry holds the robot and fails
     the decision with a :class:`~cip_bt.records.FaultRecord` (step -1) on the board.
 
-    It is a py_trees ``Selector`` so renderings and visitors treat it as one.
+    It is a py_trees ``Selector`` so renderings and visitors treat it as one, but it
+    overrides ``tick()``, which py_trees asks subclasses not to do, because no
+    life-cycle method decides which children a composite ticks: a ``Selector`` ticks
+    its children in order until one does not fail, so when the chosen branch fails
+    (an anomaly, the user's cue to teach) it would start the next branch from a state
+    that branch was never meant for. A decision state must run exactly one branch, the
+    one Eq. 6 chose, and fail when it fails. So the choice is made in ``initialise()``
+    and ``tick()`` ticks the chosen child only; the selector takes that child's status.
+    The other children are not ticked: a run starts with every child INVALID, and only
+    the chosen one leaves INVALID. Stopping the selector (preemption, ``shutdown()``)
+    stops the chosen child through ``Selector.stop``.
 
     Args:
         name: the behaviour's name (the decision state's id in compiled trees).
@@ -120,9 +130,12 @@ class DecisionSelector(StopOnShutdown, py_trees.composites.Selector):
         return np.linalg.norm(difference, axis=1)
 
     def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
-        """Choose on entry, then tick the chosen child only."""
+        """Choose on entry, then tick the chosen child only (see the class docstring)."""
         if self.status != Status.RUNNING:
             self.current_child = None
+            for child in self.children:  # a new run: no branch has run in it yet
+                if child.status != Status.INVALID:
+                    child.stop(Status.INVALID)
             self.initialise()
         if self.chosen is None:
             self.stop(Status.FAILURE)
