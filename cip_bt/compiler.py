@@ -1,4 +1,4 @@
-"""Compile a task graph into a py_trees behaviour tree (DESIGN.md section 3).
+"""Compile a task graph into a py_trees behaviour tree.
 
 Shape of a compiled tree:
 
@@ -61,44 +61,7 @@ def compile_tree(
     graph.validate()
     if board is None:
         board = TaskBoard(namespace or f"/cip_bt/{graph.name}")
-    switches = _switches(graph, monitoring)
-    outgoing: dict[str, list[Action]] = {node_id: [] for node_id in graph.nodes}
-    for action in graph.actions.values():
-        outgoing[action.source].append(action)
-
-    def node_subtree(node_id: str, after: str = "") -> py_trees.behaviour.Behaviour:
-        node = graph.nodes[node_id]
-        leaving = outgoing[node_id]
-        if node.kind == "end":
-            # One leaf per path into the (shared) end state, each named uniquely.
-            return py_trees.behaviours.Success(name=f"{node_id} after {after}")
-        if node.kind == "decision":
-            return DecisionSelector(
-                node_id,
-                modality=node.modality,  # type: ignore[arg-type]
-                robot=robot,
-                references=[a.model.mean[0] for a in leaving],
-                labels=[a.name for a in leaving],
-                scale=np.max([a.model.noise_floor for a in leaving], axis=0),
-                board=board,
-                children=[action_subtree(a) for a in leaving],
-            )
-        return action_subtree(leaving[0])
-
-    def action_subtree(action: Action) -> py_trees.behaviour.Behaviour:
-        guard = compile_action(
-            action,
-            robot,
-            board=board,
-            alpha=graph.alpha,
-            consecutive=graph.consecutive,
-            monitoring=switches[action.name],
-        )
-        return ActionSequence(
-            action.name, children=[guard, node_subtree(action.target, after=action.name)]
-        )
-
-    return node_subtree(graph.start.id)
+    return _Compiler(graph, robot, board, _switches(graph, monitoring)).node(graph.start.id)
 
 
 def compile_action(
@@ -132,6 +95,56 @@ def compile_action(
         alpha=alpha,
         monitoring=monitoring,
     )
+
+
+class _Compiler:
+    """Builds the subtrees of one graph's nodes and actions."""
+
+    def __init__(
+        self, graph: TaskGraph, robot: Robot, board: TaskBoard, switches: Mapping[str, bool]
+    ) -> None:
+        self.graph = graph
+        self.robot = robot
+        self.board = board
+        self.switches = switches
+        self.outgoing: dict[str, list[Action]] = {node_id: [] for node_id in graph.nodes}
+        for action in graph.actions.values():
+            self.outgoing[action.source].append(action)
+
+    def node(self, node_id: str, after: str = "") -> py_trees.behaviour.Behaviour:
+        """The subtree from ``node_id`` on: an end leaf, a decision state, an action."""
+        node = self.graph.nodes[node_id]
+        leaving = self.outgoing[node_id]
+        if node.kind == "end":
+            # One leaf per path into the (shared) end state, each named uniquely.
+            return py_trees.behaviours.Success(name=f"{node_id} after {after}")
+        if node.kind == "decision":
+            assert node.modality is not None  # graph.validate() made sure
+            return DecisionSelector(
+                node_id,
+                modality=node.modality,
+                robot=self.robot,
+                references=[a.model.mean[0] for a in leaving],
+                labels=[a.name for a in leaving],
+                scale=np.max([a.model.noise_floor for a in leaving], axis=0),
+                board=self.board,
+                children=[self.action(a) for a in leaving],
+            )
+        return self.action(leaving[0])
+
+    def action(self, action: Action) -> py_trees.behaviour.Behaviour:
+        """``ActionSequence[AnomalyGuard(TrackAction), what follows]``."""
+        guard = compile_action(
+            action,
+            self.robot,
+            board=self.board,
+            alpha=self.graph.alpha,
+            consecutive=self.graph.consecutive,
+            monitoring=self.switches[action.name],
+        )
+        return ActionSequence(
+            action.name, children=[guard, self.node(action.target, after=action.name)]
+        )
 
 
 def _switches(graph: TaskGraph, monitoring: bool | Mapping[str, bool]) -> dict[str, bool]:
