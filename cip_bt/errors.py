@@ -25,7 +25,10 @@ The classes are defined here and re-exported where they are raised
 
 from __future__ import annotations
 
-from cip_bt.records import FaultRecord
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # nothing is imported at run time: ``import cip_bt`` imports this module
+    from cip_bt.records import FaultRecord
 
 __all__ = [
     "CipBtError",

@@ -372,7 +372,7 @@ class TaskGraph:
     def _commit(self, change: graph_edits.Change, anomaly: dict[str, Any] | None) -> str:
         """Check the changed graph, then make it this graph's: a new revision, logged."""
         check_graph(change.nodes, change.actions)
-        details = check_record(change.details, "details", optional=False) or {}
+        details = check_record(change.details, "details")
         self._nodes = change.nodes
         self._actions = change.actions
         self.revision += 1

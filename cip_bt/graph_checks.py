@@ -22,13 +22,13 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import is_dataclass, replace
+from dataclasses import replace
 from typing import Any, TypeVar
 
 import numpy as np
 
 from cip_bt.errors import GraphError
-from cip_bt.graph_parts import GraphParts
+from cip_bt.graph_parts import Edit, GraphParts
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.records import plain
 from cip_bt.state import MODALITIES, STATE_DIM
@@ -48,7 +48,6 @@ DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": DEFAULT_CONSECUTIVE, "alp
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]*$")
 _PLAIN_DEPTH = 32
-_EDIT_FIELDS = ("revision", "kind", "summary", "details", "anomaly")
 
 
 def check_parts(parts: GraphParts) -> GraphParts:
@@ -160,15 +159,13 @@ def check_compatible(model: ActionModel, reference: ActionModel, what: str, of: 
         raise GraphError(f"{what} has another noise floor than {of} (dimensions {dims} differ)")
 
 
-def check_record(value: Any, what: str, *, optional: bool = True) -> dict[str, Any] | None:
+def check_record(value: Any, what: str) -> dict[str, Any]:
     """The plain form (:func:`cip_bt.records.plain`) of a mapping that YAML can save.
 
     Raises:
         GraphError: ``value`` is not a mapping, or holds something other than None,
             bool, int, finite float, str, lists and mappings with str keys.
     """
-    if value is None and optional:
-        return None
     if not isinstance(value, Mapping):
         raise GraphError(f"{what} must be a mapping, got {type(value).__name__}")
     out = plain(dict(value))
@@ -182,16 +179,13 @@ def check_plain(value: Any, what: str) -> None:
     _check_plain(value, what, 0)
 
 
-def check_edits(edits: Sequence[Any], revision: int) -> list[Any]:
-    """The edit log with plain details and anomalies; revisions increase up to ``revision``.
-
-    ``edits`` are :class:`~cip_bt.graph.Edit` dataclasses (read by their fields).
-    """
+def check_edits(edits: Sequence[Any], revision: int) -> list[Edit]:
+    """The edit log with plain details and anomalies; revisions increase up to ``revision``."""
     out = []
     last = 0
     for i, edit in enumerate(edits):
         where = f"edits[{i}]"
-        if not is_dataclass(edit) or not all(hasattr(edit, k) for k in _EDIT_FIELDS):
+        if not isinstance(edit, Edit):
             raise GraphError(f"{where} must be an Edit, got {type(edit).__name__}")
         number = edit.revision
         if isinstance(number, bool) or not isinstance(number, (int, np.integer)):
@@ -206,8 +200,8 @@ def check_edits(edits: Sequence[Any], revision: int) -> list[Any]:
             raise GraphError(f"{where}.kind must be one of {EDIT_KINDS}, got {edit.kind!r}")
         if not isinstance(edit.summary, str):
             raise GraphError(f"{where}.summary must be a str, got {type(edit.summary).__name__}")
-        details = check_record(edit.details, f"{where}.details", optional=False)
-        anomaly = check_record(edit.anomaly, f"{where}.anomaly")
+        details = check_record(edit.details, f"{where}.details")
+        anomaly = None if edit.anomaly is None else check_record(edit.anomaly, f"{where}.anomaly")
         out.append(replace(edit, revision=last, details=details, anomaly=anomaly))
     return out
 

@@ -68,8 +68,9 @@ _TOP = {
 }
 _NODE = ("id", "kind")
 _DECISION = ("modality", "split_action", "split_step", "position")
-_ACTION = ("name", "source", "target", "origin", "n_steps", "n_trials", "duration_s")
-_ACTION += ("thresholds",)
+_ACTION = ("name", "source", "target", "origin", "n_steps", "n_trials", "duration_s") + (
+    "thresholds",
+)
 _EDIT = ("revision", "kind", "summary", "details", "anomaly")
 
 
@@ -249,7 +250,7 @@ class _Reader:
 
     def action(self, item: Any, where: str, known: set[str]) -> dict[str, Any]:
         self.mapping(item, where, _ACTION)
-        entry = {"where": where, "name": self.name(item["name"], f"{where}.name")}
+        entry: dict[str, Any] = {"where": where, "name": self.name(item["name"], f"{where}.name")}
         for role in ("source", "target"):
             ref = self.text(item[role], f"{where}.{role}")
             if ref not in known:

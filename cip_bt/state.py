@@ -21,6 +21,7 @@ of its reference before any comparison.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from cip_bt.validation import check_scalar
 
@@ -225,7 +226,7 @@ def quat_from_xyzw(q: np.ndarray) -> np.ndarray:
     return q[..., [3, 0, 1, 2]]
 
 
-def quat_from_axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+def quat_from_axis_angle(axis: npt.ArrayLike, angle: float) -> np.ndarray:
     """Unit quaternion of a rotation by ``angle`` radians about ``axis``."""
     axis = np.asarray(axis, dtype=np.float64)
     norm = np.linalg.norm(axis)

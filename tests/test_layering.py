@@ -1,7 +1,9 @@
 """Imports go one way: the library never imports the teaching, the simulation, the
-experiments or the command line, and the experiments have no import circles.
+experiments or the command line, and no module of cip_bt is part of an import circle.
 
 Every import statement counts, also those inside functions and under TYPE_CHECKING.
+The layers themselves are import-linter contracts (tests/test_import_contracts.py);
+these tests read the source with ``ast``, module by module, and need no tool.
 """
 
 from __future__ import annotations
@@ -113,11 +115,46 @@ def test_the_circle_finder_finds_circles_and_only_circles():
     assert find_circle({"a": ["b", "c"], "b": ["c"], "c": []}) == []
 
 
+def import_graph(members: list[str]) -> dict[str, list[str]]:
+    """module -> the modules of ``members`` it imports (itself left out)."""
+    return {m: sorted(n for n in _imports_of(m) if n in members and n != m) for m in members}
+
+
+def test_no_module_of_cip_bt_is_part_of_an_import_circle():
+    edges = import_graph(sorted(MODULES))
+    assert "cip_bt.graph_folder" in edges["cip_bt.graph"]  # edges are seen
+    assert "cip_bt.learning.thresholds" in edges["cip_bt.learning.monitor"]
+    circle = find_circle(edges)
+    assert not circle, " -> ".join(circle)
+
+
+def test_a_deferred_or_type_only_import_back_makes_a_circle():
+    source = "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from cip_bt.graph import G\n"
+    edges = import_graph(sorted(MODULES))
+    found = imports(source, "cip_bt.graph_folder")
+    edges["cip_bt.graph_folder"] = sorted({*edges["cip_bt.graph_folder"], *found})
+    circle = find_circle(edges)
+    assert set(circle) == {"cip_bt.graph", "cip_bt.graph_folder"} and circle[0] == circle[-1]
+
+
+@pytest.mark.parametrize("module", [m for m in LIBRARY if not _within(m, ("cip_bt.btcpp",))])
+def test_the_library_needs_no_behaviortree_cpp(module):
+    wrong = sorted(n for n in _imports_of(module) if _within(n, ("cip_bt.btcpp", "behaviortreepy")))
+    assert not wrong, f"{module} imports {wrong}"
+
+
+def test_the_top_level_names_come_from_the_library_only():
+    import cip_bt
+
+    wrong = sorted({m for m in cip_bt._EXPORTS.values() if _within(m, FORBIDDEN)})
+    assert not wrong, f"cip_bt exports names of {wrong}"
+
+
 @pytest.mark.parametrize("package", ["cip_bt.study", "cip_bt.demo"])
 def test_the_experiments_have_no_import_circle(package):
     members = [m for m in MODULES if _within(m, (package,))]
     assert len(members) > 1
-    edges = {m: sorted(n for n in _imports_of(m) if n in members and n != m) for m in members}
+    edges = import_graph(members)
     assert edges[package]  # the package's __init__ imports its modules: edges are seen
     circle = find_circle(edges)
     assert not circle, " -> ".join(circle)

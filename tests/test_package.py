@@ -13,9 +13,32 @@ import pytest
 import cip_bt
 
 
-@pytest.mark.parametrize("name", [n for n in cip_bt.__all__ if n != "make_world"])
+@pytest.mark.parametrize("name", cip_bt.__all__)
 def test_top_level_names_resolve(name):
     assert getattr(cip_bt, name).__name__ == name
+
+
+def test_the_records_and_every_error_are_exported_under_one_base():
+    from cip_bt import errors
+
+    assert {"AnomalyRecord", "FaultRecord", "DecisionRecord"} <= set(cip_bt.__all__)
+    assert set(errors.__all__) <= set(cip_bt.__all__)
+    for name in errors.__all__:
+        kind = getattr(cip_bt, name)
+        assert issubclass(kind, errors.CipBtError) or issubclass(kind, Warning), name
+    assert issubclass(cip_bt.GraphFileError, cip_bt.GraphError)
+    for name, builtin in [("GraphError", ValueError), ("SessionError", RuntimeError)]:
+        assert issubclass(getattr(cip_bt, name), builtin)
+
+
+def test_the_library_exports_nothing_of_the_simulation_or_the_experiments():
+    modules = set(cip_bt._EXPORTS.values())
+    assert all(m.split(".")[1] not in ("sim", "teaching", "study", "demo", "cli") for m in modules)
+    assert "make_world" not in cip_bt.__all__
+
+
+def test_the_package_is_typed():
+    assert (Path(cip_bt.__file__).parent / "py.typed").is_file()
 
 
 def test_unknown_name_raises():
@@ -41,6 +64,7 @@ from cip_bt.sim.config import DEFAULT_ROBOT, load_robot_config
 
 site = Path(sys.argv[1]).resolve()
 assert Path(cip_bt.__file__).resolve().is_relative_to(site), cip_bt.__file__
+assert (Path(cip_bt.__file__).parent / "py.typed").is_file()
 assert DEFAULT_ROBOT.resolve().is_relative_to(site), DEFAULT_ROBOT
 config = load_robot_config()
 graph = TaskGraph.load(shipped_tree("box-sorting"))

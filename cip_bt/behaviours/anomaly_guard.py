@@ -63,11 +63,11 @@ class AnomalyGuard(StopOnShutdown, py_trees.decorators.Decorator):
                 self.board.publish_fault(tracker.fault)
             self.feedback_message = tracker.feedback_message
             return Status.FAILURE
-        if not self.monitoring or tracker.last_step is None:
+        step, measured = tracker.last_step, tracker.last_measurement
+        if not self.monitoring or step is None or measured is None:
             return tracker.status
-        step = tracker.last_step
         try:
-            found = self.monitor.update(step, tracker.last_measurement)
+            found = self.monitor.update(step, measured)
         except Exception as exc:
             reason = f"anomaly monitor raised {type(exc).__name__}: {exc}"
             problem = tracker.halt("after the anomaly monitor failed")

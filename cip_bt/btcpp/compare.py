@@ -153,7 +153,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 1 if differ else 0
 
 
-def _outcome(status: str, ticks: int, task, robot: FakeRobot) -> Outcome:
+def _outcome(status: str, ticks: int, task, robot: Robot) -> Outcome:
     anomaly = task.anomaly
     return Outcome(
         status=status,

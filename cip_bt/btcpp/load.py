@@ -111,7 +111,7 @@ def from_xml(
         raise ValueError(f'XML: expected <root BTCPP_format="{FORMAT}">, got <{root.tag}>')
     trees = {tree.get("ID"): tree for tree in root.findall("BehaviorTree")}
     main = root.get("main_tree_to_execute")
-    if main not in trees:
+    if main is None or main not in trees:
         raise ValueError(f"XML: main_tree_to_execute {main!r} is not a <BehaviorTree> ID")
     board = board or TaskBoard(namespace or f"/cip_bt/{graph.name}")
     builder = _Builder(graph, robot, board, trees, monitoring=bool(monitoring))
@@ -181,7 +181,7 @@ class _Builder:
             )
         if subtree == DECIDE:
             raise ValueError(f"{path}: {DECIDE} must open a Sequence, followed by its Switch")
-        if subtree not in self.trees:
+        if subtree is None or subtree not in self.trees:
             raise ValueError(f"{path}: no <BehaviorTree ID={subtree!r}> in the XML")
         ports = sorted(set(element.attrib) - {"ID", "name"})
         if ports:

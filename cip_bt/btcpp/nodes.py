@@ -161,7 +161,7 @@ class CipNodes:
                 f"{selector.modality!r}"
             )
         selector.tick_once()
-        if selector.status != Status.SUCCESS:
+        if selector.status != Status.SUCCESS or selector.decision is None:
             return bt.NodeStatus.FAILURE  # the selector held the robot, published a fault
         node.config().blackboard.set_string("chosen", selector.decision.chosen)
         return bt.NodeStatus.SUCCESS
