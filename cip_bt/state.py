@@ -21,6 +21,9 @@ of its reference before any comparison.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
+
+from cip_bt.validation import check_scalar
 
 STATE_DIM = 15
 """Length of a state sample."""
@@ -59,6 +62,7 @@ QUATERNION_NORM_TOLERANCE = 0.05
 
 def modality_of(index: int) -> str:
     """Return the name of the modality that dimension ``index`` belongs to."""
+    check_scalar(index, "index", int, min_val=0, max_val=STATE_DIM - 1)
     for name, part in MODALITIES.items():
         if part.start <= index < part.stop:
             return name
@@ -222,7 +226,7 @@ def quat_from_xyzw(q: np.ndarray) -> np.ndarray:
     return q[..., [3, 0, 1, 2]]
 
 
-def quat_from_axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+def quat_from_axis_angle(axis: npt.ArrayLike, angle: float) -> np.ndarray:
     """Unit quaternion of a rotation by ``angle`` radians about ``axis``."""
     axis = np.asarray(axis, dtype=np.float64)
     norm = np.linalg.norm(axis)

@@ -93,7 +93,6 @@ def test_refine_replaces_model_and_logs(s1_model):
         (lambda g, m: g.split("s9", 10, modality="pose"), "unknown action 's9'"),
         (lambda g, m: g.split("s1B", 0, modality="pose"), r"t must be in \(0, \d+\)"),
         (lambda g, m: g.split("s1B", 10**6, modality="pose"), r"t must be in \(0, \d+\)"),
-        (lambda g, m: g.split("s1B", 1.5, modality="pose"), "t must be an integer"),
         (lambda g, m: g.split("s1B", 10, modality="vision"), "modality must be one of"),
         (lambda g, m: g.add_action("start", m), "is a start node, not a decision state"),
         (lambda g, m: g.add_action("ds7", m), "unknown node 'ds7'"),
@@ -112,6 +111,14 @@ def test_invalid_edits_raise_and_change_nothing(extended_graph, s2_model, edit, 
     before = snapshot(extended_graph)
     with pytest.raises(ValueError, match=message):
         edit(extended_graph, s2_model)
+    assert snapshot(extended_graph) == before
+
+
+@pytest.mark.parametrize("t", [1.5, "10", True, None])
+def test_split_at_a_step_that_is_no_int_raises_type_error_and_changes_nothing(extended_graph, t):
+    before = snapshot(extended_graph)
+    with pytest.raises(TypeError, match="t must be an int, got"):
+        extended_graph.split("s1B", t, modality="pose")
     assert snapshot(extended_graph) == before
 
 
@@ -217,7 +224,7 @@ def fourteen_d(model):
             lambda m: resampled(m, mean=m.mean.astype(np.float32)),
             "model mean must be float64",
         ),
-        (lambda m: resampled(m, trials=[]), "model must hold a non-empty list of trials"),
+        (lambda m: resampled(m, trials=[]), "model must hold a non-empty sequence of trials"),
     ],
 )
 def test_add_action_refuses_models_that_do_not_fit_the_graph(
@@ -266,7 +273,7 @@ class _Opaque:
             r"anomaly\['ratios'\]\['pose'\]: nan is not finite",
         ),
         ({"t_thresh": 150, "modality": "pose", "at": np.float64(np.inf)}, "inf is not finite"),
-        ({"t_thresh": "150", "modality": "pose"}, "anomaly t_thresh must be an int step"),
+        ({"t_thresh": "150", "modality": "pose"}, "anomaly t_thresh must be an int, got str"),
         ({"t_thresh": 150, "modality": "pose", "who": "\ud800"}, "not valid Unicode text"),
         ([("t_thresh", 150)], "anomaly must carry 't_thresh'"),
     ],
@@ -334,14 +341,21 @@ def test_the_constructor_checks_parameters_origins_and_the_edit_log(s1_model):
     act = Action("s1", "start", "end", s1_model)
     with pytest.raises(GraphError, match=r"parameters: unknown key 'c8nsecutive'"):
         TaskGraph(nodes, [act], parameters={"c8nsecutive": 30})
-    with pytest.raises(GraphError, match="parameters.alpha must be a finite number"):
+    with pytest.raises(TypeError, match="parameters.alpha must be a number, got str '0.3'"):
         TaskGraph(nodes, [act], parameters={"alpha": "0.3"})
+    with pytest.raises(GraphError, match=r"parameters.alpha must be in \(0, 1\), got 1.0"):
+        TaskGraph(nodes, [act], parameters={"alpha": 1.0})
+    with pytest.raises(GraphError, match="parameters.consecutive must be finite, got inf"):
+        TaskGraph(nodes, [act], parameters={"consecutive": float("inf")})
     with pytest.raises(GraphError, match="origin must be one of"):
         TaskGraph(nodes, [Action("s1", "start", "end", s1_model, origin="bogus")])
     with pytest.raises(GraphError, match="action name must start with a letter"):
         TaskGraph(nodes, [Action("1s", "start", "end", s1_model)])
-    with pytest.raises(GraphError, match="revision must be an int >= 0"):
+    with pytest.raises(GraphError, match="revision must be >= 0, got -1"):
         TaskGraph(nodes, [act], revision=-1)
+    for revision in ("3", 3.0, True):
+        with pytest.raises(TypeError, match="revision must be an int, got"):
+            TaskGraph(nodes, [act], revision=revision)
     edits = [Edit(2, "create", "a"), Edit(2, "refine", "b")]
     with pytest.raises(GraphError, match=r"edits\[1\].revision must be in \(2, 3\]"):
         TaskGraph(nodes, [act], revision=3, edits=edits)
