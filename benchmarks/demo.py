@@ -21,6 +21,7 @@ from collections import defaultdict
 
 from cip_bt.demo import box_sorting as demo
 from cip_bt.learning import ActionModel
+from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.sim import World
 from cip_bt.task_tree import TaskTree
 
@@ -55,7 +56,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as out:
         result = demo.run_demo(out=out, seed=0, echo=None)
     total = time.perf_counter() - start
-    simulated = CALLS["simulation"] / 50.0
+    simulated = CALLS["simulation"] / CONTROL_RATE_HZ
     print(f"box-sorting demo, seed 0: {total:.1f} s wall, {simulated:.0f} s simulated "
           f"({simulated / SPENT['simulation']:.1f}x real time while stepping)")
     print(f"  all boxes sorted: {result.summary()['all_succeeded']}")

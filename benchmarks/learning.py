@@ -58,7 +58,7 @@ def bench_fit(trials: list[np.ndarray], *, repeat: int) -> ActionModel:
     data = time_data(model.trials)
     centre, scale = standardise(data, model.noise_floor)
     z = (data - centre) / scale
-    k = n_components_for(model.n_steps, rate_hz=50.0, components_per_second=1.0)
+    k = n_components_for(model.n_steps, rate_hz=model.rate_hz, components_per_second=1.0)
     em = GaussianMixture(
         n_components=k, covariance_type="full", init_params="kmeans", random_state=0
     )
@@ -74,7 +74,7 @@ def bench_fit(trials: list[np.ndarray], *, repeat: int) -> ActionModel:
 
 
 def bench_gmr(model: ActionModel, *, repeat: int) -> None:
-    k = n_components_for(model.n_steps, rate_hz=50.0, components_per_second=1.0)
+    k = n_components_for(model.n_steps, rate_hz=model.rate_hz, components_per_second=1.0)
     mixture = fit_time_gmm(model.trials, n_components=k, seed=0, std_floor=model.noise_floor)
     reference = gmr_package.GMM(
         n_components=mixture.n_components,

@@ -21,7 +21,7 @@ import numpy as np
 import pybullet as pb
 
 from cip_bt.sim import SCENES, demonstrate, demonstrate_with_plan, make_world, replay
-from cip_bt.state import HOLDING
+from cip_bt.state import CONTROL_RATE_HZ, HOLDING
 
 
 @dataclass
@@ -224,7 +224,7 @@ def _durations() -> None:
                 lengths, solved = [], []
                 for seed in range(3):
                     world.reset(condition, seed=seed)
-                    lengths.append(len(demonstrate(world, seed=seed)) / 50.0)
+                    lengths.append(len(demonstrate(world, seed=seed)) / CONTROL_RATE_HZ)
                     solved.append(world.success())
                 print(f"  {scene:16s} {condition:12s} " + "  ".join(f"{d:5.2f}" for d in lengths)
                       + f"   success: {all(solved)}")

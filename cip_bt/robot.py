@@ -38,11 +38,10 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+# the control rate lives with the state series it samples; robots are timed by it
+from cip_bt.state import CONTROL_RATE_HZ as CONTROL_RATE_HZ
 from cip_bt.state import GRASP_STATUS, GRIPPER_WIDTH
 from cip_bt.validation import check_scalar
-
-CONTROL_RATE_HZ = 50.0
-"""The rate of ticks, measurements and commands."""
 
 
 @runtime_checkable

@@ -28,6 +28,9 @@ from cip_bt.validation import check_scalar
 STATE_DIM = 15
 """Length of a state sample."""
 
+CONTROL_RATE_HZ = 50.0
+"""The rate of ticks, measurements and commands: a state series has one sample per tick."""
+
 POSITION = slice(0, 3)
 ORIENTATION = slice(3, 7)
 FORCE = slice(7, 10)
@@ -56,6 +59,9 @@ MOVING = 0.0
 HOLDING = 1.0
 """Grasp status h: the fingers stopped on an object with grasp force."""
 
+HELD_ABOVE = 0.5
+"""A learned mean h above this (halfway from MOVING to HOLDING) counts as holding."""
+
 QUATERNION_NORM_TOLERANCE = 0.05
 """A quaternion whose norm differs from 1 by more than this is rejected, not normalised."""
 
@@ -76,6 +82,15 @@ def check_modality(modality: str, *, name: str = "modality") -> str:
             f"{name} must be one of {sorted(MODALITIES)}, got {modality!r}"
         )
     return modality
+
+
+def held_steps(series: np.ndarray) -> np.ndarray:
+    """The steps of a state series (N, 15), e.g. a model's mean, that hold an object.
+
+    Returns their indices, ascending: where the grasp status h is above
+    :data:`HELD_ABOVE`.
+    """
+    return np.flatnonzero(np.asarray(series)[:, GRASP_STATUS] > HELD_ABOVE)
 
 
 def check_states(

@@ -8,14 +8,13 @@ from typing import Any
 import py_trees
 from py_trees.common import Status
 
-from cip_bt.behaviours import StopOnShutdown, TaskBoard, unique_namespace
+from cip_bt.behaviours import BoardRecords, StopOnShutdown, TaskBoard, unique_namespace
 from cip_bt.compiler import compile_tree
 from cip_bt.graph import TaskGraph
-from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
 from cip_bt.robot import Robot
 
 
-class TaskTree(StopOnShutdown, py_trees.decorators.Decorator):
+class TaskTree(BoardRecords, StopOnShutdown, py_trees.decorators.Decorator):
     """Owns the tree compiled from a task graph and keeps it in step with the graph.
 
     Put it anywhere in a host tree. Its child is the compiled task; whenever the graph's
@@ -67,26 +66,6 @@ class TaskTree(StopOnShutdown, py_trees.decorators.Decorator):
         root = compile_tree(graph, robot, board=self.board, monitoring=self.monitoring)
         super().__init__(name=name, child=root)
         self.compiled_revision = graph.revision
-
-    @property
-    def namespace(self) -> str:
-        """The blackboard namespace of this task's records."""
-        return self.board.namespace
-
-    @property
-    def anomaly(self) -> AnomalyRecord | None:
-        """The anomaly that stopped the current (or last) run, or None."""
-        return self.board.anomaly
-
-    @property
-    def fault(self) -> FaultRecord | None:
-        """The fault that stopped the current (or last) run, or None."""
-        return self.board.fault
-
-    @property
-    def trace(self) -> list[DecisionRecord]:
-        """The decisions taken in the current (or last) run."""
-        return list(self.board.trace)
 
     def recompile(self) -> None:
         """Compile the graph now and replace the child (not while RUNNING)."""

@@ -15,6 +15,7 @@ from cip_bt.cli import EXIT_ERROR, EXIT_GOAL_NOT_REACHED, EXIT_OK, main, run_rec
 from cip_bt.data import shipped_tree
 from cip_bt.graph import TaskGraph
 from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
+from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.teaching import Execution
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,7 +79,7 @@ def test_run_json_prints_one_object_and_keeps_the_exit_code(tmp_path):
     record = json.loads(done.stdout)  # the whole of standard output is one object
     assert record["success"] is True and record["path"] == ["s2"]
     assert record["anomaly"] is None and record["fault"] is None
-    assert record["duration"]["simulated_s"] == record["ticks"] / 50
+    assert record["duration"]["simulated_s"] == record["ticks"] / CONTROL_RATE_HZ
     assert record["duration"]["wall_s"] > 0 and record["exit_code"] == EXIT_OK
     assert "warning" not in done.stderr
 

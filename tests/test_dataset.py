@@ -16,7 +16,7 @@ from cip_bt.dataset.write import require_h5py  # noqa: E402
 from cip_bt.graph import TaskGraph  # noqa: E402
 from cip_bt.learning import MIN_THRESHOLDS  # noqa: E402
 from cip_bt.learning.synthetic import grasp  # noqa: E402
-from cip_bt.state import GRIPPER_WIDTH  # noqa: E402
+from cip_bt.state import CONTROL_RATE_HZ, GRIPPER_WIDTH  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +61,8 @@ def test_the_file_is_laid_out_as_robomimic_lays_out_datasets(box_sorting, export
         trials = [t for a in box_sorting.actions.values() for t in a.model.trials]
         assert data.attrs["total"] == sum(len(t) for t in trials)
         env = json.loads(data.attrs["env_args"])
-        assert env["env_name"] == "box-sorting" and env["env_kwargs"]["rate_hz"] == 50.0
+        assert env["env_name"] == "box-sorting"
+        assert env["env_kwargs"]["rate_hz"] == CONTROL_RATE_HZ
         assert set(env) == {"env_name", "env_type", "env_kwargs"}
         mask = {k: [d.decode() for d in f["mask"][k][()]] for k in f["mask"]}
         assert mask == {
@@ -72,7 +73,8 @@ def test_the_file_is_laid_out_as_robomimic_lays_out_datasets(box_sorting, export
         demo = data["demo_4"]
         trial = box_sorting.action("s1B").model.trials[1]
         assert demo.attrs["num_samples"] == len(trial) == 404
-        assert (demo.attrs["action"], demo.attrs["trial"], demo.attrs["rate_hz"]) == ("s1B", 1, 50)
+        assert (demo.attrs["action"], demo.attrs["trial"]) == ("s1B", 1)
+        assert demo.attrs["rate_hz"] == CONTROL_RATE_HZ
         obs = demo["obs"]
         assert obs["robot0_eef_quat"].attrs["quat_order"] == "xyzw"
         assert np.array_equal(obs["robot0_eef_quat"][()], trial[:, [4, 5, 6, 3]])
@@ -174,7 +176,7 @@ def test_robomimic_names_map_with_each_key_named(trials, tmp_path):
         assert np.array_equal(demo.states[:, :7], trial[:, :7])  # quaternion back to w first
         assert np.allclose(demo.states[:, GRIPPER_WIDTH], trial[:, GRIPPER_WIDTH], atol=1e-15)
         assert (demo.states[:, 7:13] == 0).all() and (demo.states[:, 14] == -1).all()
-        assert demo.action == "s1" and demo.rate_hz == 50
+        assert demo.action == "s1" and demo.rate_hz == CONTROL_RATE_HZ
     graph = recording.to_graph()
     assert graph.name == "Lift" and graph.paths() == [["s1"]]
     assert len(graph.action("s1").model.trials) == 2

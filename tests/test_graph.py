@@ -7,6 +7,7 @@ import pytest
 
 from cip_bt.graph import Action, Edit, GraphError, Node, TaskGraph
 from cip_bt.learning.synthetic import grasp_and_lift
+from cip_bt.robot import CONTROL_RATE_HZ
 
 
 def snapshot(graph: TaskGraph):
@@ -24,7 +25,7 @@ def test_from_action_makes_start_action_end(s1_model):
     assert graph.paths() == [["s1"]]
     assert graph.revision == 1
     assert graph.edits[0].kind == "create"
-    assert graph.action("s1").duration == pytest.approx(s1_model.n_steps / 50.0)
+    assert graph.action("s1").duration == pytest.approx(s1_model.n_steps / CONTROL_RATE_HZ)
 
 
 def test_split_makes_two_parts_around_a_decision_state(s1_model):

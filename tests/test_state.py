@@ -93,3 +93,10 @@ def test_pybullet_order_round_trip():
     q = state.quat_from_axis_angle([0, 1, 0], 0.3)
     assert np.allclose(state.quat_from_xyzw(state.quat_to_xyzw(q)), q)
     assert state.quat_to_xyzw(q)[3] == pytest.approx(q[0])
+
+
+def test_held_steps_are_those_with_h_above_one_half():
+    h = [state.NO_OBJECT, state.MOVING, 0.4, 0.5, 0.51, state.HOLDING, 0.2, state.NO_OBJECT]
+    series = np.stack([sample(h=value) for value in h])
+    assert state.held_steps(series).tolist() == [4, 5]
+    assert state.held_steps(series[:2]).tolist() == []

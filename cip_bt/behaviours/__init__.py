@@ -1,7 +1,7 @@
 """Behaviours of compiled task trees: action tracking, anomaly guards, decision states."""
 
 from cip_bt.behaviours.anomaly_guard import AnomalyGuard
-from cip_bt.behaviours.board import TaskBoard, unique_namespace
+from cip_bt.behaviours.board import BoardRecords, TaskBoard, unique_namespace
 from cip_bt.behaviours.decision_selector import DecisionSelector
 from cip_bt.behaviours.robot_io import RobotFault, RobotIO
 from cip_bt.behaviours.solution_pool import SolutionPool, Transition, entry_point
@@ -11,6 +11,7 @@ from cip_bt.behaviours.track_action import TrackAction
 __all__ = [
     "ActionSequence",
     "AnomalyGuard",
+    "BoardRecords",
     "DecisionSelector",
     "RobotFault",
     "RobotIO",

@@ -119,3 +119,34 @@ class TaskBoard:
             self._kept[key] = value
         else:
             self._client.set(key, value)
+
+
+class BoardRecords:
+    """The records of a task's :class:`TaskBoard` (its ``board``), as read-only properties.
+
+    What a task shows its host, whether it runs in py_trees
+    (:class:`~cip_bt.task_tree.TaskTree`) or in BehaviorTree.CPP
+    (:class:`~cip_bt.btcpp.CipNodes`).
+    """
+
+    board: TaskBoard
+
+    @property
+    def namespace(self) -> str:
+        """The blackboard namespace of the records."""
+        return self.board.namespace
+
+    @property
+    def anomaly(self) -> AnomalyRecord | None:
+        """The anomaly that stopped the current (or last) run, or None."""
+        return self.board.anomaly
+
+    @property
+    def fault(self) -> FaultRecord | None:
+        """The fault that stopped the current (or last) run, or None."""
+        return self.board.fault
+
+    @property
+    def trace(self) -> list[DecisionRecord]:
+        """The decisions taken in the current (or last) run (a copy)."""
+        return list(self.board.trace)

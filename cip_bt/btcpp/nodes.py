@@ -21,14 +21,20 @@ import behaviortreepy as bt
 import py_trees
 from py_trees.common import Status
 
-from cip_bt.behaviours import AnomalyGuard, DecisionSelector, TaskBoard, unique_namespace
+from cip_bt.behaviours import (
+    AnomalyGuard,
+    BoardRecords,
+    DecisionSelector,
+    TaskBoard,
+    unique_namespace,
+)
 from cip_bt.behaviours.robot_io import RobotIO
 from cip_bt.btcpp.export import CHOOSE, NO_BRANCH, NODE_TYPES, TRACK
 from cip_bt.btcpp.load import decision_selector
 from cip_bt.compiler import compile_action
 from cip_bt.errors import CipBtError, XmlMismatch
 from cip_bt.graph import Node, TaskGraph
-from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
+from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
 
 _STATUS = {
@@ -38,7 +44,7 @@ _STATUS = {
 }
 
 
-class CipNodes:
+class CipNodes(BoardRecords):
     """The CIP node types registered in one factory, with the task's records.
 
     Made by :func:`register`. Records are read as from a
@@ -82,26 +88,6 @@ class CipNodes:
             node.id: _selector(graph, node, robot, self.board) for node in graph.decisions
         }
         self.first_action = graph.outgoing(graph.start.id)[0].name
-
-    @property
-    def namespace(self) -> str:
-        """The blackboard namespace of the records."""
-        return self.board.namespace
-
-    @property
-    def anomaly(self) -> AnomalyRecord | None:
-        """The anomaly that stopped the current (or last) run, or None."""
-        return self.board.anomaly
-
-    @property
-    def fault(self) -> FaultRecord | None:
-        """The fault that stopped the current (or last) run, or None."""
-        return self.board.fault
-
-    @property
-    def trace(self) -> list[DecisionRecord]:
-        """The decisions taken in the current (or last) run."""
-        return list(self.board.trace)
 
     # -- CipTrack ---------------------------------------------------------------------
 

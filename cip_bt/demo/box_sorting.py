@@ -31,7 +31,7 @@ from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.records import plain
 from cip_bt.render import render_task_graph, render_tree
-from cip_bt.state import DIMENSION_NAMES, GRASP_STATUS
+from cip_bt.state import DIMENSION_NAMES, held_steps
 from cip_bt.teaching import CipSession, Execution, ScriptedTeacher
 
 SCENE = "box-sorting"
@@ -109,8 +109,8 @@ def _held_sigma_fz(model: ActionModel) -> float | None:
 
     The median stands for the carrying; the grasp and the release add short peaks.
     """
-    held = model.mean[:, GRASP_STATUS] > 0.5
-    if not held.any():
+    held = held_steps(model.mean)
+    if len(held) == 0:
         return None
     return float(np.median(model.std[held, _FZ]))
 

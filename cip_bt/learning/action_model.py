@@ -52,7 +52,7 @@ from cip_bt.learning.thresholds import (
     MIN_THRESHOLDS,
     thresholds,
 )
-from cip_bt.state import MODALITIES
+from cip_bt.state import CONTROL_RATE_HZ, MODALITIES
 from cip_bt.validation import check_scalar
 
 __all__ = [
@@ -146,7 +146,7 @@ class ActionModel:
         cls,
         trials: Sequence[np.ndarray],
         *,
-        rate_hz: float = 50.0,
+        rate_hz: float = CONTROL_RATE_HZ,
         components_per_second: float = 1.0,
         seed: int = 0,
         noise_floor: np.ndarray | None = None,

@@ -25,6 +25,7 @@ from collections.abc import Callable
 import numpy as np
 
 from cip_bt.state import (
+    CONTROL_RATE_HZ,
     FORCE,
     GRASP_STATUS,
     GRIPPER_WIDTH,
@@ -190,7 +191,7 @@ def _render(
     warp: float = 0.0,
     noise: float = 1.0,
     offset: float = 0.0,
-    rate_hz: float = 50.0,
+    rate_hz: float = CONTROL_RATE_HZ,
 ) -> np.ndarray:
     for name, value in (("time_scale", time_scale), ("rate_hz", rate_hz)):
         check_scalar(value, name, float, min_val=0, include_boundaries="right")

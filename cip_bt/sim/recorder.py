@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cip_bt.state import STATE_DIM
+from cip_bt.state import CONTROL_RATE_HZ, STATE_DIM
 
 if TYPE_CHECKING:
     from cip_bt.sim.world import World
@@ -26,7 +26,7 @@ class Recorder:
         max_samples: a recording longer than this raises RuntimeError (a runaway loop).
     """
 
-    def __init__(self, world: World, *, max_samples: int = 50 * 120) -> None:
+    def __init__(self, world: World, *, max_samples: int = int(CONTROL_RATE_HZ * 120)) -> None:
         self.world = world
         self.max_samples = max_samples
         self._samples: list[np.ndarray] = []

@@ -19,17 +19,12 @@ import numpy as np
 
 from cip_bt.behaviours import Transition
 from cip_bt.learning import ActionModel
-from cip_bt.state import GRASP_STATUS, ORIENTATION, quat_angle
-
-
-def _held(model: ActionModel) -> np.ndarray:
-    """The steps at which a solution holds the object."""
-    return np.flatnonzero(model.mean[:, GRASP_STATUS] > 0.5)
+from cip_bt.state import ORIENTATION, held_steps, quat_angle
 
 
 def phase_of(model: ActionModel, step: int) -> str:
     """The phase of a solution at ``step``: "before grasp", "holding" or "after release"."""
-    held = _held(model)
+    held = held_steps(model.mean)
     if len(held) == 0 or step < held[0]:
         return "before grasp"
     return "holding" if step <= held[-1] else "after release"
@@ -45,7 +40,7 @@ def entry_geometry(model: ActionModel, measured: np.ndarray, step: int) -> dict[
     """
     measured = np.asarray(measured, dtype=np.float64)
     position = measured[:3]
-    held = _held(model)
+    held = held_steps(model.mean)
     series = np.broadcast_to(measured, (model.n_steps, measured.shape[0]))
     total = np.sqrt((model.mahalanobis_series(series) ** 2).sum(axis=1))
     out = {
@@ -62,7 +57,7 @@ def entry_geometry(model: ActionModel, measured: np.ndarray, step: int) -> dict[
 
 def turn_done_at(model: ActionModel, step: int) -> float:
     """How far [deg] the hand of a solution has turned at ``step`` since it grasped."""
-    held = _held(model)
+    held = held_steps(model.mean)
     start = int(held[0]) if len(held) else 0
     angle = quat_angle(model.mean[step, ORIENTATION], model.mean[start, ORIENTATION])
     return math.degrees(float(angle))
@@ -70,7 +65,7 @@ def turn_done_at(model: ActionModel, step: int) -> float:
 
 def turn_while_holding(model: ActionModel) -> float:
     """The largest turn [deg] of a solution's hand, from its grasp, while it holds."""
-    held = _held(model)
+    held = held_steps(model.mean)
     if len(held) == 0:
         return 0.0
     angles = quat_angle(model.mean[held, ORIENTATION], model.mean[held[0], ORIENTATION])

@@ -30,7 +30,9 @@ from cip_bt.errors import SessionError
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.records import AnomalyRecord
+from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.task_tree import TaskTree
+from cip_bt.teaching.encode import demonstrate, repeat_and_fit
 from cip_bt.teaching.execution import Execution, execute, tick_in_world
 from cip_bt.teaching.log import SessionLog
 from cip_bt.teaching.teacher import Choice, Teacher
@@ -267,14 +269,8 @@ class CipSession:
 
     def demonstrate(self, what: str) -> np.ndarray:
         """Ask the teacher for a demonstration from the robot's current state."""
-        series = self.teacher.demonstrate(self.world)
-        self.log.add(
-            "demonstration",
-            f"  the user gives the {what} ({len(series) / 50:.1f} s)",
-            what=what,
-            n_steps=len(series),
-        )
-        return series
+        text = f"the user gives the {what}"
+        return demonstrate(self.world, self.teacher, self.log, text, what=what)
 
     def repeat_and_encode(self, demonstration: np.ndarray, *, name: str) -> ActionModel:
         """Restore the scene, let the robot repeat, encode both trials (Sect. 4.1).
@@ -282,19 +278,13 @@ class CipSession:
         For the first demonstration the scene is restored and the robot starts at home;
         for an extension the caller has already brought the robot to t_alpha.
         """
-        from cip_bt.sim import replay
-
         world = self.world
         if name == "s1":
             self.teacher.restore(world)
-        repetition = replay(world, demonstration)
-        self.log.add(
-            "repetition",
-            f"  the robot repeats it ({len(repetition) / 50:.1f} s)",
-            n_steps=len(repetition),
-        )
-        model = ActionModel.fit(
-            [demonstration, repetition],
+        model = repeat_and_fit(
+            world,
+            demonstration,
+            self.log,
             seed=self.seed,
             components_per_second=self.components_per_second,
         )
@@ -336,9 +326,10 @@ class CipSession:
         before = graph.action(action).model
         graph.refine(action, trial, anomaly=anomaly)
         after = graph.action(action).model
+        seconds = len(trial) / CONTROL_RATE_HZ
         self.log.add(
             "refinement",
-            f"  {action} refined with the {by}'s completion ({len(trial) / 50:.1f} s); "
+            f"  {action} refined with the {by}'s completion ({seconds:.1f} s); "
             f"thresholds {_changes(before.thresholds, after.thresholds)}",
             action=action,
             by=by,

@@ -11,6 +11,7 @@ from py_trees.common import Status
 
 from cip_bt.behaviours import TrackAction
 from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
+from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.task_tree import TaskTree
 
 if TYPE_CHECKING:
@@ -20,7 +21,7 @@ SETTLE_TICKS = 25
 """Ticks the world runs on after the task ends, so that released objects come to rest
 before the scene's success check."""
 
-MAX_TICKS = 50 * 120
+MAX_TICKS = int(CONTROL_RATE_HZ * 120)
 """No execution runs longer than two minutes of simulated time."""
 
 
@@ -69,7 +70,8 @@ class Execution:
         chosen = ", ".join(f"{d.decision} -> {d.chosen}" for d in self.decisions)
         route = f" via {chosen}" if chosen else ""
         goal = "goal reached" if self.success else "goal not reached"
-        return f"{self.condition}: {outcome}{route} after {self.ticks / 50:.1f} s; {goal}"
+        seconds = self.ticks / CONTROL_RATE_HZ
+        return f"{self.condition}: {outcome}{route} after {seconds:.1f} s; {goal}"
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values for JSON."""

@@ -18,6 +18,7 @@ from cip_bt.behaviours import SolutionPool, Transition
 from cip_bt.errors import SessionError
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
+from cip_bt.teaching.encode import demonstrate, repeat_and_fit
 from cip_bt.teaching.execution import Execution, settle, tick_in_world
 from cip_bt.teaching.log import SessionLog
 from cip_bt.teaching.teacher import Teacher
@@ -74,24 +75,16 @@ class SbpSession:
 
     def program(self, conditions: Sequence[str]) -> list[ActionModel]:
         """Demonstrate one solution per condition, the nominal condition first."""
-        from cip_bt.sim import replay
-
         world = self.world
         for condition in conditions:
             world.reset(condition, self.next_seed())
-            demonstration = self.teacher.demonstrate(world)
-            self.log.add(
-                "demonstration",
-                f"  the user demonstrates the solution for {condition} "
-                f"({len(demonstration) / 50:.1f} s)",
-                condition=condition,
-                n_steps=len(demonstration),
-            )
+            what = f"the user demonstrates the solution for {condition}"
+            demonstration = demonstrate(world, self.teacher, self.log, what, condition=condition)
             self.teacher.restore(world)
-            repetition = replay(world, demonstration)
-            self.log.add("repetition", f"  the robot repeats it ({len(repetition) / 50:.1f} s)")
-            model = ActionModel.fit(
-                [demonstration, repetition],
+            model = repeat_and_fit(
+                world,
+                demonstration,
+                self.log,
                 seed=self.seed,
                 components_per_second=self.components_per_second,
             )

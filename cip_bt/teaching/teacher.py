@@ -24,7 +24,8 @@ from typing import TYPE_CHECKING, Protocol, TextIO
 import numpy as np
 
 from cip_bt.records import AnomalyRecord
-from cip_bt.state import GRASP_STATUS, ORIENTATION, POSITION, quat_to_matrix
+from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import GRASP_STATUS, ORIENTATION, POSITION, held_steps, quat_to_matrix
 
 if TYPE_CHECKING:
     from cip_bt.graph import TaskGraph
@@ -84,7 +85,7 @@ def solution_key(world: World) -> tuple:
 def release_step(model: ActionModel) -> int | None:
     """The step at which an action lets go of what it holds, or None if it never does."""
     h = model.mean[:, GRASP_STATUS]
-    held = np.flatnonzero(h > 0.5)
+    held = held_steps(model.mean)
     if len(held) == 0:
         return None
     after = np.flatnonzero(h[held[0] :] < 0.0)
@@ -221,7 +222,7 @@ class TerminalTeacher:
 
     def choose(self, anomaly: AnomalyRecord, *, world: World, graph: TaskGraph) -> Choice:
         """Show the anomaly and ask until the answer is one of the choices."""
-        seconds = anomaly.t_anomaly / 50.0
+        seconds = anomaly.t_anomaly / CONTROL_RATE_HZ
         self.say(f"\n{graph.summary()}")
         self.say(
             f"\nThe robot stopped: anomaly in action {anomaly.action} at step "

@@ -24,6 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from cip_bt.learning import ActionModel
+from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.state import MODALITIES, ORIENTATION, quat_align
 from cip_bt.task_tree import TaskTree
 from cip_bt.teaching.cip import CipSession, SessionError
@@ -106,7 +107,7 @@ class UipSession(CipSession):
         self.log.add(
             "run",
             f"{condition}: the user presses the button at step {step} of {action} "
-            f"({step / 50:.2f} s)",
+            f"({step / CONTROL_RATE_HZ:.2f} s)",
             condition=condition,
             step=step,
             action=action,
@@ -119,8 +120,8 @@ class UipSession(CipSession):
         self._expect_stopped(back, action, step)
         model = self.repeat_and_encode(user, name="the new action")
         tail = current.model.split(step)[1]
-        differences = modality_differences([tail, model])
-        modality = max(differences, key=differences.__getitem__)
+        differences = modality_differences([tail, model])  # for the log
+        modality = decision_modality([tail, model])
         decision = graph.split(action, step, modality=modality)
         self.log_edit()
         graph.add_action(decision, model)

@@ -47,7 +47,7 @@ def test_fit_shapes_and_mean_quaternions(lift_model, lift_trials):
 
 
 def test_cov_is_gmr_plus_noise_floor(lift_model):
-    k = round(lift_model.n_steps / 50.0)
+    k = round(lift_model.n_steps / state.CONTROL_RATE_HZ)
     mixture = fit_time_gmm(lift_model.trials, n_components=k, seed=0, std_floor=DEFAULT_NOISE_FLOOR)
     _, cov = gmr(mixture, np.arange(lift_model.n_steps))
     assert lift_model.cov == pytest.approx(cov + np.diag(DEFAULT_NOISE_FLOOR**2), rel=1e-12)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cip_bt.sim import demonstrate, make_world, replay
-from cip_bt.state import HOLDING, MOVING
+from cip_bt.state import CONTROL_RATE_HZ, HOLDING, MOVING
 
 ALL_CONDITIONS = [
     ("box-sorting", "wide-light"), ("box-sorting", "wide-heavy"),
@@ -24,7 +24,7 @@ def test_the_demonstrator_solves_every_condition(demo, scene, condition, seed):
     assert success
     assert measured.shape == targets.shape
     # Short tasks: a simulated user study runs thousands of them.
-    assert 8.0 <= len(measured) / 50.0 <= 12.5
+    assert 8.0 <= len(measured) / CONTROL_RATE_HZ <= 12.5
 
 
 @pytest.mark.slow
@@ -67,7 +67,7 @@ def test_it_continues_from_where_an_anomaly_stopped_the_robot_pressing(demo):
         assert world.robot.measure()[14] == HOLDING
         rest = demonstrate(world, seed=1)
         assert world.success()
-    assert len(rest) / 50.0 < 8.0
+    assert len(rest) / CONTROL_RATE_HZ < 8.0
 
 
 @pytest.mark.slow

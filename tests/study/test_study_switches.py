@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from cip_bt.behaviours import Transition
 from cip_bt.learning import ActionModel
 from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift, reach
-from cip_bt.state import GRASP_STATUS
+from cip_bt.state import GRASP_STATUS, held_steps
 from cip_bt.study import Switch
 from cip_bt.study.switches import phase_of, turn_done_at, turn_while_holding
 
@@ -18,16 +17,12 @@ def lift():
     return ActionModel.fit(list(demonstration_and_repetition(grasp_and_lift)))
 
 
-def _held(model):
-    return np.flatnonzero(model.mean[:, GRASP_STATUS] > 0.5)
-
-
 def test_phases_follow_the_grasp_status():
     trials = [t.copy() for t in demonstration_and_repetition(grasp_and_lift)]
     for trial in trials:
         trial[-40:, GRASP_STATUS] = -1.0  # the object let go for the last 40 steps
     model = ActionModel.fit(trials)
-    held = _held(model)
+    held = held_steps(model.mean)
     assert phase_of(model, 0) == phase_of(model, int(held[0]) - 1) == "before grasp"
     assert phase_of(model, int(held[0])) == phase_of(model, int(held[-1])) == "holding"
     assert phase_of(model, int(held[-1]) + 1) == phase_of(model, model.n_steps - 1)
@@ -37,7 +32,7 @@ def test_phases_follow_the_grasp_status():
 def test_turns_count_from_the_grasp(lift):
     # the reach turns 30 degrees about z before the grasp; the lift does not turn
     assert turn_done_at(lift, 0) == pytest.approx(30.0, abs=2.0)
-    assert turn_done_at(lift, int(_held(lift)[-1])) < 2.0
+    assert turn_done_at(lift, int(held_steps(lift.mean)[-1])) < 2.0
     assert turn_while_holding(lift) < 2.0
     never_holds = ActionModel.fit(list(demonstration_and_repetition(reach)))
     assert turn_while_holding(never_holds) == 0.0
@@ -56,7 +51,7 @@ def _transition(model, to_step, measured):
 
 
 def test_a_switch_into_a_holding_state_tells_where_it_entered(lift):
-    entry = int(_held(lift)[len(_held(lift)) // 2])
+    entry = int(held_steps(lift.mean)[len(held_steps(lift.mean)) // 2])
     measured = lift.mean[entry].copy()
     measured[2] += 0.03  # 3 cm above the entry state
     switch = Switch.of(_transition(lift, entry, measured), [lift, lift])
@@ -76,7 +71,7 @@ def test_a_switch_into_a_solution_that_never_holds_has_no_nearest_holding_state(
 
 
 def test_the_dict_form_is_the_transitions_then_the_figures_and_reads_back(lift):
-    entry = int(_held(lift)[0]) + 5
+    entry = int(held_steps(lift.mean)[0]) + 5
     switch = Switch.of(_transition(lift, entry, lift.mean[entry]), [lift, lift])
     data = switch.to_dict()
     assert list(data) == [

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from cip_bt.learning.synthetic import grasp
+from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.teaching import Choice, RecordedTeacher
 
 
@@ -37,7 +38,7 @@ def test_the_recording_comes_first_then_the_person():
     teacher.restore("world")
     assert [c[0] for c in person.calls] == ["demonstrate", "choose", "restore"]
     assert teacher.describe() == (
-        f"the first demonstration is recorded from box.h5 ({len(recorded) / 50:.1f} s)"
+        f"the first demonstration is recorded from box.h5 ({len(recorded) / CONTROL_RATE_HZ:.1f} s)"
     )
 
 
