@@ -12,7 +12,8 @@ or the field, and the graph being edited is unchanged.
 * decision states: a modality, the split action and split step, a finite position;
   start and end nodes carry none of these;
 * the edit log and anomaly records: plain values only (None, bool, int, finite float,
-  str, lists, mappings with str keys), so YAML writes and reads them unchanged;
+  str, lists, mappings with str keys), so YAML writes and reads them unchanged
+  (:mod:`cip_bt.graph_plain`);
 * structure: one start node, every node reachable, every path ends at an end node, no
   cycles, one incoming action per decision state.
 """
@@ -29,8 +30,9 @@ import numpy as np
 
 from cip_bt.errors import GraphError
 from cip_bt.graph_parts import Edit, GraphParts
+from cip_bt.graph_plain import check_plain as check_plain  # re-exported for the graph
+from cip_bt.graph_plain import check_record
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
-from cip_bt.records import plain
 from cip_bt.state import MODALITIES, STATE_DIM
 from cip_bt.validation import check_scalar
 
@@ -47,7 +49,6 @@ DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": DEFAULT_CONSECUTIVE, "alp
 """Anomaly run length e and decision-state placement alpha (Sect. 4.3)."""
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]*$")
-_PLAIN_DEPTH = 32
 
 
 def check_parts(parts: GraphParts) -> GraphParts:
@@ -157,26 +158,6 @@ def check_compatible(model: ActionModel, reference: ActionModel, what: str, of: 
     if not np.array_equal(model.noise_floor, reference.noise_floor):
         dims = np.flatnonzero(model.noise_floor != reference.noise_floor).tolist()
         raise GraphError(f"{what} has another noise floor than {of} (dimensions {dims} differ)")
-
-
-def check_record(value: Any, what: str) -> dict[str, Any]:
-    """The plain form (:func:`cip_bt.records.plain`) of a mapping that YAML can save.
-
-    Raises:
-        GraphError: ``value`` is not a mapping, or holds something other than None,
-            bool, int, finite float, str, lists and mappings with str keys.
-    """
-    if not isinstance(value, Mapping):
-        raise GraphError(f"{what} must be a mapping, got {type(value).__name__}")
-    out = plain(dict(value))
-    check_plain(out, what)
-    return out
-
-
-def check_plain(value: Any, what: str) -> None:
-    """Raise GraphError unless ``value`` is made of None, bool, int, finite float, str,
-    lists and dicts with str keys only (what YAML and JSON write and read unchanged)."""
-    _check_plain(value, what, 0)
 
 
 def check_edits(edits: Sequence[Any], revision: int) -> list[Edit]:
@@ -369,37 +350,4 @@ def _check_array(value: Any, shape: tuple[int, ...], what: str) -> None:
 def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
         value, (bool, np.bool_)
-    )
-
-
-def _check_plain(value: Any, where: str, depth: int) -> None:
-    if depth > _PLAIN_DEPTH:
-        raise GraphError(f"{where}: nested deeper than {_PLAIN_DEPTH} levels")
-    kind = type(value)
-    if value is None or kind in (bool, int):
-        return
-    if kind is float:
-        if not math.isfinite(value):
-            raise GraphError(f"{where}: {value} is not finite and cannot be saved")
-        return
-    if kind is str:
-        try:
-            value.encode("utf-8")
-        except UnicodeEncodeError:
-            raise GraphError(f"{where}: {value!r} is not valid Unicode text") from None
-        return
-    if kind is list:
-        for i, item in enumerate(value):
-            _check_plain(item, f"{where}[{i}]", depth + 1)
-        return
-    if kind is dict:
-        for key, item in value.items():
-            if type(key) is not str:
-                raise GraphError(f"{where}: key {key!r} is not a str")
-            _check_plain(key, f"{where} key {key!r}", depth + 1)
-            _check_plain(item, f"{where}[{key!r}]", depth + 1)
-        return
-    raise GraphError(
-        f"{where}: a {kind.__name__} cannot be saved (use None, bool, int, float, str, "
-        f"lists and mappings)"
     )

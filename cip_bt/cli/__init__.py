@@ -1,0 +1,61 @@
+"""The ``cip-bt`` command.
+
+Subcommands::
+
+    cip-bt demo    [--out DIR] [--seed N] [--gui]        the box-sorting experiment
+    cip-bt teach   --scene NAME [--gui] [--out DIR]      teach a task yourself
+    cip-bt run     GRAPH --scene NAME --condition C      execute a saved task [--json]
+    cip-bt render  GRAPH [--out DIR]                     pictures of a saved task
+    cip-bt trees                                         the task graphs that ship
+    cip-bt export  GRAPH --btcpp FILE.xml                the tree as BehaviorTree.CPP XML
+    cip-bt study   [--users N] [--executions K] ...      the simulated user study
+    cip-bt dataset export GRAPH FILE.h5                  trials and log to HDF5
+    cip-bt dataset import FILE.h5 --out DIR              a task graph from HDF5
+
+GRAPH is a folder with ``graph.yaml`` and ``models.npz``, or, when no such folder
+exists, the name of a shipped task graph (``cip-bt trees`` lists them). ``teach`` and
+``run`` take ``--robot FILE``, a robot description in place of the bundled Panda.
+``teach`` saves what was taught when the input ends or on Ctrl-C, and says where;
+``teach --from-dataset FILE.h5`` takes its first demonstration from a recorded file.
+``run --json`` prints one JSON object (see :func:`run_record`); a graph taught in
+another scene than ``--scene`` gets a warning on standard error.
+
+Errors are reported as one line on standard error naming the file (and field) they are
+about, with a non-zero exit status (``--debug`` shows the traceback instead).
+
+The package: :mod:`~cip_bt.cli.parser` builds the parser from the groups of
+subcommands, each a module with its ``cmd_*`` functions and ``add_parsers``:
+:mod:`~cip_bt.cli.tasks` (demo, teach, run, render, trees), :mod:`~cip_bt.cli.study`,
+:mod:`~cip_bt.cli.dataset` and :mod:`~cip_bt.cli.export`; :mod:`~cip_bt.cli.common`
+holds what they share.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+
+from cip_bt.cli.common import EXIT_ERROR, EXIT_GOAL_NOT_REACHED, EXIT_OK, first_line
+from cip_bt.cli.parser import build_parser
+from cip_bt.cli.tasks import run_record
+
+__all__ = ["EXIT_ERROR", "EXIT_GOAL_NOT_REACHED", "EXIT_OK", "build_parser", "main", "run_record"]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``cip-bt``; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    # progress lines must show up at once when the output goes to a pipe or a log file
+    if hasattr(sys.stdout, "reconfigure"):
+        sys.stdout.reconfigure(line_buffering=True)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("cip-bt: interrupted", file=sys.stderr)
+        return EXIT_ERROR
+    except Exception as exc:  # every error is one line unless --debug
+        if args.debug:
+            raise
+        print(f"cip-bt {args.command}: error: {first_line(exc)}", file=sys.stderr)
+        return EXIT_ERROR

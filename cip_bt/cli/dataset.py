@@ -1,0 +1,83 @@
+"""``cip-bt dataset export`` and ``import``: recorded demonstrations in HDF5."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cip_bt.cli.common import EXIT_OK, FILL_HELP, fills, graph_help, load
+
+
+def cmd_dataset_export(args: argparse.Namespace) -> int:
+    """``cip-bt dataset export``: a graph's trials, models and edit log to HDF5."""
+    from cip_bt.dataset import export_dataset
+
+    graph = load(args.graph)
+    path = export_dataset(graph, args.file, scene=args.scene)
+    trials = {a.name: len(a.model.trials) for a in graph.actions.values()}
+    samples = sum(len(t) for a in graph.actions.values() for t in a.model.trials)
+    print(
+        f"wrote {path}: {sum(trials.values())} demos of {len(trials)} actions "
+        f"({', '.join(f'{k} {v}' for k, v in trials.items())}), {samples} samples, "
+        f"the models and {len(graph.edits)} edits"
+    )
+    return EXIT_OK
+
+
+def cmd_dataset_import(args: argparse.Namespace) -> int:
+    """``cip-bt dataset import``: a task graph from an HDF5 file, saved."""
+    from cip_bt.dataset import read_dataset
+    from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
+
+    recording = read_dataset(args.file, fill=fills(args.fill), rate_hz=args.rate)
+    print(f"{recording.path}: {len(recording.demonstrations)} demos; observations mapped:")
+    for line in recording.mapping:
+        print(f"  {line}")
+    exact = recording.exact and not args.refit
+    graph = recording.to_graph(
+        refit=args.refit, seed=args.seed, components_per_second=SESSION_COMPONENTS_PER_SECOND
+    )
+    how = (
+        "restored exactly from the stored models and trials" if exact
+        else "encoded again: ActionModel.fit on each action's trials"
+    )
+    print(f"{how}; {graph.summary()}")
+    out = Path(args.out)
+    graph.save(out)
+    print(f"saved to {out}")
+    return EXIT_OK
+
+
+def add_parsers(sub) -> None:
+    """Add ``dataset`` with its actions ``export`` and ``import`` to the subcommands."""
+    dataset = sub.add_parser(
+        "dataset", help="recorded demonstrations in HDF5 (robomimic's layout)",
+        description="Export a task graph's trials, models and edit log to HDF5, or "
+        "import a task graph from such a file (see cip_bt.dataset for the layout).",
+    )
+    actions = dataset.add_subparsers(dest="dataset_command", metavar="ACTION", required=True)
+    export = actions.add_parser(
+        "export", help="write every action's trials and the session log to FILE.h5",
+        description="Write every trial of every action, the models and the edit log.",
+    )
+    export.add_argument("graph", help=graph_help())
+    export.add_argument("file", help="the HDF5 file to write (replaced whole)")
+    export.add_argument("--scene", default=None,
+                        help="the scene it was taught in (default: the graph's name)")
+    export.set_defaults(func=cmd_dataset_export)
+    load_ = actions.add_parser(
+        "import", help="a task graph from FILE.h5",
+        description="Encode a task graph from a demonstration file and save it. A file "
+        "written by export is restored exactly; --refit, or a file without models, "
+        "encodes every action again from its trials. Prints which observation key "
+        "became which state dimension.",
+    )
+    load_.add_argument("file", help="the HDF5 file")
+    load_.add_argument("--out", required=True, help="the graph folder to write")
+    load_.add_argument("--refit", action="store_true",
+                       help="encode every action again even when its model is stored")
+    load_.add_argument("--fill", action="append", metavar="NAME=VALUE", help=FILL_HELP)
+    load_.add_argument("--rate", type=float, default=None, metavar="HZ",
+                       help="sample rate of a file that states none")
+    load_.add_argument("--seed", type=int, default=0, help="seed of a fit (default 0)")
+    load_.set_defaults(func=cmd_dataset_import)
