@@ -188,14 +188,37 @@ def test_robot_faults_fail_branch_and_hold(s1_model, script, reason):
     assert task.anomaly is None
 
 
+class SecondMeasureFails(FakeRobot):
+    """Raises on the second ``measure()`` at step ``at``: within one tick, the head's
+    tracker measures its last step first, then the decision state measures on entry."""
+
+    def __init__(self, initial, *, at: int) -> None:
+        super().__init__(initial)
+        self.at = at
+        self.measures_at = 0
+
+    def measure(self):
+        if self.t == self.at:
+            self.measures_at += 1
+            if self.measures_at == 2:
+                raise RuntimeError("sensor")
+        return super().measure()
+
+
 def test_decision_fault_is_reported(extended_graph):
-    robot = grasp_robot(extended_graph.action("s1A").model, "wide")
-    robot.fail(at=extended_graph.action("s1A").n_steps - 1, error=RuntimeError("sensor"))
+    head = extended_graph.action("s1A")
+    robot = SecondMeasureFails(head.model.mean[0], at=head.n_steps - 1)
     task = TaskTree(extended_graph, robot)
     result = tick_until_done(task, step=robot.step)
-    assert result.status == Status.FAILURE
-    # the head's last measurement fails before the decision is reached
-    assert "RuntimeError: sensor" in task.fault.reason
+    assert result.status == Status.FAILURE and result.ticks == head.n_steps
+    by_name = {node.name: node for node in task.iterate()}
+    assert by_name["track s1A"].status == Status.SUCCESS  # the head went through
+    assert by_name["ds1"].status == Status.FAILURE
+    assert all(by_name[n].status == Status.INVALID for n in ("s1B", "s2"))  # no branch ran
+    fault = task.fault
+    assert (fault.node, fault.call, fault.step) == ("ds1", "measure", -1)
+    assert "RuntimeError: sensor" in fault.reason
+    assert task.trace == [] and robot.holds == [head.n_steps - 1]
 
 
 def test_monitoring_switch(s1_model):

@@ -121,3 +121,42 @@ def test_preemption_stops_the_running_branch(board):
     assert statuses(root) == [R, N, R]
     root.stop(Status.INVALID)
     assert statuses(root) == [N, N, N] and root.current_child is None
+
+
+def test_preempted_the_next_run_chooses_again(board):
+    robot = FakeRobot(SMALL)
+    root = selector(robot, board, branch("s1B", R, S), branch("s2", R))
+    root.tick_once()
+    root.stop(Status.INVALID)
+    assert statuses(root) == [N, N, N]
+    robot.state = WIDE.copy()
+    root.tick_once()
+    assert statuses(root) == [R, R, N] and root.decision.chosen == "s1B"
+    root.tick_once()
+    assert statuses(root) == [S, S, N]
+    assert [d.chosen for d in board.trace] == ["s2", "s1B"]
+
+
+def test_shutdown_stops_the_chosen_branch_and_the_next_run_chooses_again(board):
+    robot = FakeRobot(SMALL)
+    root = selector(robot, board, branch("s1B", R, S), branch("s2", R))
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.tick()
+    assert statuses(root) == [R, N, R]
+    tree.shutdown()
+    assert statuses(root) == [N, N, N] and root.current_child is None
+    robot.state = WIDE.copy()
+    tree.tick()
+    assert statuses(root) == [R, R, N] and root.decision.chosen == "s1B"
+
+
+def test_after_a_fault_at_entry_the_next_run_chooses(board):
+    robot = FakeRobot(WIDE).fail(at=0, error=OSError("sensor gone"))
+    root = selector(robot, board, branch("s1B", R, S), branch("s2", S))
+    root.tick_once()
+    assert statuses(root) == [F, N, N] and root.fault is not None
+    robot.clear()
+    root.tick_once()
+    assert statuses(root) == [R, R, N] and root.fault is None
+    root.tick_once()
+    assert statuses(root) == [S, S, N] and root.decision.chosen == "s1B"

@@ -43,7 +43,13 @@ def test_a_small_study_runs_and_writes_its_results(tmp_path):
     data = json.loads((tmp_path / "results.json").read_text())
     for task in config.tasks:
         for method in config.methods:
-            assert 0.0 <= data["success_rates"][task][method] <= 1.0
+            mine = [p for p in result.programs if (p.task, p.method) == (task, method)]
+            assert len(mine) == config.users
+            # a program succeeds when all its executions do; the rate counts programs
+            assert all(p.success == all(e["success"] for e in p.executions) for p in mine)
+            succeeded = sum(p.success for p in mine)
+            assert data["success_rates"][task][method] == succeeded / config.users
+        assert data["success_rates"][task]["CIP"] == 1.0  # the paper's claim holds here too
         assert set(data["tests"][task]) == {"cochran_q", "p", "mcnemar"}
         assert len(data["tests"][task]["mcnemar"]) == 3
     for program in result.programs:
