@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> None:
 
 def _carried_fz(measured: np.ndarray, targets: np.ndarray) -> float:
     """Mean f_z while the box is held high and the commanded motion stands still."""
-    speed = np.r_[np.inf, np.linalg.norm(np.diff(targets[:, :3], axis=0), axis=1) / 0.02]
+    speed = np.r_[np.inf, np.linalg.norm(np.diff(targets[:, :3], axis=0), axis=1) * CONTROL_RATE_HZ]
     still = (measured[:, 14] == HOLDING) & (measured[:, 2] > 0.13) & (speed < 0.005)
     return float(measured[still, 9].mean())
 

@@ -452,7 +452,7 @@ def test_the_constructor_keeps_copies_so_the_callers_arrays_stay_theirs(lift_mod
         cov=lift_model.cov,
         thresholds=lift_model.thresholds,
         trials=lift_model.trials,
-        rate_hz=50.0,
+        rate_hz=lift_model.rate_hz,
         components_per_second=1.0,
         seed=0,
         noise_floor=lift_model.noise_floor,

@@ -11,7 +11,7 @@ from cip_bt.sim import make_world, replay
 from cip_bt.sim.demonstrator import Style, _Executor, _grasp, is_held
 from cip_bt.sim.scenes import object_pose
 from cip_bt.sim.sensors import WristSensor
-from cip_bt.state import HOLDING, MOVING, NO_OBJECT, quat_multiply
+from cip_bt.state import CONTROL_RATE_HZ, HOLDING, MOVING, NO_OBJECT, quat_multiply
 
 GRAVITY = 9.81
 
@@ -23,7 +23,7 @@ def _runs(series):
 
 def _carrying_fz(measured, targets):
     """Mean f_z while the box is held high and the commanded motion is still."""
-    speed = np.r_[np.inf, np.linalg.norm(np.diff(targets[:, :3], axis=0), axis=1) / 0.02]
+    speed = np.r_[np.inf, np.linalg.norm(np.diff(targets[:, :3], axis=0), axis=1) * CONTROL_RATE_HZ]
     still = (measured[:, 14] == HOLDING) & (measured[:, 2] > 0.13) & (speed < 0.005)
     assert still.sum() >= 3
     return float(measured[still, 9].mean())

@@ -8,8 +8,9 @@ import pytest
 
 from cip_bt.sim.config import load_robot_config
 from cip_bt.sim.setpoint import SetpointInterpolator
+from cip_bt.state import CONTROL_RATE_HZ
 
-PERIOD = 0.02
+PERIOD = 1.0 / CONTROL_RATE_HZ
 
 
 @pytest.fixture()
