@@ -6,7 +6,15 @@ compiled from it (:mod:`cip_bt.compiler`). It grows by edits that mirror the pap
 * :meth:`TaskGraph.split` cuts an action in two around a new decision state,
 * :meth:`TaskGraph.add_action` attaches a new action to a decision state,
 * :meth:`TaskGraph.extend` does both for an anomaly (graph extension, Eq. 5),
+* :meth:`TaskGraph.add_branch` gives a decision state another branch for an anomaly
+  sensed before its branch moved on from the state,
+* :meth:`TaskGraph.merge` lets a new action end at a state of another one, so the task
+  goes on from there as one (a shared rest, or a loop back with a retry limit),
 * :meth:`TaskGraph.refine` re-encodes an action with one more trial (action refinement).
+
+Which of extend and add_branch an anomaly calls for, and which state a new action's end
+matches, are :mod:`cip_bt.graph_match`'s rules (:meth:`TaskGraph.branch_decision`,
+:meth:`TaskGraph.merge_match`).
 
 Every edit checks its arguments and the resulting graph before changing anything, so a
 failed edit leaves the graph exactly as it was; a successful one increments
@@ -42,6 +50,7 @@ from cip_bt.graph_checks import (
 )
 from cip_bt.graph_edits import anomaly_fields, anomaly_record
 from cip_bt.graph_folder import read_graph, write_graph
+from cip_bt.graph_match import MergeMatch, branch_decision, merge_match
 from cip_bt.graph_parts import Action, Edit, GraphParts, Node
 from cip_bt.learning import ActionModel
 
@@ -54,6 +63,7 @@ __all__ = [
     "Edit",
     "GraphError",
     "GraphParts",
+    "MergeMatch",
     "Node",
     "TaskGraph",
 ]
@@ -139,6 +149,16 @@ class TaskGraph:
         return [n for n in self._nodes.values() if n.kind == "decision"]
 
     @property
+    def merges(self) -> list[Node]:
+        """The merge nodes, in insertion order."""
+        return [n for n in self._nodes.values() if n.kind == "merge"]
+
+    @property
+    def back_edges(self) -> list[Action]:
+        """The actions leading back to an earlier node (each with its retry limit)."""
+        return [a for a in self._actions.values() if a.retries is not None]
+
+    @property
     def consecutive(self) -> int:
         """e, the number of consecutive steps over threshold that raise an anomaly."""
         return int(self.parameters["consecutive"])
@@ -162,8 +182,14 @@ class TaskGraph:
                 f"unknown action {name!r}; the graph has {sorted(self._actions)}"
             ) from None
 
+    def incoming(self, node: str) -> list[Action]:
+        """The actions reaching ``node``, in the order they were added."""
+        self._require_node(node)
+        return [a for a in self._actions.values() if a.target == node]
+
     def paths(self) -> list[list[str]]:
-        """Every path from the start to an end node, as lists of action names."""
+        """Every path from the start to an end node or along a back edge, as lists of
+        action names (a path that ends with a back edge goes on in a loop)."""
         out: list[list[str]] = []
 
         def walk(node: str, prefix: list[str]) -> None:
@@ -171,7 +197,10 @@ class TaskGraph:
             if not leaving:
                 out.append(prefix)
             for act in leaving:
-                walk(act.target, prefix + [act.name])
+                if act.retries is None:
+                    walk(act.target, prefix + [act.name])
+                else:
+                    out.append(prefix + [act.name])
 
         walk(self.start.id, [])
         return out
@@ -180,22 +209,35 @@ class TaskGraph:
         """Raise GraphError unless the graph is valid.
 
         Valid means: one start node; every node reachable from it; every path ends at
-        an end node; no cycles; decision states name a modality; every action's model
+        an end node; cycles only through back edges with a retry limit, each enclosed
+        by its loop; decision states name their modalities; merge nodes join two or
+        more actions into one; every action's model
         is a finite :class:`~cip_bt.learning.ActionModel` of the 15-D state, all at one
         sample rate and noise floor (see :mod:`cip_bt.graph_checks`).
         """
         check_graph(self._nodes, self._actions)
 
     def summary(self) -> str:
-        """A short text picture: one line per path, plus the decision states."""
+        """A short text picture: one line per path, plus the decision states, merge
+        nodes and back edges."""
         lines = [f"{self.name} (revision {self.revision})"]
         for path in self.paths():
-            lines.append("  start -> " + " -> ".join(path) + " -> end")
+            last = self._actions[path[-1]] if path else None
+            ending = f"back to {last.target}" if last and last.back_edge else "end"
+            lines.append("  start -> " + " -> ".join(path) + f" -> {ending}")
         for node in self.decisions:
             lines.append(
-                f"  {node.id}: decides on {node.modality} "
+                f"  {node.id}: decides on {'+'.join(node.modalities)} "
                 f"(split of {node.split_action} at step {node.split_step})"
             )
+        for node in self.merges:
+            joined = ", ".join(a.name for a in self.incoming(node.id))
+            lines.append(
+                f"  {node.id}: merges {joined} (split of {node.split_action} at step "
+                f"{node.split_step})"
+            )
+        for act in self.back_edges:
+            lines.append(f"  {act.name} leads back to {act.target} (up to {act.retries} retries)")
         return "\n".join(lines)
 
     # -- edits ----------------------------------------------------------------------
@@ -292,6 +334,83 @@ class TaskGraph:
             name=name,
         )
         return self._commit(change, record)
+
+    def branch_decision(self, anomaly: Any) -> str | None:
+        """The decision state ``anomaly`` calls for a new branch at, or None when it
+        calls for :meth:`extend` (see :mod:`cip_bt.graph_match`).
+
+        Raises:
+            GraphError: an anomaly without ``action``, ``t_thresh`` or ``modality``,
+                or of an unknown action.
+        """
+        fields = anomaly_fields(anomaly)
+        if "action" not in fields:
+            raise GraphError("anomaly must carry 'action' to find its decision state")
+        self.action(fields["action"])
+        return branch_decision(
+            self._nodes,
+            self._actions,
+            fields["action"],
+            fields["t_thresh"],
+            consecutive=self.consecutive,
+        )
+
+    def add_branch(
+        self, decision: str, model: ActionModel, *, anomaly: Any, name: str | None = None
+    ) -> str:
+        """Another branch of ``decision`` for ``anomaly``, sensed early in one of its
+        branches (see :meth:`branch_decision`): ``model`` leaves the state for the end.
+
+        Its samples should be those measured in the anomalous branch from its step 0
+        up to the anomaly, followed by the user's demonstration. Eq. 6 then chooses
+        among all branches; if the anomaly's modality is not yet one the state decides
+        on, it is added to its ``modalities``.
+
+        Returns:
+            The new action's name.
+
+        Raises:
+            GraphError: an anomaly that is not of a branch of ``decision``, and what
+                :meth:`add_action` raises. The graph is unchanged.
+        """
+        fields = anomaly_fields(anomaly)
+        record = anomaly_record(anomaly)
+        branch = fields.get("action")
+        if branch is not None and (
+            branch not in self._actions or self._actions[branch].source != decision
+        ):
+            raise GraphError(f"anomaly was sensed in {branch!r}, not in a branch of {decision!r}")
+        change = graph_edits.add_branch(
+            self._nodes, self._actions, decision, model, modality=fields["modality"], name=name
+        )
+        return self._commit(change, record)
+
+    def merge_match(self, action: str) -> MergeMatch | None:
+        """The state of another action that ``action``'s end matches, or None (the test
+        of :mod:`cip_bt.graph_match`): where :meth:`merge` could let it end."""
+        self.action(action)
+        return merge_match(self._nodes, self._actions, action, consecutive=self.consecutive)
+
+    def merge(self, action: str, into: str, step: int, *, retries: int | None = None) -> str:
+        """Let ``action``, which ends the task, end at step ``step`` of ``into`` instead.
+
+        ``into`` is split there around a new merge node (at step 0 of an action that
+        leaves a decision state or merge node, that node is used) and ``action`` is
+        retargeted to it, so the task goes on from that state as it always did: the
+        rest is shared. If the node comes before ``action``, ``action`` becomes a back
+        edge: a loop, restarted at most ``retries`` times per run
+        (:data:`~cip_bt.graph_checks.DEFAULT_RETRIES` by default).
+
+        Returns:
+            The id of the node ``action`` now ends at.
+
+        Raises:
+            GraphError: unknown actions, ``action`` not ending the task, a bad step, a
+                retry limit for a merge that makes no loop, or a loop not enclosing its
+                back edge. The graph is unchanged.
+        """
+        change = graph_edits.merge(self._nodes, self._actions, action, into, step, retries=retries)
+        return self._commit(change, None)
 
     def refine(self, action: str, trial: np.ndarray, *, anomaly: Any = None) -> None:
         """Re-encode ``action`` with one more trial (action refinement, Sect. 4.3).

@@ -9,12 +9,23 @@ or the field, and the graph being edited is unchanged.
 * parameters: exactly ``consecutive`` (e, a positive integer) and ``alpha`` (in (0, 1));
 * models: :class:`~cip_bt.learning.ActionModel` with finite float64 arrays of the 15-D
   state, and one sample rate and noise floor for the whole graph;
-* decision states: a modality, the split action and split step, a finite position;
-  start and end nodes carry none of these;
+* decision states: one or more distinct modalities (``modality`` the first), the split
+  action and split step, a finite position; merge nodes: the split action and step and
+  a position, no modality; start and end nodes carry none of these;
 * the edit log and anomaly records: plain values only (None, bool, int, finite float,
   str, lists, mappings with str keys), so YAML writes and reads them unchanged;
-* structure: one start node, every node reachable, every path ends at an end node, no
-  cycles, one incoming action per decision state.
+* structure: one start node with one outgoing and no incoming action; decision states
+  with one or more incoming and outgoing actions; merge nodes with two or more incoming
+  actions and one outgoing action; end nodes with none outgoing;
+* forward actions (``retries`` None) form no cycle, every node is reachable from the
+  start along them, and every node but an end node leaves by one of them, so every
+  path ends at an end node;
+* back edges (``retries`` a positive int, :data:`DEFAULT_RETRIES` when a merge makes
+  one) close loops and nothing else: each leads to a decision state or merge node that
+  every forward path from the start to the back edge passes through (it dominates the
+  back edge's source). So every cycle runs through a back edge, and a compiled loop
+  restarts a subtree that encloses the back edge, at most ``retries`` times per run.
+  A cycle of forward actions alone, which nothing bounds, is refused.
 """
 
 from __future__ import annotations
@@ -34,14 +45,19 @@ from cip_bt.records import plain
 from cip_bt.state import MODALITIES, STATE_DIM
 from cip_bt.validation import check_scalar
 
-NODE_KINDS = ("start", "end", "decision")
+NODE_KINDS = ("start", "end", "decision", "merge")
 """The kinds of nodes a task graph holds."""
 
 ORIGINS = ("demonstration", "split", "extension", "refinement")
 """How an action came to be: the latest edit that gave it its model."""
 
-EDIT_KINDS = ("create", "split", "add_action", "extend", "refine")
+EDIT_KINDS = ("create", "split", "add_action", "extend", "refine", "add_branch", "merge")
 """The kinds of entries of the edit log."""
+
+DEFAULT_RETRIES = 3
+"""How many times a back edge made by a merge may restart its loop in one run: a part
+that is late three times in a row means something else is wrong, and a person should
+look. Each back edge's own ``retries`` is what counts."""
 
 DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": DEFAULT_CONSECUTIVE, "alpha": 1.0 / 3.0}
 """Anomaly run length e and decision-state placement alpha (Sect. 4.3)."""
@@ -225,16 +241,80 @@ def check_graph(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> None:
         leaving[act.source].append(act.name)
         entering[act.target].append(act.name)
     for node in nodes.values():
-        _check_links(node, leaving[node.id], entering[node.id])
-        if node.kind == "decision" and node.split_step is not None:
-            incoming = actions[entering[node.id][0]]
+        _check_links(node, leaving[node.id], entering[node.id], actions)
+        forward = [a for a in entering[node.id] if actions[a].retries is None]
+        if node.kind in ("decision", "merge") and node.split_step is not None and forward:
+            incoming = actions[forward[0]]
             if node.split_step < incoming.n_steps:
                 raise GraphError(
-                    f"decision state {node.id!r} has split_step {node.split_step}, fewer "
+                    f"{_what(node)} has split_step {node.split_step}, fewer "
                     f"than the {incoming.n_steps} steps of its incoming action "
-                    f"{incoming.name!r} (the split action up to the decision state)"
+                    f"{incoming.name!r} (the split action up to the node)"
                 )
-    _check_acyclic_and_reachable(nodes, actions, leaving, starts[0])
+    forward_leaving = forward_links(nodes, actions)
+    _check_acyclic_and_reachable(nodes, actions, forward_leaving, starts[0])
+    for act in actions.values():
+        if act.retries is not None:
+            _check_back_edge(act, nodes, actions, forward_leaving, starts[0])
+
+
+def forward_links(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> dict[str, list[str]]:
+    """For each node, the names of the forward actions (not back edges) leaving it."""
+    out: dict[str, list[str]] = {n: [] for n in nodes}
+    for act in actions.values():
+        if act.retries is None and act.source in out:
+            out[act.source].append(act.name)
+    return out
+
+
+def reachable(
+    actions: Mapping[str, Any],
+    leaving: Mapping[str, list[str]],
+    start: str,
+    *,
+    avoid: str | None = None,
+) -> set[str]:
+    """The nodes reachable from ``start`` along the actions ``leaving`` lists per node,
+    never entering ``avoid`` (``start`` included unless it is ``avoid``)."""
+    if start == avoid:
+        return set()
+    seen = {start}
+    todo = [start]
+    while todo:
+        for name in leaving[todo.pop()]:
+            target = actions[name].target
+            if target not in seen and target != avoid:
+                seen.add(target)
+                todo.append(target)
+    return seen
+
+
+def _check_back_edge(
+    act: Any,
+    nodes: Mapping[str, Any],
+    actions: Mapping[str, Any],
+    leaving: Mapping[str, list[str]],
+    start: str,
+) -> None:
+    target = nodes[act.target]
+    where = f"back edge {act.name!r} (retries {act.retries})"
+    if target.kind not in ("decision", "merge"):
+        raise GraphError(
+            f"{where} leads to the {target.kind} node {target.id!r}; a back edge leads "
+            "to a decision state or merge node"
+        )
+    if act.source not in reachable(actions, leaving, target.id):
+        raise GraphError(
+            f"{where} leads from {act.source!r} to {target.id!r}, which does not come "
+            f"before it: a back edge leads back to an earlier node (make it a forward "
+            f"action: retries None)"
+        )
+    if act.source in reachable(actions, leaving, start, avoid=target.id):
+        raise GraphError(
+            f"{where} leads to {target.id!r}, but a path from the start reaches "
+            f"{act.source!r} without passing {target.id!r}; a loop must enclose its "
+            "back edge"
+        )
 
 
 def _scalar(value: Any, name: str, kind: type, *, open: bool = False, **bounds: Any) -> Any:
@@ -267,24 +347,21 @@ def _check_node(node: Any) -> None:
         )
     fields = {
         "modality": node.modality,
+        "modalities": node.modalities or None,
         "split_action": node.split_action,
         "split_step": node.split_step,
         "position": node.position,
     }
-    if node.kind != "decision":
-        given = [k for k, v in fields.items() if v is not None]
-        if given:
-            raise GraphError(
-                f"{node.kind} node {node.id!r} has {given[0]}; only decision states have one"
-            )
+    allowed = {"decision": set(fields), "merge": {"split_action", "split_step", "position"}}
+    given = [k for k, v in fields.items() if v is not None and k not in allowed.get(node.kind, ())]
+    if given:
+        only = "decision states" if given[0].startswith("modalit") else "decision and merge nodes"
+        raise GraphError(f"{node.kind} node {node.id!r} has {given[0]}; only {only} have one")
+    if node.kind not in allowed:
         return
-    where = f"decision state {node.id!r}"
-    if node.modality is None:
-        raise GraphError(f"{where} has no modality")
-    if not isinstance(node.modality, str) or node.modality not in MODALITIES:
-        raise GraphError(
-            f"{where} modality must be one of {sorted(MODALITIES)}, got {node.modality!r}"
-        )
+    where = _what(node)
+    if node.kind == "decision":
+        _check_modalities(node, where)
     if node.split_action is not None:
         check_name(node.split_action, f"{where} split_action")
     step = node.split_step
@@ -301,10 +378,46 @@ def _check_node(node: Any) -> None:
         raise GraphError(f"{where} position must be three finite numbers, got {position!r}")
 
 
+def _what(node: Any) -> str:
+    """How messages name a node: "decision state 'ds1'", "merge node 'm1'"."""
+    return (
+        f"decision state {node.id!r}"
+        if node.kind == "decision"
+        else f"{node.kind} node {node.id!r}"
+    )
+
+
+def _check_modalities(node: Any, where: str) -> None:
+    if node.modality is None:
+        raise GraphError(f"{where} has no modality")
+    modalities = node.modalities
+    if not isinstance(modalities, tuple) or not modalities:
+        raise GraphError(f"{where} modalities must be a non-empty tuple, got {modalities!r}")
+    for modality in (node.modality, *modalities):
+        if not isinstance(modality, str) or modality not in MODALITIES:
+            raise GraphError(
+                f"{where} modality must be one of {sorted(MODALITIES)}, got {modality!r}"
+            )
+    if modalities[0] != node.modality:
+        raise GraphError(
+            f"{where} modality {node.modality!r} must be the first of its modalities "
+            f"{list(modalities)}"
+        )
+    if len(set(modalities)) != len(modalities):
+        raise GraphError(f"{where} names a modality twice: {list(modalities)}")
+
+
 def _check_action(act: Any, reference: Any) -> None:
     check_name(act.name, "action name")
     if act.origin not in ORIGINS:
         raise GraphError(f"action {act.name!r} origin must be one of {ORIGINS}, got {act.origin!r}")
+    retries = act.retries
+    if retries is not None and (
+        isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 1
+    ):
+        raise GraphError(
+            f"action {act.name!r} retries must be None or an int >= 1, got {retries!r}"
+        )
     check_model(act.model, f"action {act.name!r} model")
     if reference is not None:
         check_compatible(
@@ -312,20 +425,29 @@ def _check_action(act: Any, reference: Any) -> None:
         )
 
 
-def _check_links(node: Any, leaving: list[str], entering: list[str]) -> None:
+def _check_links(
+    node: Any, leaving: list[str], entering: list[str], actions: Mapping[str, Any]
+) -> None:
     if node.kind == "end" and leaving:
         raise GraphError(f"end node {node.id!r} has outgoing actions {leaving}")
-    if node.kind != "end" and not leaving:
-        raise GraphError(f"{node.kind} node {node.id!r} has no outgoing action")
+    if node.kind != "end" and not any(actions[a].retries is None for a in leaving):
+        what = "no outgoing action" if not leaving else f"only back edges leaving it {leaving}"
+        raise GraphError(
+            f"{_what(node)} has {what}; every node but an end node leaves by a forward "
+            "action, so every path can end"
+        )
     if node.kind == "start" and entering:
         raise GraphError(f"start node {node.id!r} has incoming actions {entering}")
     if node.kind == "start" and len(leaving) != 1:
         raise GraphError(
             f"start node {node.id!r} must have exactly one outgoing action, has {leaving}"
         )
-    if node.kind == "decision" and len(entering) != 1:
+    if node.kind == "decision" and not entering:
+        raise GraphError(f"decision state {node.id!r} has no incoming action")
+    if node.kind == "merge" and (len(entering) < 2 or len(leaving) != 1):
         raise GraphError(
-            f"decision state {node.id!r} must have exactly one incoming action, has {entering}"
+            f"merge node {node.id!r} must have two or more incoming actions and exactly "
+            f"one outgoing action, has incoming {entering} and outgoing {leaving}"
         )
 
 
@@ -335,14 +457,17 @@ def _check_acyclic_and_reachable(
     leaving: Mapping[str, list[str]],
     start: str,
 ) -> None:
-    # Depth-first search from the start finds cycles and unreachable nodes.
+    # Depth-first search along the forward actions finds cycles and unreachable nodes.
     seen: set[str] = set()
     on_path: set[str] = set()
     targets = {name: act.target for name, act in actions.items()}
 
     def visit(node: str) -> None:
         if node in on_path:
-            raise GraphError(f"the task graph has a cycle through node {node!r}")
+            raise GraphError(
+                f"the task graph has a cycle through node {node!r} with no back edge "
+                "(an action with a retry limit) to bound it"
+            )
         if node in seen:
             return
         seen.add(node)

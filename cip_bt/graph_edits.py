@@ -17,7 +17,15 @@ from typing import Any
 import numpy as np
 
 from cip_bt.errors import GraphError
-from cip_bt.graph_checks import check_compatible, check_model, check_name, check_record
+from cip_bt.graph_checks import (
+    DEFAULT_RETRIES,
+    check_compatible,
+    check_model,
+    check_name,
+    check_record,
+    forward_links,
+    reachable,
+)
 from cip_bt.graph_parts import Action, Node, Position
 from cip_bt.learning import ActionModel
 from cip_bt.records import split_step
@@ -35,7 +43,8 @@ class Change:
     Attributes:
         nodes: the nodes after the edit.
         actions: the actions after the edit.
-        kind: the edit's kind for the log ("split", "add_action", "extend", "refine").
+        kind: the edit's kind for the log ("split", "add_action", "extend", "refine",
+            "add_branch", "merge").
         summary: one line for a person.
         details: the edit's arguments and results.
         result: the new decision state's id or action's name ("" for a refinement).
@@ -114,25 +123,120 @@ def refine(nodes: Nodes, actions: Actions, current: Action, trial: np.ndarray) -
     return Change(dict(nodes), new_actions, "refine", summary, details)
 
 
+def add_branch(
+    nodes: Nodes,
+    actions: Actions,
+    decision: str,
+    model: ActionModel,
+    *,
+    modality: str,
+    name: str | None,
+) -> Change:
+    """A new branch of ``decision`` for an anomaly of ``modality`` early in one of its
+    branches: ``model`` leaves it for the end, and the state decides on ``modality``
+    too if it did not yet (see :meth:`~cip_bt.graph.TaskGraph.add_branch`)."""
+    try:
+        check_modality(modality)
+    except ValueError as exc:
+        raise GraphError(f"anomaly modality: {exc}") from None
+    new_actions, new = attach_action(nodes, actions, decision, model, name=name)
+    node = nodes[decision]
+    new_nodes = dict(nodes)
+    added = modality not in node.modalities
+    if added:
+        new_nodes[decision] = replace(node, modalities=(*node.modalities, modality))
+    modalities = new_nodes[decision].modalities
+    branches = [a.name for a in new_actions.values() if a.source == decision]
+    summary = (
+        f"added {new} ({model.n_steps} steps) as branch {len(branches)} of {decision} "
+        f"({'+'.join(modalities)}): {' | '.join(branches)}"
+    )
+    details = {
+        "decision": decision,
+        "action": new,
+        "modality": modality,
+        "modalities": list(modalities),
+        "branches": branches,
+    }
+    return Change(new_nodes, new_actions, "add_branch", summary, details, new)
+
+
+def merge(
+    nodes: Nodes,
+    actions: Actions,
+    action: str,
+    into: str,
+    step: int,
+    *,
+    retries: int | None,
+) -> Change:
+    """Let ``action`` end at step ``step`` of ``into`` (see
+    :meth:`~cip_bt.graph.TaskGraph.merge`): split ``into`` there around a merge node
+    (step 0 of an action leaving a decision state or merge node is that node), and
+    retarget ``action`` to the node; a back edge when the node comes before ``action``."""
+    for name in (action, into):
+        if name not in actions:
+            raise GraphError(f"unknown action {name!r}; the graph has {sorted(actions)}")
+    if action == into:
+        raise GraphError(f"cannot merge {action!r} into itself")
+    current = actions[action]
+    if nodes[current.target].kind != "end":
+        raise GraphError(
+            f"only an action that ends the task can be merged; {action!r} leads to "
+            f"{current.target!r}"
+        )
+    check_scalar(step, "step", int)
+    step = int(step)
+    source = nodes[actions[into].source]
+    if step == 0 and source.kind in ("decision", "merge"):
+        new_nodes, new_actions = dict(nodes), dict(actions)
+        node = source.id
+        details: dict[str, Any] = {"node": node}
+    else:
+        new_nodes, new_actions, details = split_action(nodes, actions, into, step, modality=None)
+        node = details["merge"]
+        details["node"] = node
+    leaving = forward_links(new_nodes, {k: v for k, v in new_actions.items() if k != action})
+    loop = current.source in reachable(new_actions, leaving, node)
+    if not loop and retries is not None:
+        raise GraphError(
+            f"{node!r} does not come before {action!r}: merging there makes no loop, so "
+            "there is no retry limit to give"
+        )
+    if loop:
+        retries = DEFAULT_RETRIES if retries is None else retries
+        check_scalar(retries, "retries", int)  # a bad value: check_graph's GraphError
+    new_actions[action] = replace(current, target=node, retries=retries)
+    details.update(action=action, into=into, step=step, loop=loop, retries=retries)
+    parts = f"{details['head']} -> {node} -> {details['tail']}; " if "head" in details else ""
+    ending = f" (back edge, up to {retries} retries)" if loop else ""
+    summary = f"merged {action} into {into} at step {step}: {parts}{action} -> {node}{ending}"
+    return Change(new_nodes, new_actions, "merge", summary, details, node)
+
+
 def split_action(
     nodes: Mapping[str, Node],
     actions: Mapping[str, Action],
     action: str,
     t: int,
     *,
-    modality: str,
+    modality: str | None,
 ) -> tuple[dict[str, Node], dict[str, Action], dict[str, Any]]:
     """New node and action maps with ``action`` split at ``t``, and the details (split,
-    t, head, tail, decision, modality). TypeError for a ``t`` that is not an int;
-    GraphError for an unknown action, ``t`` outside (0, N), a bad modality, taken names.
+    t, head, tail, decision, modality). With ``modality`` None the new node is a merge
+    node (details ``merge`` in place of ``decision`` and ``modality``). A back edge's
+    tail keeps its retry limit; its head leads on. TypeError for a ``t`` that is not an
+    int; GraphError for an unknown action, ``t`` outside (0, N), a bad modality, taken
+    names.
     """
     if action not in actions:
         raise GraphError(f"unknown action {action!r}; the graph has {sorted(actions)}")
     current = actions[action]
-    try:
-        check_modality(modality)
-    except ValueError as exc:
-        raise GraphError(str(exc)) from None
+    if modality is not None:
+        try:
+            check_modality(modality)
+        except ValueError as exc:
+            raise GraphError(str(exc)) from None
     check_scalar(t, "t", int)
     t = int(t)
     if not 0 < t < current.n_steps:
@@ -142,13 +246,14 @@ def split_action(
         if taken in actions:
             raise GraphError(f"cannot split {action}: an action {taken!r} exists")
     head, tail = current.model.split(t)
-    decision = _next_id(nodes, "ds")
+    kind = "merge" if modality is None else "decision"
+    node = _next_id(nodes, "m" if modality is None else "ds")
     x, y, z = (float(v) for v in current.model.mean[t, POSITION])
     position: Position = (x, y, z)
     new_nodes = dict(nodes)
-    new_nodes[decision] = Node(
-        id=decision,
-        kind="decision",
+    new_nodes[node] = Node(
+        id=node,
+        kind=kind,
         modality=modality,
         split_action=action,
         split_step=t,
@@ -159,16 +264,15 @@ def split_action(
         if name != action:
             new_actions[name] = act
             continue
-        new_actions[head_name] = Action(head_name, act.source, decision, head, "split")
-        new_actions[tail_name] = Action(tail_name, decision, act.target, tail, "split")
-    details: dict[str, Any] = {
-        "split": action,
-        "t": t,
-        "head": head_name,
-        "tail": tail_name,
-        "decision": decision,
-        "modality": modality,
-    }
+        new_actions[head_name] = Action(head_name, act.source, node, head, "split")
+        new_actions[tail_name] = Action(
+            tail_name, node, act.target, tail, "split", retries=act.retries
+        )
+    details: dict[str, Any] = {"split": action, "t": t, "head": head_name, "tail": tail_name}
+    if modality is None:
+        details["merge"] = node
+    else:
+        details.update(decision=node, modality=modality)
     return new_nodes, new_actions, details
 
 

@@ -32,12 +32,21 @@ class Node:
     """A node of the task graph.
 
     Attributes:
-        id: unique id, such as "start", "end" or "ds1".
-        kind: "start", "end" or "decision".
-        modality: for a decision state, the modality its choice compares (Eq. 6).
-        split_action: for a decision state, the action that was split to make it.
-        split_step: for a decision state, the step of that action where it was split.
-        position: for a decision state, the mean end-effector position there [m].
+        id: unique id, such as "start", "end", "ds1" or "m1".
+        kind: "start", "end", "decision" or "merge" (a state several actions lead to,
+            where the task goes on as one).
+        modality: for a decision state, the first (or only) modality its choice
+            compares (Eq. 6): the one it was made on.
+        split_action: for a decision state or a merge node, the action that was split
+            to make it.
+        split_step: for a decision state or a merge node, the step of that action
+            where it was split.
+        position: for a decision state or a merge node, the mean end-effector position
+            there [m].
+        modalities: for a decision state, every modality its choice compares, the
+            first being ``modality``; a state gains one when a branch is added for an
+            anomaly of another modality. Given either ``modality`` or ``modalities``,
+            the other is filled in.
     """
 
     id: str
@@ -46,13 +55,26 @@ class Node:
     split_action: str | None = None
     split_step: int | None = None
     position: Position | None = None
+    modalities: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        modalities = tuple(self.modalities or ())
+        if not modalities and self.modality is not None:
+            modalities = (self.modality,)
+        object.__setattr__(self, "modalities", modalities)
+        if self.modality is None and modalities:
+            object.__setattr__(self, "modality", modalities[0])
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain values for YAML and JSON: id and kind, and a decision state's fields."""
+        """Plain values for YAML and JSON: id and kind, and the fields of a decision
+        state (``modalities`` only when it decides on more than one) or a merge node."""
         out: dict[str, Any] = {"id": self.id, "kind": self.kind}
         if self.kind == "decision":
+            out["modality"] = self.modality
+            if len(self.modalities) > 1:
+                out["modalities"] = list(self.modalities)
+        if self.kind in ("decision", "merge"):
             out.update(
-                modality=self.modality,
                 split_action=self.split_action,
                 split_step=self.split_step,
                 position=list(self.position) if self.position is not None else None,
@@ -65,7 +87,7 @@ class Node:
 
         Raises:
             KeyError: no ``id`` or ``kind``.
-            TypeError: a ``position`` that is not a sequence.
+            TypeError: a ``position`` or ``modalities`` that is not a sequence.
         """
         position = values.get("position")
         return cls(
@@ -75,6 +97,7 @@ class Node:
             split_action=values.get("split_action"),
             split_step=values.get("split_step"),
             position=cast(Position, tuple(position)) if position is not None else None,
+            modalities=tuple(values.get("modalities") or ()),
         )
 
 
@@ -89,6 +112,10 @@ class Action:
         model: the probabilistic encoding the robot tracks and is monitored against.
         origin: how it came to be: "demonstration", "split", "extension" or
             "refinement" (the latest edit that gave it its model).
+        retries: None for an action that leads on; for a back edge (an action leading
+            back to an earlier node, a recovery that tries again from there), how many
+            times it may restart the task from that node in one run before the task
+            fails (see :mod:`cip_bt.graph_checks`).
     """
 
     name: str
@@ -96,6 +123,12 @@ class Action:
     target: str
     model: ActionModel = field(repr=False)
     origin: str = "demonstration"
+    retries: int | None = None
+
+    @property
+    def back_edge(self) -> bool:
+        """Whether the action leads back to an earlier node (it has a retry limit)."""
+        return self.retries is not None
 
     @property
     def n_steps(self) -> int:
@@ -108,22 +141,34 @@ class Action:
         return self.model.n_steps / float(self.model.rate_hz)
 
     def to_dict(self) -> dict[str, Any]:
-        """The link as plain values: name, source, target and origin (not the model)."""
-        return {
+        """The link as plain values: name, source, target, origin, and a back edge's
+        ``retries`` (not the model)."""
+        out: dict[str, Any] = {
             "name": self.name,
             "source": self.source,
             "target": self.target,
             "origin": self.origin,
         }
+        if self.retries is not None:
+            out["retries"] = self.retries
+        return out
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], model: ActionModel) -> Action:
-        """The action of :meth:`to_dict`'s values with its ``model``.
+        """The action of :meth:`to_dict`'s values with its ``model``; ``retries`` may
+        be absent (an action that leads on).
 
         Raises:
             KeyError: a field missing.
         """
-        return cls(values["name"], values["source"], values["target"], model, values["origin"])
+        return cls(
+            values["name"],
+            values["source"],
+            values["target"],
+            model,
+            values["origin"],
+            values.get("retries"),
+        )
 
 
 def model_summary(model: ActionModel) -> dict[str, Any]:
@@ -143,7 +188,8 @@ class Edit:
 
     Attributes:
         revision: the graph revision this edit produced.
-        kind: "create", "split", "add_action", "extend" or "refine".
+        kind: "create", "split", "add_action", "extend", "add_branch", "merge" or
+            "refine".
         summary: one line for a person.
         details: the edit's arguments and results, as plain values.
         anomaly: the anomaly that caused the edit, as plain values, or None.

@@ -4,25 +4,31 @@ Reading is faithful: a document is read into exactly the fields it holds or rais
 :class:`GraphFileError` naming the file and the field; nothing is coerced, defaulted or
 ignored. :mod:`cip_bt.graph_codec` writes documents and arrays and builds graphs.
 
-Schema 2 (written and read). ``graph.yaml`` holds, in this order: ``schema_version``;
+Schema 3 (written and read). ``graph.yaml`` holds, in this order: ``schema_version``;
 ``sha256``, the SHA-256 of the document's canonical content (sorted-key compact JSON of
 every other field); the task's ``name``, ``revision`` and ``parameters``
 (``consecutive``, ``alpha``); ``models_file`` (``models-<first 16 hex digits of its
-SHA-256>.npz``) and ``models_sha256``; the ``nodes`` (``id``, ``kind``, and for a
-decision state ``modality``, ``split_action``, ``split_step``, ``position``); the
-``actions`` (``name``, ``source``, ``target``, ``origin``, and ``n_steps``, ``n_trials``,
-``duration_s`` and ``thresholds``, which must agree with the arrays); and the ``edits``
-(``revision``, ``kind``, ``summary``, ``details``, ``anomaly``). Every key is required
-(``sha256`` aside) and no other key is accepted, at any level. The YAML may not use
-aliases, merge keys or duplicate keys.
+SHA-256>.npz``) and ``models_sha256``; the ``nodes`` (``id``, ``kind``; a decision
+state also ``modality``, ``split_action``, ``split_step``, ``position``, and
+``modalities``, the list of all its modalities beginning with ``modality``, when it
+decides on more than one; a merge node ``split_action``, ``split_step`` and
+``position``); the ``actions`` (``name``, ``source``, ``target``, ``origin``, a back
+edge's ``retries``, and ``n_steps``, ``n_trials``, ``duration_s`` and ``thresholds``,
+which must agree with the arrays); and the ``edits`` (``revision``, ``kind``,
+``summary``, ``details``, ``anomaly``). Every key is required (``sha256``,
+``modalities`` and ``retries`` aside, as said) and no other key is accepted, at any
+level. The YAML may not use aliases, merge keys or duplicate keys.
 
 A document whose ``sha256`` does not match its content is refused: it was damaged or
 edited by hand. To accept a hand edit, delete the ``sha256`` line: the document then
 loads with a :class:`GraphFileWarning`, and the next save writes a new checksum.
 
-Schema 1 (read; migrated). The same document without ``sha256`` and ``models_file``;
-the arrays file is always ``models.npz``. It is read with the same checks (it has no
-content checksum), and the next save writes schema 2.
+Schemas 1 and 2 (read; migrated). Schema 2 is schema 3 without merge nodes,
+``modalities`` and ``retries`` (a file of schema 2 holding one is refused): graphs
+whose decision states had one modality each, every action leading on. Schema 1 is
+schema 2 without ``sha256`` and ``models_file``; its arrays file is always
+``models.npz``, and it is read with the same checks (it has no content checksum).
+Both read into the graph they describe, unchanged, and the next save writes schema 3.
 """
 
 from __future__ import annotations
@@ -50,8 +56,8 @@ from cip_bt.graph_checks import (
 from cip_bt.graph_parts import Edit, Node
 from cip_bt.state import MODALITIES
 
-SCHEMA_VERSION = 2
-"""The version of the graph.yaml layout this code writes (it reads 1 and 2)."""
+SCHEMA_VERSION = 3
+"""The version of the graph.yaml layout this code writes (it reads 1, 2 and 3)."""
 
 MODELS_FILE_V1 = "models.npz"
 """The arrays file of a schema 1 folder."""
@@ -66,11 +72,15 @@ _TOP = {
     2: ("schema_version", "sha256", "name", "revision", "parameters", "models_file")
     + ("models_sha256", "nodes", "actions", "edits"),
 }
+_TOP[3] = _TOP[2]
 _NODE = ("id", "kind")
-_DECISION = ("modality", "split_action", "split_step", "position")
+_SPLIT = ("split_action", "split_step", "position")
+_DECISION = ("modality", *_SPLIT)
+_NODE_KEYS = (*_NODE, *_DECISION, "modalities")
 _ACTION = ("name", "source", "target", "origin", "n_steps", "n_trials", "duration_s") + (
     "thresholds",
 )
+_NEW_IN_3 = "modalities, merge nodes and retries are new in schema 3"
 _EDIT = ("revision", "kind", "summary", "details", "anomaly")
 
 
@@ -181,10 +191,12 @@ class _Reader:
                     f"{models_file!r} is not models-<first 16 digits of models_sha256>.npz",
                 )
         parameters = self.mapping(raw["parameters"], "parameters", tuple(DEFAULT_PARAMETERS))
-        nodes = [self.node(x, f"nodes[{i}]") for i, x in enumerate(self.items(raw, "nodes"))]
+        nodes = [
+            self.node(x, f"nodes[{i}]", version) for i, x in enumerate(self.items(raw, "nodes"))
+        ]
         known = {node.id for node in nodes}
         actions = [
-            self.action(item, f"actions[{i}]", known)
+            self.action(item, f"actions[{i}]", known, version)
             for i, item in enumerate(self.items(raw, "actions"))
         ]
         edits = [self.edit(x, f"edits[{i}]") for i, x in enumerate(self.items(raw, "edits"))]
@@ -222,16 +234,31 @@ class _Reader:
                 "line: the next save writes a new one",
             )
 
-    def node(self, item: Any, where: str) -> Node:
-        self.mapping(item, where, _NODE + _DECISION, optional=_DECISION)
+    def node(self, item: Any, where: str, version: int) -> Node:
+        self.mapping(item, where, _NODE_KEYS, optional=(*_DECISION, "modalities"))
         node_id = self.name(item["id"], f"{where}.id")
         kind = self.choice(item["kind"], f"{where}.kind", NODE_KINDS, "node kind")
-        if kind != "decision":
-            for key in _DECISION:
-                if key in item:
-                    raise self.fail(f"{where}.{key}", f"a {kind} node has none")
-            return Node.from_dict({"id": node_id, "kind": kind})
-        self.mapping(item, where, _NODE + _DECISION)
+        if kind == "merge" and version < 3:
+            raise self.fail(f"{where}.kind", f"a merge node in schema {version} ({_NEW_IN_3})")
+        own = {"decision": (*_DECISION, "modalities"), "merge": _SPLIT}.get(kind, ())
+        for key in _NODE_KEYS[2:]:
+            if key in item and key not in own:
+                raise self.fail(f"{where}.{key}", f"a {kind} node has none")
+        checked: dict[str, Any] = {"id": node_id, "kind": kind}
+        if kind == "start" or kind == "end":
+            return Node.from_dict(checked)
+        required = _DECISION if kind == "decision" else _SPLIT
+        self.mapping(item, where, _NODE_KEYS, optional=tuple(set(_NODE_KEYS) - {*_NODE, *required}))
+        checked.update(self.split_fields(item, where))
+        if kind == "decision":
+            checked["modality"] = self.choice(
+                item["modality"], f"{where}.modality", tuple(MODALITIES)
+            )
+            if "modalities" in item:
+                checked["modalities"] = self.modalities(item, where, version)
+        return Node.from_dict(checked)
+
+    def split_fields(self, item: dict, where: str) -> dict[str, Any]:
         split_action, step, position = item["split_action"], item["split_step"], item["position"]
         if position is not None:
             if type(position) is not list or len(position) != 3:
@@ -243,14 +270,32 @@ class _Reader:
             split_action = self.name(split_action, f"{where}.split_action")
         if step is not None:
             step = self.integer(step, f"{where}.split_step", low=1)
-        modality = self.choice(item["modality"], f"{where}.modality", tuple(MODALITIES))
-        checked: dict[str, Any] = {"id": node_id, "kind": kind, "modality": modality}
-        checked.update(split_action=split_action, split_step=step, position=position)
-        return Node.from_dict(checked)
+        return {"split_action": split_action, "split_step": step, "position": position}
 
-    def action(self, item: Any, where: str, known: set[str]) -> dict[str, Any]:
-        self.mapping(item, where, _ACTION)
+    def modalities(self, item: dict, where: str, version: int) -> tuple[str, ...]:
+        here = f"{where}.modalities"
+        if version < 3:
+            raise self.fail(here, f"in schema {version} ({_NEW_IN_3})")
+        value = item["modalities"]
+        if type(value) is not list or len(value) < 2:
+            raise self.fail(here, f"expected a list of two or more modalities, got {_kind(value)}")
+        names = tuple(
+            self.choice(v, f"{here}[{i}]", tuple(MODALITIES), "modality")
+            for i, v in enumerate(value)
+        )
+        if names[0] != item["modality"] or len(set(names)) != len(names):
+            raise self.fail(
+                here, f"{list(names)} must be distinct and begin with modality {item['modality']!r}"
+            )
+        return names
+
+    def action(self, item: Any, where: str, known: set[str], version: int) -> dict[str, Any]:
+        self.mapping(item, where, (*_ACTION, "retries"), optional=("retries",))
         entry: dict[str, Any] = {"where": where, "name": self.name(item["name"], f"{where}.name")}
+        if "retries" in item:
+            if version < 3:
+                raise self.fail(f"{where}.retries", f"in schema {version} ({_NEW_IN_3})")
+            entry["retries"] = self.integer(item["retries"], f"{where}.retries", low=1)
         for role in ("source", "target"):
             ref = self.text(item[role], f"{where}.{role}")
             if ref not in known:

@@ -42,3 +42,20 @@ def extended_graph(s1_model, small_anomaly, s2_model) -> TaskGraph:
     graph = TaskGraph.from_action(s1_model, task_name="grasp")
     graph.extend("s1", small_anomaly, s2_model)
     return graph
+
+
+@pytest.fixture()
+def loop_graph(s1_model, small_anomaly, s2_model) -> TaskGraph:
+    """start -> s1AA -> m1 -> s1AB -> ds1 -> {s1B, s3 -> back to m1}, fresh per test
+    (see tests/shapes.py)."""
+    from shapes import loop_graph
+
+    return loop_graph(s1_model, small_anomaly, s2_model)
+
+
+@pytest.fixture()
+def merge_graph(s1_model, small_anomaly, s2_model) -> TaskGraph:
+    """start -> s1A -> ds1 -> {s1BA, s4} -> m1 -> s1BB -> end, fresh per test."""
+    from shapes import merge_graph
+
+    return merge_graph(s1_model, small_anomaly, s2_model)

@@ -36,7 +36,9 @@ def content(graph: TaskGraph) -> str:
         "revision": graph.revision,
         "parameters": {k: float(v) for k, v in graph.parameters.items()},
         "nodes": [n.to_dict() for n in graph.nodes.values()],
-        "actions": [[a.name, a.source, a.target, a.origin] for a in graph.actions.values()],
+        "actions": [
+            [a.name, a.source, a.target, a.origin, a.retries] for a in graph.actions.values()
+        ],
         "edits": [[e.revision, e.kind, e.summary, e.details, e.anomaly] for e in graph.edits],
     }
     digest.update(json.dumps(head, sort_keys=True, default=repr).encode())

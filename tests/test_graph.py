@@ -138,7 +138,7 @@ def test_validation_rejects_bad_structures(s1_model):
     with pytest.raises(GraphError, match="has no outgoing action"):
         TaskGraph([start, end], [])
     ds, ds2 = Node("ds1", "decision", modality="pose"), Node("ds2", "decision", modality="pose")
-    with pytest.raises(GraphError, match="exactly one incoming action, has"):
+    with pytest.raises(GraphError, match="cycle through node 'ds1' with no back edge"):
         TaskGraph(
             [start, end, ds],
             [
@@ -360,6 +360,6 @@ def test_the_constructor_checks_parameters_origins_and_the_edit_log(s1_model):
     with pytest.raises(GraphError, match=r"edits\[1\].revision must be in \(2, 3\]"):
         TaskGraph(nodes, [act], revision=3, edits=edits)
     with pytest.raises(GraphError, match=r"edits\[0\].kind must be one of"):
-        TaskGraph(nodes, [act], revision=3, edits=[Edit(1, "merge", "a")])
+        TaskGraph(nodes, [act], revision=3, edits=[Edit(1, "undo", "a")])
     with pytest.raises(GraphError, match=r"edits\[0\].details\['x'\]: nan is not finite"):
         TaskGraph(nodes, [act], revision=3, edits=[Edit(1, "create", "a", {"x": float("nan")})])

@@ -97,7 +97,7 @@ def test_round_trip_keeps_arrays_structure_and_decisions(extended_graph, tmp_pat
 def test_the_folder_holds_the_manifest_and_the_arrays_file_it_names(extended_graph, tmp_path):
     save_graph(extended_graph, tmp_path)
     doc = document(tmp_path)
-    assert doc["schema_version"] == SCHEMA_VERSION == 2
+    assert doc["schema_version"] == SCHEMA_VERSION == 3
     models = (tmp_path / doc["models_file"]).read_bytes()
     assert doc["models_sha256"] == hashlib.sha256(models).hexdigest()
     assert doc["models_file"] == f"models-{doc['models_sha256'][:16]}.npz"
@@ -189,7 +189,7 @@ def test_saving_is_deterministic_and_replaces_older_arrays_files(
             r"actions\[2\]\.thresholds\.vision: unknown key",
         ),
         (lambda d: d["edits"][0].update(when="now"), r"edits\[0\]\.when: unknown key"),
-        (lambda d: d["edits"][0].update(kind="merge"), r"edits\[0\]\.kind: unknown edit kind"),
+        (lambda d: d["edits"][0].update(kind="undo"), r"edits\[0\]\.kind: unknown edit kind"),
         (lambda d: d["edits"][1].update(revision=1), r"edits\[1\]\.revision must be in \(1, 2\]"),
         (lambda d: d["edits"][1].update(details=[1]), r"edits\[1\]\.details: expected a mapping"),
         (
@@ -412,7 +412,7 @@ def test_schema_1_folders_load_and_migrate_by_a_save(box_sorting_v1):
     assert content(old) == content(shipped)
     old.save(box_sorting_v1)  # the migration
     doc = document(box_sorting_v1)
-    assert doc["schema_version"] == 2
+    assert doc["schema_version"] == 3
     assert sorted(p.name for p in box_sorting_v1.iterdir()) == ["graph.yaml", doc["models_file"]]
     migrated = load_graph(box_sorting_v1)
     assert content(migrated) == content(shipped)

@@ -24,6 +24,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from persistence_faults import content
+from shapes import loop_graph
 
 from cip_bt.graph import TaskGraph
 from cip_bt.graph_codec import document_text
@@ -82,8 +83,11 @@ class Saved:
 
 @pytest.fixture(scope="module")
 def saved(s1_model, small_anomaly, s2_model, tmp_path_factory) -> Saved:
-    graph = TaskGraph.from_action(s1_model, task_name="grasp")
-    graph.extend("s1", small_anomaly, s2_model)
+    """A graph with every structure a file holds: a loop back to a merge node with its
+    retry limit, a decision state on two modalities, a refinement."""
+    graph = loop_graph(s1_model, small_anomaly, s2_model)
+    anomaly = {"action": "s1B", "t_thresh": 3, "t_anomaly": 32, "modality": "wrench"}
+    graph.add_branch("ds1", s2_model, anomaly=anomaly)
     graph.refine("s1B", graph.action("s1B").model.trials[0])
     return Saved(graph, tmp_path_factory.mktemp("fuzz"))
 
@@ -201,6 +205,7 @@ def test_byte_flips_of_the_arrays_file_with_matching_checksums(saved):
 
 _WORDS = ["start", "end", "ds1", "s1A", "s1B", "s2", "pose", "wrench", "gripper", "split"]
 _WORDS += ["refine", "extension", "decision", "consecutive", "alpha", "sha256"]
+_WORDS += ["merge", "m1", "s3", "s4", "modalities", "retries", "add_branch", "s1AA", "s1AB"]
 _SCALARS = st.one_of(
     st.none(),
     st.booleans(),
@@ -310,7 +315,7 @@ def test_hand_edits_load_exactly_what_the_file_says_or_give_clean_errors(saved):
 
 _EDITS = st.lists(
     st.tuples(
-        st.sampled_from(["split", "add_action", "extend"]),
+        st.sampled_from(["split", "add_action", "extend", "add_branch", "merge"]),
         st.integers(0, 10**6),
         st.sampled_from(["pose", "wrench", "gripper"]),
         st.dictionaries(st.text(max_size=5), _VALUES, max_size=3),
@@ -325,7 +330,8 @@ _EDITS = st.lists(
 def test_whatever_the_edits_accept_saves_and_loads_equal(
     s1_model, s2_model, tmp_path_factory, edits, alpha
 ):
-    """Graphs grown by drawn edits (arguments and anomaly records the door may refuse)."""
+    """Graphs grown by drawn edits (arguments and anomaly records the door may refuse),
+    merges and new branches among them."""
     graph = TaskGraph.from_action(s1_model, task_name="grasp", parameters={"alpha": alpha})
     for kind, number, modality, extra, name in edits:
         actions = list(graph.actions)
@@ -335,9 +341,17 @@ def test_whatever_the_edits_accept_saves_and_loads_equal(
         try:
             if kind == "split":
                 graph.split(action, number % n_steps, modality=modality, anomaly=extra or None)
-            elif kind == "add_action" and graph.decisions:
+            elif kind in ("add_action", "add_branch") and graph.decisions:
                 decision = graph.decisions[number % len(graph.decisions)].id
-                graph.add_action(decision, s2_model, name=name, anomaly=anomaly)
+                if kind == "add_action":
+                    graph.add_action(decision, s2_model, name=name, anomaly=anomaly)
+                else:
+                    branch = graph.outgoing(decision)[number % len(graph.outgoing(decision))]
+                    anomaly = {**anomaly, "action": branch.name, "t_thresh": number % 30}
+                    graph.add_branch(decision, s2_model, anomaly=anomaly, name=name)
+            elif kind == "merge":
+                into = actions[(number // 7) % len(actions)]
+                graph.merge(action, into, number % graph.action(into).n_steps)
             else:
                 graph.extend(action, anomaly, s2_model, name=name)
         except ValueError:  # GraphError: refused at the door, the graph unchanged
