@@ -7,9 +7,19 @@ Shape of a compiled tree:
   :class:`~cip_bt.behaviours.AnomalyGuard` (around a
   :class:`~cip_bt.behaviours.TrackAction`) and the subtree of the node it reaches;
 * a decision state becomes a :class:`~cip_bt.behaviours.DecisionSelector` over the
-  sequences of its outgoing actions, comparing in units of the sensors' resolution
-  (the models' noise floor; see the selector's documentation);
-* an end state becomes a ``Success`` leaf named ``end after <action>``.
+  sequences of its outgoing actions, comparing on its modalities in units of the
+  sensors' resolution (the models' noise floor; see the selector's documentation);
+* an end state becomes a ``Success`` leaf named ``end after <action>``;
+* a merge node (several actions lead there) is where they go on as one: the subtree
+  from it is built once for each way in, so py_trees holds it twice, but each copy's
+  actions track and are monitored against the one model of the graph's action (the
+  same :class:`~cip_bt.learning.ActionModel` object; a refinement changes every copy
+  at the next compilation);
+* a back edge (an action with a retry limit) becomes its guarded action followed by a
+  :class:`~cip_bt.behaviours.LoopBack` leaf, never the subtree of the node it leads
+  to; that node's subtree is wrapped in a :class:`~cip_bt.behaviours.RetryLoop`, which
+  restarts it each time a back edge comes round, up to its limit. So the tree is finite
+  however the graph loops, and a tick never recurses along a loop.
 
 The tree is always derived from the graph and never edited by hand: after an edit,
 compile again (:class:`~cip_bt.task_tree.TaskTree` does so by itself).
@@ -26,6 +36,8 @@ from cip_bt.behaviours import (
     ActionSequence,
     AnomalyGuard,
     DecisionSelector,
+    LoopBack,
+    RetryLoop,
     TaskBoard,
     TrackAction,
 )
@@ -112,17 +124,30 @@ class _Compiler:
             self.outgoing[action.source].append(action)
 
     def node(self, node_id: str, after: str = "") -> py_trees.behaviour.Behaviour:
-        """The subtree from ``node_id`` on: an end leaf, a decision state, an action."""
+        """The subtree from ``node_id`` on, in its loop if back edges lead there."""
+        body = self.body(node_id, after)
+        backs = [a for a in self.graph.actions.values() if a.target == node_id and a.back_edge]
+        if not backs:
+            return body
+        return RetryLoop(
+            node_id,
+            child=body,
+            limits={a.name: int(a.retries or 0) for a in backs},
+            robot=self.robot,
+            board=self.board,
+        )
+
+    def body(self, node_id: str, after: str) -> py_trees.behaviour.Behaviour:
+        """An end leaf, a decision state, or the action leaving a start or merge node."""
         node = self.graph.nodes[node_id]
         leaving = self.outgoing[node_id]
         if node.kind == "end":
             # One leaf per path into the (shared) end state, each named uniquely.
             return py_trees.behaviours.Success(name=f"{node_id} after {after}")
         if node.kind == "decision":
-            assert node.modality is not None  # graph.validate() made sure
             return DecisionSelector(
                 node_id,
-                modality=node.modality,
+                modality="+".join(node.modalities),
                 robot=self.robot,
                 references=[a.model.mean[0] for a in leaving],
                 labels=[a.name for a in leaving],
@@ -133,7 +158,8 @@ class _Compiler:
         return self.action(leaving[0])
 
     def action(self, action: Action) -> py_trees.behaviour.Behaviour:
-        """``ActionSequence[AnomalyGuard(TrackAction), what follows]``."""
+        """``ActionSequence[AnomalyGuard(TrackAction), what follows]``; what follows a
+        back edge is its ``LoopBack``."""
         guard = compile_action(
             action,
             self.robot,
@@ -142,9 +168,13 @@ class _Compiler:
             consecutive=self.graph.consecutive,
             monitoring=self.switches[action.name],
         )
-        return ActionSequence(
-            action.name, children=[guard, self.node(action.target, after=action.name)]
-        )
+        if action.back_edge:
+            follow: py_trees.behaviour.Behaviour = LoopBack(
+                f"back to {action.target}", loop=action.target, action=action.name
+            )
+        else:
+            follow = self.node(action.target, after=action.name)
+        return ActionSequence(action.name, children=[guard, follow])
 
 
 def _switches(graph: TaskGraph, monitoring: bool | Mapping[str, bool]) -> dict[str, bool]:

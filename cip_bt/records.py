@@ -145,3 +145,57 @@ class DecisionRecord:
             "distances": {k: float(v) for k, v in self.distances.items()},
             "measured": [float(v) for v in self.measured],
         }
+
+
+@dataclass(frozen=True)
+class RetryRecord:
+    """A loop restarted by a back edge: the task tries again from an earlier node.
+
+    Attributes:
+        loop: id of the node the loop restarts from.
+        action: the back edge that led there.
+        retry: which retry of that back edge this is in the run (1 for the first).
+        retries: the back edge's retry limit.
+    """
+
+    loop: str
+    action: str
+    retry: int
+    retries: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain types for logs and YAML."""
+        return {
+            "loop": self.loop,
+            "action": self.action,
+            "retry": int(self.retry),
+            "retries": int(self.retries),
+        }
+
+
+@dataclass(frozen=True)
+class RetryLimitRecord:
+    """A back edge came round once more after its last retry: the task failed there.
+
+    The robot was held where the back edge ended.
+
+    Attributes:
+        loop: id of the node the loop would have restarted from.
+        action: the back edge.
+        retries: its retry limit, all of them used.
+    """
+
+    loop: str
+    action: str
+    retries: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain types for logs and YAML."""
+        return {"loop": self.loop, "action": self.action, "retries": int(self.retries)}
+
+    def describe(self) -> str:
+        """One line for a person."""
+        return (
+            f"retry limit reached: {self.action} led back to {self.loop} once more after "
+            f"{self.retries} retries"
+        )

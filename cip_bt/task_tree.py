@@ -11,7 +11,13 @@ from py_trees.common import Status
 from cip_bt.behaviours import StopOnShutdown, TaskBoard, unique_namespace
 from cip_bt.compiler import compile_tree
 from cip_bt.graph import TaskGraph
-from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
+from cip_bt.records import (
+    AnomalyRecord,
+    DecisionRecord,
+    FaultRecord,
+    RetryLimitRecord,
+    RetryRecord,
+)
 from cip_bt.robot import Robot
 
 
@@ -88,6 +94,16 @@ class TaskTree(StopOnShutdown, py_trees.decorators.Decorator):
         """The decisions taken in the current (or last) run."""
         return list(self.board.trace)
 
+    @property
+    def retries(self) -> list[RetryRecord]:
+        """The loops restarted in the current (or last) run."""
+        return list(self.board.retries)
+
+    @property
+    def retry_limit(self) -> RetryLimitRecord | None:
+        """The retry limit that ended the current (or last) run, or None."""
+        return self.board.retry_limit
+
     def recompile(self) -> None:
         """Compile the graph now and replace the child (not while RUNNING)."""
         if self.status == Status.RUNNING:
@@ -143,6 +159,8 @@ class TaskTree(StopOnShutdown, py_trees.decorators.Decorator):
                 reasons.append(self.anomaly.describe())
             if self.fault is not None:
                 reasons.append(f"fault in {self.fault.node}: {self.fault.reason}")
+            if self.retry_limit is not None:
+                reasons.append(self.retry_limit.describe())
             if reasons:
                 self.feedback_message = "; ".join(reasons)
         elif status == Status.SUCCESS:

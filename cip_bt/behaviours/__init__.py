@@ -1,8 +1,10 @@
-"""Behaviours of compiled task trees: action tracking, anomaly guards, decision states."""
+"""Behaviours of compiled task trees: action tracking, anomaly guards, decision states,
+loops."""
 
 from cip_bt.behaviours.anomaly_guard import AnomalyGuard
 from cip_bt.behaviours.board import TaskBoard, unique_namespace
 from cip_bt.behaviours.decision_selector import DecisionSelector
+from cip_bt.behaviours.loop import LoopBack, RetryLoop
 from cip_bt.behaviours.robot_io import RobotFault, RobotIO
 from cip_bt.behaviours.solution_pool import SolutionPool, Transition, entry_point
 from cip_bt.behaviours.stopping import ActionSequence, StopOnShutdown
@@ -12,7 +14,9 @@ __all__ = [
     "ActionSequence",
     "AnomalyGuard",
     "DecisionSelector",
+    "LoopBack",
     "RobotFault",
+    "RetryLoop",
     "RobotIO",
     "SolutionPool",
     "StopOnShutdown",

@@ -6,7 +6,13 @@ import itertools
 
 import py_trees
 
-from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
+from cip_bt.records import (
+    AnomalyRecord,
+    DecisionRecord,
+    FaultRecord,
+    RetryLimitRecord,
+    RetryRecord,
+)
 
 _counter = itertools.count(1)
 
@@ -17,7 +23,9 @@ def unique_namespace(prefix: str = "cip_bt") -> str:
 
 
 class TaskBoard:
-    """Read and write access to one task tree's keys: ``anomaly``, ``fault``, ``trace``.
+    """Read and write access to one task tree's keys: ``anomaly``, ``fault``, ``trace``,
+    ``retries`` (the loops restarted in the run) and ``retry_limit`` (the loop whose
+    limit ended it).
 
     One board serves every behaviour of a compiled tree, so two trees with different
     namespaces never see each other's records. Every record is written by assignment
@@ -34,7 +42,7 @@ class TaskBoard:
             ``cip_bt<namespace>`` by default.
     """
 
-    KEYS = ("anomaly", "fault", "trace")
+    KEYS = ("anomaly", "fault", "trace", "retries", "retry_limit")
 
     def __init__(self, namespace: str, *, name: str | None = None) -> None:
         if not isinstance(namespace, str) or not namespace.strip("/"):
@@ -42,7 +50,7 @@ class TaskBoard:
         self.namespace = "/" + namespace.strip("/")
         self.name = name or f"cip_bt{self.namespace}"
         self._client: py_trees.blackboard.Client | None = None
-        self._kept: dict[str, object] = {"anomaly": None, "fault": None, "trace": []}
+        self._kept: dict[str, object] = _cleared()
         self.reset()
 
     @property
@@ -75,7 +83,7 @@ class TaskBoard:
 
     def reset(self) -> None:
         """Clear the records at the start of a run (opening the board if closed)."""
-        self._kept = {"anomaly": None, "fault": None, "trace": []}
+        self._kept = _cleared()
         if self._client is None:
             self.open()
             return
@@ -96,6 +104,24 @@ class TaskBoard:
     def trace(self) -> list[DecisionRecord]:
         """The decisions taken in the current run, in order."""
         return self._get("trace")
+
+    @property
+    def retries(self) -> list[RetryRecord]:
+        """The loops restarted in the current run, in order."""
+        return self._get("retries")
+
+    @property
+    def retry_limit(self) -> RetryLimitRecord | None:
+        """The retry limit that ended the current run, or None."""
+        return self._get("retry_limit")
+
+    def record_retry(self, record: RetryRecord) -> None:
+        """Add a restarted loop to the run's retries (a new list, so the write is seen)."""
+        self._set("retries", [*self.retries, record])
+
+    def publish_retry_limit(self, record: RetryLimitRecord) -> None:
+        """Publish the retry limit that ended the run."""
+        self._set("retry_limit", record)
 
     def publish_anomaly(self, record: AnomalyRecord) -> None:
         """Publish the anomaly that stopped the run."""
@@ -119,3 +145,8 @@ class TaskBoard:
             self._kept[key] = value
         else:
             self._client.set(key, value)
+
+
+def _cleared() -> dict[str, object]:
+    """The records of a run that has not started."""
+    return {"anomaly": None, "fault": None, "trace": [], "retries": [], "retry_limit": None}

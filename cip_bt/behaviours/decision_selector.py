@@ -17,13 +17,23 @@ from cip_bt.state import MODALITIES, ORIENTATION, STATE_DIM, quat_align
 
 
 class DecisionSelector(StopOnShutdown, py_trees.composites.Selector):
-    """Pick the branch whose first mean sample is nearest on one modality; tick only it.
+    """Pick the branch whose first mean sample is nearest on its modalities; tick only it.
 
     On entry the state is measured and, for each child, the Euclidean distance between
     the measured modality values and the child's first action's ``mean[0]`` on that
     modality is computed (orientations are first put on the same hemisphere). The
-    nearest child is ticked until it finishes; the others stay INVALID. The choice and
+    nearest child, over all children (the argmin of Eq. 6 however many branches the
+    state has), is ticked until it finishes; the others stay INVALID. The choice and
     the distances are in :attr:`feedback_message` and appended to the board's trace.
+
+    A decision state may decide on several modalities, when its branches differ in
+    more than one (a branch added for an anomaly of another modality). Each modality's
+    distance d_m is taken as above, in units of the sensors' resolution, and the
+    decision distance is ``sqrt(sum_m d_m**2)``: the Euclidean distance over the union of
+    the modalities' dimensions, each divided by its resolution, so no modality counts
+    more for having more dimensions or larger units. With one modality this is exactly
+    the single-modality distance, and so Eq. 6 with each dimension divided by the
+    sensor resolution; with ``scale`` all ones, Eq. 6 itself.
 
     Each dimension is divided by ``scale`` before the distance is taken. Eq. 6 of the
     paper compares raw values; within one modality those mix units (metres of finger
@@ -51,7 +61,9 @@ class DecisionSelector(StopOnShutdown, py_trees.composites.Selector):
 
     Args:
         name: the behaviour's name (the decision state's id in compiled trees).
-        modality: the modality compared ("pose", "wrench" or "gripper").
+        modality: the modality compared ("pose", "wrench" or "gripper"), or several
+            joined by "+" ("pose+gripper"); :attr:`modality` is that label and
+            :attr:`modalities` the tuple.
         robot: what is measured.
         references: for each child, the full 15-D first mean sample of its first action.
         labels: for each child, the name reported for it (its first action's name).
@@ -79,12 +91,19 @@ class DecisionSelector(StopOnShutdown, py_trees.composites.Selector):
                 f"{len(references)} references, {len(labels)} labels, "
                 f"{len(self.children)} children"
             )
+        self.modalities = tuple(modality.split("+"))
+        unknown = [m for m in self.modalities if m not in MODALITIES]
+        if unknown or len(set(self.modalities)) != len(self.modalities):
+            raise ValueError(
+                f"{name}: modality must name distinct modalities of {list(MODALITIES)} "
+                f"joined by '+', got {modality!r}"
+            )
         self.modality = modality
         self.robot = robot
         self.io = RobotIO(robot, node=name, board=board)
         self.board = board
         self.labels = list(labels)
-        self._part = MODALITIES[modality]
+        self._part = np.concatenate([np.arange(STATE_DIM)[MODALITIES[m]] for m in self.modalities])
         self._references = np.array([np.asarray(r, dtype=np.float64) for r in references])
         if self._references.shape[1] != STATE_DIM:
             raise ValueError(f"{name}: references must be 15-D samples")
@@ -120,7 +139,8 @@ class DecisionSelector(StopOnShutdown, py_trees.composites.Selector):
         self.feedback_message = f"chose {self.decision.chosen} on {self.modality} ({shown})"
 
     def distances(self, x: np.ndarray) -> np.ndarray:
-        """Scaled Euclidean distance of ``x`` to each child's reference on the modality."""
+        """Scaled Euclidean distance of ``x`` to each child's reference over the
+        modalities' dimensions (see the class documentation)."""
         measured = np.broadcast_to(x, self._references.shape).copy()
         measured[:, ORIENTATION] = quat_align(
             measured[:, ORIENTATION], self._references[:, ORIENTATION]

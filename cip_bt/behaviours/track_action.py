@@ -38,6 +38,10 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
         robot: what is commanded and measured.
         start_step: the step to start from, to resume an action (auto-refine).
         board: where faults are published; None keeps them in :attr:`fault` only.
+
+    Attributes:
+        starts: how many times it has started (``initialise()``) since it was built;
+            in a loop it starts once per pass, so a host can tell the passes apart.
     """
 
     def __init__(
@@ -61,6 +65,7 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.last_step: int | None = None
         self.last_measurement: np.ndarray | None = None
         self.fault: FaultRecord | None = None
+        self.starts = 0
         self._mean = model.mean
         self._last = model.n_steps - 1
         self._refused: FaultRecord | None = None
@@ -76,6 +81,7 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
 
     def initialise(self) -> None:
         """Start from ``start_step`` with an empty record; refuse a corrupted mean."""
+        self.starts += 1
         self.step = self.start_step
         self.last_step = None
         self.last_measurement = None

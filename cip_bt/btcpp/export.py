@@ -11,7 +11,16 @@ The XML has the shape of :func:`cip_bt.compiler.compile_tree`'s tree:
   and a BT.CPP ``Switch`` on that entry, which ticks exactly the chosen branch; its
   default child, ``CipNoBranch``, runs only if the choice matches no case (an XML
   edited apart from its task graph) and fails with the robot held;
-* an end state becomes ``<AlwaysSuccess name="end after s1B"/>``.
+* an end state becomes ``<AlwaysSuccess name="end after s1B"/>``;
+* a merge node (several actions lead there) is where they go on as one: its subtree
+  is written once for each way in, as the py_trees tree holds it, and each copy's
+  ``CipAction`` names the one action of the graph.
+
+A decision state that decides on several modalities has them joined by "+" in its
+``modality`` port ("gripper+pose"). Graphs with loops (back edges with a retry limit)
+are refused: BT.CPP's ``RetryUntilSuccessful`` retries on any failure, an anomaly
+included, while a loop of the task tries again only when its back edge comes round,
+so a loop would need a control node of its own; run such a task in py_trees.
 
 Why subtrees: the Python bindings register node types without ports, and BT.CPP refuses
 attributes a node type does not declare, while a ``SubTree`` takes any port declared in
@@ -30,7 +39,7 @@ import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from cip_bt.graph import Action, TaskGraph
+from cip_bt.graph import Action, GraphError, Node, TaskGraph
 
 FORMAT = "4"
 """The ``BTCPP_format`` of the exported XML."""
@@ -54,7 +63,11 @@ _PORTS = {
     ACTION: [("input_port", "action", "the task graph's action to track under its guard")],
     DECIDE: [
         ("input_port", "decision", "the task graph's decision state"),
-        ("input_port", "modality", "the modality it compares: pose, wrench or gripper"),
+        (
+            "input_port",
+            "modality",
+            "the modality it compares: pose, wrench or gripper (several joined by +)",
+        ),
         ("output_port", "chosen", "the name of the chosen outgoing action"),
     ],
 }
@@ -70,6 +83,11 @@ def chosen_key(decision: str) -> str:
     return f"{decision}_chosen"
 
 
+def modality_label(node: Node) -> str:
+    """A decision state's ``modality`` port: its modalities joined by "+"."""
+    return "+".join(node.modalities)
+
+
 def tree_id(graph: TaskGraph) -> str:
     """The ID of the task's ``<BehaviorTree>``: the graph's name, unless that is taken."""
     return graph.name if graph.name not in _PORTS else f"{graph.name}_task"
@@ -83,11 +101,18 @@ def to_xml(graph: TaskGraph) -> str:
 
     Raises:
         TypeError: ``graph`` is not a :class:`~cip_bt.graph.TaskGraph`.
-        GraphError: the graph is invalid.
+        GraphError: the graph is invalid, or has a loop (see the module documentation).
     """
     if not isinstance(graph, TaskGraph):
         raise TypeError(f"graph must be a TaskGraph, got {type(graph).__name__}")
     graph.validate()
+    if graph.back_edges:
+        loops = ", ".join(f"{a.name} -> {a.target} (retries {a.retries})" for a in graph.back_edges)
+        raise GraphError(
+            f"task graph {graph.name!r} has loops ({loops}); the BT.CPP export writes no "
+            "loops, since RetryUntilSuccessful would also retry after an anomaly: run "
+            "this task in py_trees (compile_tree or TaskTree)"
+        )
     main = tree_id(graph)
     root = ET.Element("root", {"BTCPP_format": FORMAT, "main_tree_to_execute": main})
     root.append(
@@ -138,7 +163,7 @@ def _node(graph: TaskGraph, node_id: str, *, after: str) -> ET.Element:
                 "ID": DECIDE,
                 "name": f"decide {node_id}",
                 "decision": node_id,
-                "modality": str(node.modality),
+                "modality": modality_label(node),
                 "chosen": "{" + chosen_key(node_id) + "}",
             },
         )

@@ -20,7 +20,7 @@ import numpy as np
 import py_trees
 
 from cip_bt.behaviours import ActionSequence, DecisionSelector, TaskBoard
-from cip_bt.btcpp.export import ACTION, DECIDE, FORMAT, NO_BRANCH
+from cip_bt.btcpp.export import ACTION, DECIDE, FORMAT, NO_BRANCH, modality_label
 from cip_bt.compiler import compile_action
 from cip_bt.graph import TaskGraph
 from cip_bt.robot import Robot
@@ -56,7 +56,7 @@ def decision_selector(
     leaving = [graph.action(label) for label in labels]
     return DecisionSelector(
         decision,
-        modality=str(graph.nodes[decision].modality),
+        modality=modality_label(graph.nodes[decision]),
         robot=robot,
         references=[a.model.mean[0] for a in leaving],
         labels=list(labels),
@@ -201,9 +201,9 @@ class _Builder:
                 f"{[d.id for d in self.graph.decisions]}"
             )
         modality = _attribute(decide, "modality", here)
-        if modality != node.modality:
+        if modality != modality_label(node):
             raise ValueError(
-                f"{here}: modality {modality!r}, but {decision} decides on {node.modality!r}"
+                f"{here}: modality {modality!r}, but {decision} decides on {modality_label(node)!r}"
             )
         expected = [a.name for a in self.graph.outgoing(decision)]
         if len(expected) == 1 and not _SWITCH.match(branches.tag):

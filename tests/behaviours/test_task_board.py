@@ -54,7 +54,7 @@ def test_an_unclosed_task_releases_its_keys_when_collected(s1_model):
     gc.collect()
     before = footprint()
     tasks = [TaskTree(graph, robot) for _ in range(20)]
-    assert footprint()[0] == before[0] + 3 * 20
+    assert footprint()[0] == before[0] + len(TaskBoard.KEYS) * 20
     del tasks
     gc.collect()
     assert footprint() == before
@@ -141,7 +141,7 @@ def test_a_dropped_solution_pool_releases_its_own_board(s1_model):
         SolutionPool("pool", solutions=[s1_model], robot=FakeRobot(initial=s1_model.mean[0]))
         for _ in range(5)
     ]
-    assert footprint()[0] == before[0] + 3 * 5
+    assert footprint()[0] == before[0] + len(TaskBoard.KEYS) * 5
     del pools
     gc.collect()
     assert footprint() == before
