@@ -3,6 +3,7 @@
 Subcommands::
 
     cip-bt demo    [--out DIR] [--seed N] [--gui]        the box-sorting experiment
+                   [--scene box-sorting-3 | late-part]   ... or a demo beyond the paper
     cip-bt teach   --scene NAME [--gui] [--out DIR]      teach a task yourself
     cip-bt run     GRAPH --scene NAME --condition C      execute a saved task [--json]
     cip-bt render  GRAPH [--out DIR]                     pictures of a saved task
@@ -114,10 +115,16 @@ def _warn_scene(command: str, taught_in: str | None, scene: str, what: str) -> N
 def cmd_demo(args: argparse.Namespace) -> int:
     from cip_bt.demo import run_demo
 
-    result = run_demo(out=args.out, seed=args.seed, gui=args.gui, evaluation_repeats=args.repeats)
+    result = run_demo(
+        out=args.out,
+        seed=args.seed,
+        gui=args.gui,
+        evaluation_repeats=args.repeats,
+        scene=args.scene,
+    )
     ok = result.summary()["all_succeeded"]
     print(
-        f"== {'all' if ok else 'NOT all'} boxes sorted in the final evaluation; "
+        f"== {'all' if ok else 'NOT all'} {result.plan.done} in the final evaluation; "
         f"{result.session.log.count('demonstration')} demonstrations asked; "
         f"{result.seconds:.0f} s"
     )
@@ -399,7 +406,17 @@ def _add_demo(sub) -> None:
     demo.add_argument("--gui", action="store_true", help="show the simulation in a window")
     demo.add_argument("--repeats", type=int, default=1,
                       help="final-evaluation runs per condition (default 1)")
+    demo.add_argument("--scene", default="box-sorting", choices=_demo_scenes(),
+                      help="the demo to run: box-sorting (the paper's, default), "
+                      "box-sorting-3 (a third box width: a decision with three branches) "
+                      "or late-part (a part that comes late: a loop back with a retry limit)")
     demo.set_defaults(func=cmd_demo)
+
+
+def _demo_scenes() -> list[str]:
+    from cip_bt.demo.plans import PLANS
+
+    return list(PLANS)
 
 
 def _add_teach(sub) -> None:

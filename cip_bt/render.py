@@ -27,6 +27,7 @@ _NODE_STYLE = {
     "start": {"shape": "circle", "style": "filled", "fillcolor": "palegreen", "width": "0.5"},
     "end": {"shape": "doublecircle", "style": "filled", "fillcolor": "lightcoral", "width": "0.4"},
     "decision": {"shape": "diamond", "style": "filled", "fillcolor": "gold"},
+    "merge": {"shape": "circle", "style": "filled", "fillcolor": "lightskyblue"},
 }
 
 
@@ -38,8 +39,11 @@ def have_dot() -> bool:
 def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
     """The graphviz description of a task graph (Fig. 3h style).
 
-    Start, end and decision states are drawn as distinct shapes; decision states are
-    labelled with their modality and split step, actions with name and duration.
+    Start, end, decision states and merge nodes are drawn as distinct shapes; decision
+    states are labelled with their modalities and split step, merge nodes with their
+    split step, actions with name and duration. A merge node is one node with several
+    incoming edges. A back edge is dashed, labelled with its retry limit, and leaves the
+    left-to-right ranking alone (``constraint=false``), so a loop reads as going back.
     """
     dot = graphviz.Digraph(
         name=graph.name,
@@ -54,13 +58,22 @@ def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
     dot.attr("edge", fontname="Helvetica", fontsize="10")
     for node in graph.nodes.values():
         if node.kind == "decision":
-            label = f"{node.id}\n{node.modality}\n{node.split_action} @ {node.split_step}"
+            modalities = "+".join(node.modalities)
+            label = f"{node.id}\n{modalities}\n{node.split_action} @ {node.split_step}"
+        elif node.kind == "merge":
+            label = f"{node.id}\n{node.split_action} @ {node.split_step}"
         else:
             label = node.id
         dot.node(node.id, label=label, **_NODE_STYLE[node.kind])
     for action in graph.actions.values():
         label = f"{action.name}\n{action.duration:.2f} s ({action.n_steps} steps)"
-        dot.edge(action.source, action.target, label=label)
+        if action.back_edge:
+            label += f"\nback, <= {action.retries} retries"
+            dot.edge(
+                action.source, action.target, label=label, style="dashed", constraint="false"
+            )
+        else:
+            dot.edge(action.source, action.target, label=label)
     return dot
 
 

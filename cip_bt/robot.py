@@ -84,13 +84,25 @@ class GripperRule:
     opening of a release late or the closing of a grasp late, so the rule reacts to
     the direction in which h leaves its resting values:
 
-    * h rising above ``-threshold`` (leaving "no object") closes the gripper;
+    * h rising above ``-threshold`` (leaving "no object") closes the gripper, unless
+      the target width grows by more than :attr:`OPENING_STEP` from the last target:
+      h also leaves "no object" while fingers that closed on nothing open again;
     * h falling below ``+threshold`` (leaving "holding") opens it to the target g;
+    * h falling below ``-threshold`` (back to "no object": fingers that closed on
+      nothing) opens it to the target g as well, which follows the fingers open;
     * otherwise the last command stays; while open, the opening width follows g.
+
+    The last two rules only differ from "the last command stays" for an action that
+    closes on nothing and opens again (a back-off after a missed grasp); in a grasp and
+    release, h falls below ``-threshold`` only after it opened the gripper.
 
     The first target fixes the initial command: closed if h > -threshold, else open.
     Call :meth:`reset` when a new action starts from an unknown gripper state.
     """
+
+    OPENING_STEP = 0.0005
+    """The growth of the target width from one target to the next [m] (2.5 cm/s at
+    50 Hz) above which a rise of h out of "no object" is an opening, not a grasp."""
 
     def __init__(self, *, threshold: float = 0.5) -> None:
         check_scalar(
@@ -99,6 +111,7 @@ class GripperRule:
         self.threshold = float(threshold)
         self._closed: bool | None = None
         self._last_h: float | None = None
+        self._last_g = 0.0
 
     def reset(self) -> None:
         """Forget the history; the next target decides the command afresh."""
@@ -109,11 +122,13 @@ class GripperRule:
         """Return the gripper command for the 15-D ``target``."""
         g = float(target[GRIPPER_WIDTH])
         h = float(target[GRASP_STATUS])
-        if self._closed is None or self._last_h is None:
-            self._closed = h > -self.threshold
-        elif self._last_h <= -self.threshold < h:
-            self._closed = True
-        elif self._last_h >= self.threshold > h:
+        last, low, high = self._last_h, -self.threshold, self.threshold
+        if self._closed is None or last is None:
+            self._closed = h > low
+        elif last <= low < h:
+            self._closed = g <= self._last_g + self.OPENING_STEP
+        elif last >= high > h or last >= low > h:
             self._closed = False
         self._last_h = h
+        self._last_g = g
         return GripperCommand(close=self._closed, width=max(g, 0.0))

@@ -47,3 +47,28 @@ def test_open_width_follows_target():
 def test_threshold_is_validated():
     with pytest.raises(ValueError, match="threshold must be in"):
         GripperRule(threshold=1.5)
+
+
+def test_fingers_that_closed_on_nothing_open_again_and_stay_open():
+    """A missed grasp and a back-off, as a sensor measures it: h -1 (open), 0 (closing),
+    -1 (closed on nothing), 0 (opening), -1 (open again)."""
+    rule = GripperRule()
+    closing = [(0.08 - 0.004 * k, 0.0) for k in range(19)]  # 8 cm down to 0.8 cm
+    empty = [(0.004, -1.0)] * 5
+    opening = [(0.004 + 0.002 * k, 0.0) for k in range(1, 39)]  # back up to 8 cm
+    script = [(0.08, -1.0), *closing, *empty, *opening, (0.08, -1.0)]
+    commands = [rule.update(target(g, h)) for g, h in script]
+    closed = [c.close for c in commands]
+    assert closed[0] is False and all(closed[1:20])  # the grasp closes
+    assert not any(closed[20:])  # back to "no object": open, and opening stays open
+    assert [c.width for c in commands[-3:]] == pytest.approx([0.078, 0.08, 0.08])
+
+
+def test_a_slow_rise_of_h_out_of_no_object_still_closes():
+    rule = GripperRule()
+    rule.update(target(0.05, -1.0))
+    step = GripperRule.OPENING_STEP
+    assert rule.update(target(0.05 + 0.5 * step, -0.4)).close is True  # no opening
+    rule.reset()
+    rule.update(target(0.05, -1.0))
+    assert rule.update(target(0.05 + 2 * step, -0.4)).close is False  # opening

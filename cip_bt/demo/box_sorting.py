@@ -13,6 +13,9 @@ A scripted user teaches the robot to sort boxes by geometry, ignoring their weig
 5. a final evaluation runs every condition with fresh placements, learning nothing.
 
 :func:`run_demo` returns the figures and writes the graph, pictures, plots and a summary.
+With ``scene`` it runs the other demos of :data:`~cip_bt.demo.plans.PLANS` the same way:
+``box-sorting-3`` (three box widths, one decision state with three branches) and
+``late-part`` (a loop back with a retry limit, through a merge node).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from cip_bt.demo.plans import PLANS, DemoPlan
 from cip_bt.demo.plots import plot_action, plot_execution
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
@@ -35,9 +39,9 @@ from cip_bt.state import DIMENSION_NAMES, GRASP_STATUS
 from cip_bt.teaching import CipSession, Execution, ScriptedTeacher
 
 SCENE = "box-sorting"
-CONDITIONS = ("wide-light", "wide-heavy", "small-light", "small-heavy")
+CONDITIONS = PLANS[SCENE].conditions
 """The four boxes of the experiment."""
-TEACHING_ORDER = ("wide-heavy", "small-light", "small-heavy", "wide-light")
+TEACHING_ORDER = PLANS[SCENE].teaching_order
 """The order boxes arrive in while teaching, after the first demonstration (wide-light)."""
 
 _FZ = DIMENSION_NAMES.index("fz")
@@ -55,6 +59,7 @@ class DemoResult:
         rounds: teaching rounds until one had no anomaly.
         seconds: wall time of the whole demo.
         files: what was written, by kind.
+        plan: the demo that ran (box-sorting unless another was asked for).
     """
 
     graph: TaskGraph
@@ -64,6 +69,7 @@ class DemoResult:
     rounds: int
     seconds: float
     files: dict[str, list[str]] = field(default_factory=dict)
+    plan: DemoPlan = PLANS[SCENE]
 
     def sigma_fz(self) -> dict[str, float]:
         """sigma of f_z while the box is held: first encoding against the final actions."""
@@ -87,7 +93,7 @@ class DemoResult:
                 entry["anomalies"].append(execution.anomaly.to_dict())
             entry["path"] = execution.path
         return {
-            "scene": SCENE,
+            "scene": self.plan.scene,
             "final_evaluation": by_condition,
             "all_succeeded": all(e.success and e.anomaly is None for e in self.evaluation),
             "demonstrations_asked": self.session.log.count("demonstration"),
@@ -98,10 +104,20 @@ class DemoResult:
                 name: {"n_steps": a.n_steps, "trials": len(a.model.trials), "origin": a.origin}
                 for name, a in self.graph.actions.items()
             },
+            **self._shapes(),
             "sigma_fz_held": self.sigma_fz(),
             "wall_time_s": round(self.seconds, 2),
             "log": self.session.log.to_dicts(),
         }
+
+    def _shapes(self) -> dict[str, Any]:
+        """The merge nodes and back edges of the graph, for graphs that have any."""
+        out: dict[str, Any] = {}
+        if self.graph.merges:
+            out["merge_nodes"] = [node.to_dict() for node in self.graph.merges]
+        if self.graph.back_edges:
+            out["back_edges"] = [a.to_dict() for a in self.graph.back_edges]
+        return out
 
 
 def _held_sigma_fz(model: ActionModel) -> float | None:
@@ -122,23 +138,38 @@ def run_demo(
     gui: bool = False,
     echo: Callable[[str], None] | None = print,
     evaluation_repeats: int = 1,
+    scene: str = SCENE,
 ) -> DemoResult:
-    """Run the box-sorting experiment; write its results into ``out`` if given."""
+    """Run the box-sorting experiment (or the demo of ``scene``, one of
+    :data:`~cip_bt.demo.plans.PLANS`); write its results into ``out`` if given.
+
+    Raises:
+        ValueError: ``scene`` has no demo.
+    """
     from cip_bt.sim import make_world
 
+    if scene not in PLANS:
+        raise ValueError(f"no demo for scene {scene!r}; demos: {', '.join(PLANS)}")
+    plan = PLANS[scene]
+    conditions, order, thing = plan.conditions, plan.teaching_order, plan.thing
     start = time.perf_counter()
     say = echo or (lambda text: None)
-    with make_world(SCENE, condition=CONDITIONS[0], seed=seed, gui=gui) as world:
+    with make_world(scene, condition=conditions[0], seed=seed, gui=gui) as world:
         world.realtime = gui
         teacher = ScriptedTeacher(seed=seed)
-        session = CipSession(world, teacher, seed=seed, task_name=SCENE, echo=echo)
-        say(f"== teaching: the user demonstrates with the {CONDITIONS[0]} box")
-        graph = session.teach(CONDITIONS[0])
+        session = CipSession(
+            world, teacher, seed=seed, task_name=scene, echo=echo, parameters=plan.parameters
+        )
+        say(f"== teaching: the user demonstrates with the {conditions[0]} {thing}")
+        graph = session.teach(conditions[0])
         first = graph.action("s1").model
-        say(f"== executions: boxes arrive as {', '.join(TEACHING_ORDER)}, until none surprises")
-        rounds = session.teach_until_clean(TEACHING_ORDER)
-        say(f"== final evaluation: every box once more, {evaluation_repeats} time(s), no learning")
-        evaluation = session.evaluate(CONDITIONS, repeats=evaluation_repeats)
+        say(f"== executions: {plan.things} arrive as {', '.join(order)}, until none surprises")
+        rounds = session.teach_until_clean(order)
+        say(
+            f"== final evaluation: every {thing} once more, {evaluation_repeats} time(s), "
+            "no learning"
+        )
+        evaluation = session.evaluate(conditions, repeats=evaluation_repeats)
     result = DemoResult(
         graph=graph,
         session=session,
@@ -146,6 +177,7 @@ def run_demo(
         first=first,
         rounds=rounds,
         seconds=time.perf_counter() - start,
+        plan=plan,
     )
     say("== learned task")
     say(graph.summary())

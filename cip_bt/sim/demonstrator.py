@@ -10,8 +10,11 @@ The plan is phase-aware. If the object is not held: open the gripper if needed, 
 clear of the table, move above the object, descend and close. Once held: lift,
 carry it above its goal (turning the hand when the goal's yaw needs it), lower it,
 open, retreat and return home. If the object already lies at its goal, only the
-retreat is left. A seed varies speed, pauses and via points by a few
-millimetres, as a person's demonstrations vary.
+retreat is left. If the object is not there yet (still on its way), the person backs
+off: opens the gripper and takes the hand back up to where it hovered before it came
+down, and waits there; the task goes on from that state when the object has come. A
+seed varies speed, pauses and via points by a few millimetres, as a person's
+demonstrations vary.
 
 :func:`replay` is the robot repetition: it commands a recorded series row by row.
 """
@@ -284,6 +287,22 @@ def _place(run: _Executor, world: World, task: Task) -> None:
     _retreat(run, world)
 
 
+def _back_off(run: _Executor, world: World, to: np.ndarray | None) -> None:
+    """The object is not there yet: open, take the hand up to pose ``to`` (straight up
+    by the approach height if None), and wait there until the hand is at rest."""
+    style = run.style
+    max_width = world.config.gripper.max_width
+    if run.closed or run.robot.measure()[GRIPPER_WIDTH] < max_width - 0.005:
+        run.gripper(close=False, width=max_width)
+        run.wait(style.pause())
+    if to is None:
+        position, rotation = run.position + [0.0, 0.0, _APPROACH_HEIGHT], run.rotation
+    else:
+        position, rotation = np.array(to[POSITION]), quat_to_matrix(to[ORIENTATION])
+    run.move(position, rotation, speed=_VERTICAL_SPEED)
+    run.wait(style.settle())
+
+
 def _retreat(run: _Executor, world: World) -> None:
     """The task is done: open if needed, rise clear of the object, return home."""
     max_width = world.config.gripper.max_width
@@ -297,21 +316,26 @@ def _retreat(run: _Executor, world: World) -> None:
     run.move(home, HOME_ROTATION, speed=_SPEED)
 
 
-def demonstrate(world: World, *, seed: int) -> np.ndarray:
+def demonstrate(world: World, *, seed: int, back_to: np.ndarray | None = None) -> np.ndarray:
     """Demonstrate the rest of the task from the robot's current state.
 
     Args:
         world: the world, in the state to continue from.
         seed: varies speed, pauses and via points as a person's demonstrations vary.
+        back_to: where to back off to when the object is not there yet: a state
+            (15,) whose pose the hand returns to (the person saw it hover there); None
+            backs straight up by the approach height.
 
     Returns:
         The measured 50 Hz state series, shape (N, 15): one sample after each tick.
     """
-    measured, _ = demonstrate_with_plan(world, seed=seed)
+    measured, _ = demonstrate_with_plan(world, seed=seed, back_to=back_to)
     return measured
 
 
-def demonstrate_with_plan(world: World, *, seed: int) -> tuple[np.ndarray, np.ndarray]:
+def demonstrate_with_plan(
+    world: World, *, seed: int, back_to: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Like :func:`demonstrate`, and also return the targets that were commanded.
 
     Returns:
@@ -324,7 +348,9 @@ def demonstrate_with_plan(world: World, *, seed: int) -> tuple[np.ndarray, np.nd
     run = _Executor(world, style)
     task = world.task()
     run.settle_gripper()
-    if not is_held(world, task) and world.success():
+    if not is_held(world, task) and task.arriving:
+        _back_off(run, world, back_to)
+    elif not is_held(world, task) and world.success():
         _retreat(run, world)
     else:
         if not is_held(world, task):

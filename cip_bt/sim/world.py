@@ -115,6 +115,8 @@ class World:
         """
         self._check_open()
         self.robot.run_tick()
+        if self._scene.moves:
+            self._scene.advance(self.time, self.robot.measure()[:3])
         if self.realtime:
             self._pace()
         else:

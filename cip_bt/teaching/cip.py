@@ -9,9 +9,22 @@ whenever the robot senses an anomaly it stops and asks its teacher:
   brought back to its state at t_alpha (by running the graph up to there) and repeats
   the extended demonstration; both encode the new action, and a decision state is
   inserted at t_alpha (Eq. 5);
+* a new branch, when the anomaly came in an action leaving a decision state before it
+  moved on from the state (first over threshold within e steps of its start,
+  :meth:`~cip_bt.graph.TaskGraph.branch_decision`): as an extension, but the samples
+  measured from the branch's step 0 up to the anomaly are put in front, the robot is
+  brought back to the decision state (the graph run up to the branch's step 0), and the
+  new action becomes another branch of that decision state
+  (:meth:`~cip_bt.graph.TaskGraph.add_branch`) rather than splitting the branch;
 * refinement: the rest of the action comes from the teacher (user-refine) or from the
   robot finishing it with monitoring off (auto-refine); prefixed with the samples of this
   execution before the anomaly, it is encoded with the action's earlier trials.
+
+After a new action is added, its end is tested against the states of the other actions
+(:meth:`~cip_bt.graph.TaskGraph.merge_match`); if one matches, the teacher is asked
+whether the task should go on from there, and on yes the graph is merged there
+(:meth:`~cip_bt.graph.TaskGraph.merge`): a shared rest, or a loop back with a retry
+limit when that state comes before the new action.
 
 The task tree regenerates after each edit by itself (:class:`~cip_bt.task_tree.TaskTree`).
 """
@@ -27,7 +40,7 @@ from py_trees.common import Status
 from cip_bt.behaviours import TaskBoard
 from cip_bt.compiler import compile_action
 from cip_bt.errors import SessionError
-from cip_bt.graph import TaskGraph
+from cip_bt.graph import MergeMatch, TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.records import AnomalyRecord
 from cip_bt.task_tree import TaskTree
@@ -137,7 +150,7 @@ class CipSession:
                 **anomaly.to_dict(),
             )
             if learn:
-                self.handle(execution.anomaly)
+                self.handle(execution.anomaly, start=execution.anomaly_pass)
         return execution
 
     def teach_until_clean(
@@ -187,39 +200,85 @@ class CipSession:
 
     # -- at an anomaly ----------------------------------------------------------------
 
-    def handle(self, anomaly: AnomalyRecord) -> Choice:
-        """Ask the teacher what to do about ``anomaly`` and do it."""
-        choice = Choice(
-            self.teacher.choose(anomaly, world=self.world, graph=self._require_graph())
-        )
+    def handle(self, anomaly: AnomalyRecord, *, start: int = 1) -> Choice:
+        """Ask the teacher what to do about ``anomaly`` and do it; ``start`` is which
+        start of its action in the run the anomaly came in (a loop runs it again)."""
+        graph = self._require_graph()
+        choice = Choice(self.teacher.choose(anomaly, world=self.world, graph=graph))
         self.log.add("choice", f"  the user answers: {choice.value}", choice=choice.value)
-        if choice == Choice.EXTEND:
-            self.extend(anomaly)
+        if choice == Choice.EXTEND and graph.branch_decision(anomaly) is not None:
+            self.add_branch(anomaly, start=start)
+        elif choice == Choice.EXTEND:
+            self.extend(anomaly, start=start)
         elif choice == Choice.REFINE_AUTO:
             self.refine_auto(anomaly)
         elif choice == Choice.REFINE_USER:
             self.refine_user(anomaly)
         return choice
 
-    def extend(self, anomaly: AnomalyRecord) -> str:
+    def extend(self, anomaly: AnomalyRecord, *, start: int = 1) -> str:
         """Graph extension (Sect. 4.3); returns the new decision state's id."""
         graph = self._require_graph()
-        world = self.world
-        seed = world.seed
         rest = self.demonstrate("demonstration of a new action from where the robot stopped")
         user = np.concatenate([anomaly.measurements[anomaly.t_alpha :], rest])
-        self.teacher.restore(world)
-        world.reset(world.condition, seed)
-        back = execute(self._require_tree(), world, stop_at=(anomaly.action, anomaly.t_alpha))
-        if back.anomaly is not None or back.fault is not None:
-            raise SessionError(
-                f"could not bring the robot back to {anomaly.action} step {anomaly.t_alpha}: "
-                + back.describe()
-            )
+        self._bring_back(anomaly.action, anomaly.t_alpha, start)
         model = self.repeat_and_encode(user, name="the new action")
         decision = graph.extend(anomaly.action, anomaly, model)
         self.log_edit()
+        self.offer_merge(graph.outgoing(decision)[-1].name)
         return decision
+
+    def add_branch(self, anomaly: AnomalyRecord, *, start: int = 1) -> str:
+        """A new branch of the decision state the anomaly's action leaves (see the
+        module); returns the new action's name."""
+        graph = self._require_graph()
+        decision = graph.action(anomaly.action).source
+        rest = self.demonstrate(
+            f"demonstration of a new branch of {decision} from where the robot stopped"
+        )
+        user = np.concatenate([anomaly.measurements, rest])
+        self._bring_back(anomaly.action, 0, start)
+        model = self.repeat_and_encode(user, name="the new branch")
+        name = graph.add_branch(decision, model, anomaly=anomaly)
+        self.log_edit()
+        self.offer_merge(name)
+        return name
+
+    def offer_merge(self, action: str) -> MergeMatch | None:
+        """Ask the teacher to merge ``action`` where its end matches another action's
+        state, if it does; merge on yes. Returns the match taken, or None."""
+        graph = self._require_graph()
+        match = graph.merge_match(action)
+        if match is None:
+            return None
+        ratios = ", ".join(f"{k} {v:.2f}" for k, v in match.ratios.items())
+        self.log.add(
+            "merge_offer",
+            f'  the robot asks "go on from {match.into} step {match.step}?" ({action} ends '
+            f"there: D/epsilon {ratios}; {'a loop back' if match.loop else 'a shared rest'})",
+            **match.to_dict(),
+        )
+        accept = bool(self.teacher.merge(match, world=self.world, graph=graph))
+        answer = "yes" if accept else "no"
+        self.log.add("merge_answer", f"  the user answers: {answer}", accept=accept)
+        if not accept:
+            return None
+        graph.merge(action, match.into, match.step)
+        self.log_edit()
+        return match
+
+    def _bring_back(self, action: str, step: int, start: int) -> None:
+        """Restore the scene and run the graph until ``action`` measured ``step`` in its
+        ``start``-th start: the robot where it was then, held."""
+        world = self.world
+        seed = world.seed
+        self.teacher.restore(world)
+        world.reset(world.condition, seed)
+        back = execute(self._require_tree(), world, stop_at=(action, step, start))
+        if back.anomaly is not None or back.fault is not None or back.retry_limit is not None:
+            raise SessionError(
+                f"could not bring the robot back to {action} step {step}: " + back.describe()
+            )
 
     def refine_auto(self, anomaly: AnomalyRecord) -> None:
         """Auto-refine: the robot finishes the action unmonitored; re-encode with that."""
@@ -311,7 +370,7 @@ class CipSession:
         """Log the graph's latest edit and its new shape."""
         graph = self._require_graph()
         edit = graph.edits[-1]
-        paths = " | ".join(" -> ".join(p) for p in graph.paths())
+        paths = " | ".join(_path(graph, p) for p in graph.paths())
         self.log.add(
             "edit",
             f"  graph revision {graph.revision}: {edit.summary}; paths: {paths}",
@@ -329,7 +388,16 @@ class CipSession:
             "anomalies": self.log.count("anomaly"),
             "choices": [e.data["choice"] for e in self.log.of("choice")],
             "edits": self.log.count("edit"),
+            **self._merges(),
         }
+
+    def _merges(self) -> dict[str, Any]:
+        """The merge offers and answers, for sessions that had any."""
+        offers = self.log.count("merge_offer")
+        if not offers:
+            return {}
+        answers = [e.data["accept"] for e in self.log.of("merge_answer")]
+        return {"merge_offers": offers, "merges": sum(answers)}
 
     def _refine(self, action: str, trial: np.ndarray, anomaly: AnomalyRecord, by: str) -> None:
         graph = self._require_graph()
@@ -354,6 +422,13 @@ class CipSession:
         self._require_graph()
         assert self.tree is not None
         return self.tree
+
+
+def _path(graph: TaskGraph, path: list[str]) -> str:
+    """A path of the graph for the log; one that ends with a back edge says where to."""
+    text = " -> ".join(path)
+    last = graph.action(path[-1]) if path else None
+    return f"{text} -> back to {last.target}" if last is not None and last.back_edge else text
 
 
 def _changes(before: dict[str, float], after: dict[str, float]) -> str:

@@ -10,7 +10,13 @@ import py_trees
 from py_trees.common import Status
 
 from cip_bt.behaviours import TrackAction
-from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
+from cip_bt.records import (
+    AnomalyRecord,
+    DecisionRecord,
+    FaultRecord,
+    RetryLimitRecord,
+    RetryRecord,
+)
 from cip_bt.task_tree import TaskTree
 
 if TYPE_CHECKING:
@@ -38,6 +44,10 @@ class Execution:
         fault: the fault that stopped the task, or None.
         decisions: the decisions taken, in order.
         details: what else the method reports (e.g. SBP's switches), as plain values.
+        retries: the loops the task restarted, in order.
+        retry_limit: the retry limit that ended the task, or None.
+        anomaly_pass: which start of the anomaly's action, in this run, the anomaly
+            came in (1 unless a loop ran the action again).
     """
 
     condition: str
@@ -49,6 +59,9 @@ class Execution:
     fault: FaultRecord | None = None
     decisions: list[DecisionRecord] = field(default_factory=list)
     details: dict[str, Any] = field(default_factory=dict)
+    retries: list[RetryRecord] = field(default_factory=list)
+    retry_limit: RetryLimitRecord | None = None
+    anomaly_pass: int = 1
 
     @property
     def path(self) -> list[str]:
@@ -64,10 +77,16 @@ class Execution:
                 outcome += f" (and fault in {self.fault.node}: {self.fault.reason})"
         elif self.fault is not None:
             outcome = f"fault in {self.fault.node}: {self.fault.reason}"
+        elif self.retry_limit is not None:
+            outcome = self.retry_limit.describe()
         else:
             outcome = f"task {self.status.name.lower()}"
         chosen = ", ".join(f"{d.decision} -> {d.chosen}" for d in self.decisions)
         route = f" via {chosen}" if chosen else ""
+        if self.retries:
+            loops = ", ".join(f"{r.action} -> {r.loop}" for r in self.retries)
+            retries = "retry" if len(self.retries) == 1 else "retries"
+            route += f" ({len(self.retries)} {retries}: {loops})"
         goal = "goal reached" if self.success else "goal not reached"
         return f"{self.condition}: {outcome}{route} after {self.ticks / 50:.1f} s; {goal}"
 
@@ -82,16 +101,36 @@ class Execution:
             "anomaly": self.anomaly.to_dict() if self.anomaly else None,
             "fault": self.fault.to_dict() if self.fault else None,
             "decisions": [d.to_dict() for d in self.decisions],
+            **self._loops(),
             **self.details,
         }
 
+    def _loops(self) -> dict[str, Any]:
+        """What a task with loops adds to :meth:`to_dict` (nothing for one without)."""
+        out: dict[str, Any] = {}
+        if self.retries:
+            out["retries"] = [r.to_dict() for r in self.retries]
+        if self.retry_limit is not None:
+            out["retry_limit"] = self.retry_limit.to_dict()
+        if self.anomaly_pass != 1:
+            out["anomaly_pass"] = self.anomaly_pass
+        return out
+
 
 def find_tracker(tree: TaskTree, action: str) -> TrackAction:
-    """The tracker of ``action`` in the tree's compiled subtree."""
-    for node in tree.decorated.iterate():
-        if isinstance(node, TrackAction) and node.action == action:
-            return node
-    raise ValueError(f"the compiled task has no action {action!r}")
+    """The (first) tracker of ``action`` in the tree's compiled subtree."""
+    return find_trackers(tree, action)[0]
+
+
+def find_trackers(tree: TaskTree, action: str) -> list[TrackAction]:
+    """Every tracker of ``action`` in the tree's compiled subtree: one, or one per way
+    into a shared rest of the task."""
+    found = [
+        n for n in tree.decorated.iterate() if isinstance(n, TrackAction) and n.action == action
+    ]
+    if not found:
+        raise ValueError(f"the compiled task has no action {action!r}")
+    return found
 
 
 def tick_in_world(
@@ -134,17 +173,19 @@ def execute(
     tree: TaskTree,
     world: World,
     *,
-    stop_at: tuple[str, int] | None = None,
+    stop_at: tuple[str, int] | tuple[str, int, int] | None = None,
 ) -> Execution:
     """Execute a task graph's tree in ``world``, already reset to the run's condition.
 
     Args:
         tree: the task.
         world: the simulated world its robot lives in.
-        stop_at: ``(action, step)``: stop right after that action has measured that
-            step (to bring the robot back to a state of an earlier run); the status is
-            then RUNNING and the robot is held there. Otherwise the world settles after
-            the task ends, before the success check.
+        stop_at: ``(action, step)`` or ``(action, step, start)``: stop right after that
+            action has measured that step (to bring the robot back to a state of an
+            earlier run) in its ``start``-th start of the run (the first by default; a
+            loop starts an action once per pass); the status is then RUNNING and the
+            robot is held there. Otherwise the world settles after the task ends,
+            before the success check.
 
     The run always starts at step 0: a tree left RUNNING by its caller is stopped
     first (holding the robot). Whatever raises during the run (``world.step()``, say)
@@ -154,23 +195,45 @@ def execute(
         tree.stop(Status.INVALID)
     if tree.compiled_revision != tree.graph.revision:
         tree.recompile()
-    until = None
-    if stop_at is not None:
-        tracker = find_tracker(tree, stop_at[0])
-
-        def until() -> bool:
-            return tracker.last_step == stop_at[1]
-
+    trackers = [n for n in tree.decorated.iterate() if isinstance(n, TrackAction)]
+    starts = {id(t): t.starts for t in trackers}
+    until = None if stop_at is None else _stop_at(tree, stop_at)
     status, ticks = tick_in_world(tree, world, until=until)
     if status != Status.RUNNING:
         settle(world)
+    anomaly = tree.anomaly
+    passes = 1
+    if anomaly is not None:
+        passes = sum(t.starts - starts[id(t)] for t in trackers if t.action == anomaly.action)
     return Execution(
         condition=world.condition,
         seed=world.seed,
         status=status,
         success=world.success(),
         ticks=ticks,
-        anomaly=tree.anomaly,
+        anomaly=anomaly,
         fault=tree.fault,
         decisions=tree.trace,
+        retries=tree.retries,
+        retry_limit=tree.retry_limit,
+        anomaly_pass=max(1, passes),
     )
+
+
+def _stop_at(tree: TaskTree, where: tuple) -> Callable[[], bool]:
+    """``until`` for :func:`tick_in_world`: true once the action has measured the step
+    in its ``start``-th start of this run."""
+    action, step, *rest = where
+    start = int(rest[0]) if rest else 1
+    trackers = find_trackers(tree, action)
+    before = {id(t): t.starts for t in trackers}
+
+    def until() -> bool:
+        # a tracker that has not started in this run keeps its last run's last_step
+        started = sum(t.starts - before[id(t)] for t in trackers)
+        return started == start and any(
+            t.last_step == step and t.starts > before[id(t)] and t.status == Status.RUNNING
+            for t in trackers
+        )
+
+    return until

@@ -16,6 +16,8 @@ KINDS = (
     "refinement",
     "edit",
     "evaluation",
+    "merge_offer",
+    "merge_answer",
 )
 """The kinds of log entries."""
 

@@ -12,7 +12,7 @@ from cip_bt.state import STATE_DIM, check_states
 from cip_bt.teaching.teacher import Choice, Teacher
 
 if TYPE_CHECKING:
-    from cip_bt.graph import TaskGraph
+    from cip_bt.graph import MergeMatch, TaskGraph
     from cip_bt.sim import World
 
 
@@ -63,3 +63,7 @@ class RecordedTeacher:
     def restore(self, world: World) -> None:
         """``teacher`` restores the scene."""
         self.teacher.restore(world)
+
+    def merge(self, match: MergeMatch, *, world: World, graph: TaskGraph) -> bool:
+        """``teacher``'s answer."""
+        return self.teacher.merge(match, world=world, graph=graph)

@@ -10,6 +10,11 @@ At an anomaly the robot stops and asks (Sect. 4.3):
   re-encoded with that (auto-refine);
 * ``abort``: stop teaching.
 
+After a new action is taught, the robot may find that its end matches a state of
+another action (:meth:`~cip_bt.graph.TaskGraph.merge_match`) and asks whether the task
+should go on from there (``merge``): a loop back to try again, or a rest of the task
+shared with another branch.
+
 :class:`ScriptedTeacher` stands in for a person in simulation; :class:`TerminalTeacher`
 asks a person on the terminal.
 """
@@ -23,11 +28,13 @@ from typing import TYPE_CHECKING, Protocol, TextIO
 
 import numpy as np
 
+from cip_bt.graph_checks import DEFAULT_RETRIES
+from cip_bt.graph_match import MERGE_THRESHOLD
 from cip_bt.records import AnomalyRecord
 from cip_bt.state import GRASP_STATUS, ORIENTATION, POSITION, quat_to_matrix
 
 if TYPE_CHECKING:
-    from cip_bt.graph import TaskGraph
+    from cip_bt.graph import MergeMatch, TaskGraph
     from cip_bt.learning import ActionModel
     from cip_bt.sim import World
 
@@ -59,6 +66,10 @@ class Teacher(Protocol):
 
     def restore(self, world: World) -> None:
         """Put the scene back as it was at the start of the run."""
+        ...
+
+    def merge(self, match: MergeMatch, *, world: World, graph: TaskGraph) -> bool:
+        """Should the new action end at the state it matched, the task going on there?"""
         ...
 
 
@@ -116,6 +127,22 @@ def places_at_goal(model: ActionModel, world: World) -> bool | None:
     return yaw_difference(pose.yaw + turned, task.goal_yaw) <= YAW_TOLERANCE
 
 
+def hover_state(measured: np.ndarray) -> np.ndarray | None:
+    """Where the hand hovered before it came down to where it stopped, as a person
+    watching saw it: of the samples ``measured`` (N, 15) of an execution, the slowest one
+    at least 5 cm above and within 1 cm beside the last (the hand at rest above the
+    spot, between the move there and the descent). None if the hand never was there."""
+    position = measured[:, POSITION]
+    beside = np.hypot(*(position[:, :2] - position[-1, :2]).T) < 0.01
+    above = position[:, 2] > position[-1, 2] + 0.05
+    candidates = np.flatnonzero(beside & above)[1:-1]
+    candidates = candidates[candidates < len(measured) - 1]
+    if len(candidates) == 0:
+        return None
+    speed = np.linalg.norm(position[candidates + 1] - position[candidates - 1], axis=1)
+    return np.array(measured[candidates[int(np.argmin(speed))]])
+
+
 def _yaw(quaternion: np.ndarray) -> float:
     rotation = quat_to_matrix(quaternion)
     return math.atan2(rotation[1, 0], rotation[0, 0])
@@ -132,6 +159,14 @@ class ScriptedTeacher:
     ends before a decision state, the situation must be one this user has taught.
     ``refine`` says which refinement (auto-refine, as in the paper's experiment).
 
+    When the object is not there yet (``Task.arriving``: the fingers closed on nothing),
+    the situation needs another motion: it extends, and its demonstration backs the
+    hand off to where it hovered before it came down (:func:`hover_state` of the
+    anomalous execution), to try again from there. Asked to merge, it accepts a loop
+    back to an earlier state after such a back-off, the state it meant to return to;
+    it declines any other offer, since every other demonstration of it finishes the
+    task (nothing to rejoin).
+
     Args:
         seed: varies this user's demonstrations; each one draws the next seed.
         refine: the refinement this user picks, ``refine_auto`` or ``refine_user``.
@@ -144,17 +179,26 @@ class ScriptedTeacher:
         self.refine = Choice(refine)
         self.demonstrations = 0
         self._taught: set[tuple] = set()
+        self._back_to: np.ndarray | None = None
+        self._backed_off = False
 
     def demonstrate(self, world: World) -> np.ndarray:
         """Demonstrate from the current state with this user's next variation."""
         from cip_bt.sim import demonstrate
 
-        self._taught.add(solution_key(world))
         self.demonstrations += 1
-        return demonstrate(world, seed=self.seed * 1000 + self.demonstrations)
+        seed = self.seed * 1000 + self.demonstrations
+        self._backed_off = world.task().arriving
+        if self._backed_off:
+            return demonstrate(world, seed=seed, back_to=self._back_to)
+        self._taught.add(solution_key(world))
+        return demonstrate(world, seed=seed)
 
     def choose(self, anomaly: AnomalyRecord, *, world: World, graph: TaskGraph) -> Choice:
         """Refine when the current action suits the situation, else extend."""
+        if world.task().arriving:
+            self._back_to = hover_state(anomaly.measurements)
+            return Choice.EXTEND
         right = places_at_goal(graph.action(anomaly.action).model, world)
         if right is None:
             right = solution_key(world) in self._taught
@@ -163,6 +207,10 @@ class ScriptedTeacher:
     def restore(self, world: World) -> None:
         """Set the objects back as they were (the same condition and placement)."""
         world.reset(world.condition, world.seed)
+
+    def merge(self, match: MergeMatch, *, world: World, graph: TaskGraph) -> bool:
+        """Yes to a loop back after a back-off, no to anything else (see the class)."""
+        return self._backed_off and match.loop and match.distance <= MERGE_THRESHOLD
 
 
 class TerminalTeacher:
@@ -248,3 +296,25 @@ class TerminalTeacher:
         """Ask the person to set the scene back (in simulation it is reset for them)."""
         self.say("restoring the scene to how it was at the start of the run")
         world.reset(world.condition, world.seed)
+
+    def merge(self, match: MergeMatch, *, world: World, graph: TaskGraph) -> bool:
+        """Show the matched state and its distance; ask until the answer is y or n."""
+        where = f"{match.into} at step {match.step}"
+        self.say(f"\nThe new action {match.action} ends where {where} is:")
+        for name, ratio in match.ratios.items():
+            self.say(f"  D/epsilon {name:8s} {ratio:7.2f}")
+        made = (
+            "a loop back to it (it comes before the new action), tried again at most "
+            f"{DEFAULT_RETRIES} times per run"
+            if match.loop
+            else "the rest of the task shared with it"
+        )
+        self.say(
+            f"Largest D/epsilon {match.distance:.2f} (at most {MERGE_THRESHOLD:g}). "
+            f"Merging makes {made}."
+        )
+        while True:
+            answer = self.ask("Should the task go on from there? [y]es or [n]o? ")
+            if answer[:1] in ("y", "n"):
+                return answer[:1] == "y"
+            self.say(f"please answer y or n (got {answer!r})")

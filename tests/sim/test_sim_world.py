@@ -18,6 +18,15 @@ CONDITIONS = {
     "box-sorting": ("wide-light", "wide-heavy", "small-light", "small-heavy"),
     "reorientation": ("aligned", "rotated"),
     "contact-sorting": ("free", "occupied"),
+    "box-sorting-3": (
+        "wide-light",
+        "wide-heavy",
+        "medium-light",
+        "medium-heavy",
+        "small-light",
+        "small-heavy",
+    ),
+    "late-part": ("on-time", "late"),
 }
 
 
