@@ -230,7 +230,8 @@ def run_record(execution, *, graph, scene: str, wall_s: float, code: int) -> dic
     scene's check), ``status``, ``path`` (the branches chosen), ``decisions``,
     ``anomaly`` and ``fault`` (their ``to_dict()`` or None), ``ticks``, ``duration``
     (``simulated_s``: ticks at the control rate; ``wall_s``: the execution's wall time)
-    and ``exit_code``.
+    and ``exit_code``; for a graph with loops also ``retries`` (each restart) and
+    ``retry_limit`` (the limit that ended the run, or None).
     """
     from cip_bt.robot import CONTROL_RATE_HZ
 
@@ -253,6 +254,18 @@ def run_record(execution, *, graph, scene: str, wall_s: float, code: int) -> dic
             "wall_s": round(wall_s, 3),
         },
         "exit_code": code,
+        **_loops(execution, graph),
+    }
+
+
+def _loops(execution, graph) -> dict:
+    """``run --json``'s keys of a graph with loops."""
+    if not graph.back_edges:
+        return {}
+    limit = execution.retry_limit
+    return {
+        "retries": [r.to_dict() for r in execution.retries],
+        "retry_limit": limit.to_dict() if limit is not None else None,
     }
 
 

@@ -90,8 +90,9 @@ class Recording:
         """The first demonstration of the task, (N, 15).
 
         For a recorded task graph: the first trial of the first action, continued
-        through every decision state that split it (``s1A`` then ``s1B`` for ``s1``), so
-        splits made later give back the whole demonstration. Otherwise ``demo_0``.
+        through every decision state or merge node that split it (``s1A`` then ``s1B``
+        for ``s1``), so splits made later give back the whole demonstration. Otherwise
+        ``demo_0``.
         """
         if self.graph is None:
             return self.demonstrations[0].states.copy()
@@ -100,10 +101,12 @@ class Recording:
         nodes = {n["id"]: n for n in self.graph["nodes"]}
         current = next(a for a in actions.values() if nodes[a["source"]]["kind"] == "start")
         parts = []
-        while True:
+        seen = set()
+        while current["name"] not in seen:  # a split's tail may lead back in a loop
+            seen.add(current["name"])
             parts.append(trials[current["name"]][0].states)
             node = nodes[current["target"]]
-            if node["kind"] != "decision":
+            if node["kind"] not in ("decision", "merge"):
                 break
             tail = f"{node['split_action']}B"
             if tail not in actions or actions[tail]["source"] != node["id"]:

@@ -128,15 +128,16 @@ def places_at_goal(model: ActionModel, world: World) -> bool | None:
 
 
 def hover_state(measured: np.ndarray) -> np.ndarray | None:
-    """Where the hand hovered before it came down to where it stopped, as a person
-    watching saw it: of the samples ``measured`` (N, 15) of an execution, the slowest one
-    at least 5 cm above and within 1 cm beside the last (the hand at rest above the
-    spot, between the move there and the descent). None if the hand never was there."""
+    """Where the hand hovered before it came down, as a person watching saw it: of the
+    samples ``measured`` (N, 15) of an execution, the slowest one before the lowest,
+    within 1 cm beside it and at least 5 cm above it (the hand at rest above the spot,
+    between the move there and the descent). None if the hand never was there."""
     position = measured[:, POSITION]
-    beside = np.hypot(*(position[:, :2] - position[-1, :2]).T) < 0.01
-    above = position[:, 2] > position[-1, 2] + 0.05
-    candidates = np.flatnonzero(beside & above)[1:-1]
-    candidates = candidates[candidates < len(measured) - 1]
+    bottom = int(np.argmin(position[:, 2]))
+    beside = np.hypot(*(position[:, :2] - position[bottom, :2]).T) < 0.01
+    above = position[:, 2] > position[bottom, 2] + 0.05
+    candidates = np.flatnonzero(beside & above)
+    candidates = candidates[(candidates > 0) & (candidates < bottom)]
     if len(candidates) == 0:
         return None
     speed = np.linalg.norm(position[candidates + 1] - position[candidates - 1], axis=1)
