@@ -14,18 +14,10 @@ or the field, and the graph being edited is unchanged.
   a position, no modality; start and end nodes carry none of these;
 * the edit log and anomaly records: plain values only (None, bool, int, finite float,
   str, lists, mappings with str keys), so YAML writes and reads them unchanged;
-* structure: one start node with one outgoing and no incoming action; decision states
-  with one or more incoming and outgoing actions; merge nodes with two or more incoming
-  actions and one outgoing action; end nodes with none outgoing;
-* forward actions (``retries`` None) form no cycle, every node is reachable from the
-  start along them, and every node but an end node leaves by one of them, so every
-  path ends at an end node;
-* back edges (``retries`` a positive int, :data:`DEFAULT_RETRIES` when a merge makes
-  one) close loops and nothing else: each leads to a decision state or merge node that
-  every forward path from the start to the back edge passes through (it dominates the
-  back edge's source). So every cycle runs through a back edge, and a compiled loop
-  restarts a subtree that encloses the back edge, at most ``retries`` times per run.
-  A cycle of forward actions alone, which nothing bounds, is refused.
+* actions: an origin, a model as above, ``retries`` None or an int >= 1 (a back
+  edge; :data:`DEFAULT_RETRIES` when a merge makes one);
+* structure (:mod:`cip_bt.graph_structure`): one start node; links as each kind of
+  node needs them; cycles only through back edges, each enclosed by its loop.
 """
 
 from __future__ import annotations
@@ -40,6 +32,7 @@ import numpy as np
 
 from cip_bt.errors import GraphError
 from cip_bt.graph_parts import Edit, GraphParts
+from cip_bt.graph_structure import check_structure, what
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.records import plain
 from cip_bt.state import MODALITIES, STATE_DIM
@@ -223,98 +216,19 @@ def check_edits(edits: Sequence[Any], revision: int) -> list[Edit]:
 
 
 def check_graph(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> None:
-    """Raise GraphError unless the nodes and actions form a valid task graph."""
+    """Raise GraphError unless the nodes and actions form a valid task graph: the
+    fields of every node and action here, the structure in
+    :func:`~cip_bt.graph_structure.check_structure`."""
     starts = [n.id for n in nodes.values() if n.kind == "start"]
     if len(starts) != 1:
         raise GraphError(f"a task graph needs exactly one start node, found {starts}")
     for node in nodes.values():
         _check_node(node)
-    leaving: dict[str, list[str]] = {n: [] for n in nodes}
-    entering: dict[str, list[str]] = {n: [] for n in nodes}
     reference = None
     for act in actions.values():
         _check_action(act, reference)
         reference = reference or act
-        for end, role in ((act.source, "source"), (act.target, "target")):
-            if end not in nodes:
-                raise GraphError(f"action {act.name!r} has unknown {role} node {end!r}")
-        leaving[act.source].append(act.name)
-        entering[act.target].append(act.name)
-    for node in nodes.values():
-        _check_links(node, leaving[node.id], entering[node.id], actions)
-        forward = [a for a in entering[node.id] if actions[a].retries is None]
-        if node.kind in ("decision", "merge") and node.split_step is not None and forward:
-            incoming = actions[forward[0]]
-            if node.split_step < incoming.n_steps:
-                raise GraphError(
-                    f"{_what(node)} has split_step {node.split_step}, fewer "
-                    f"than the {incoming.n_steps} steps of its incoming action "
-                    f"{incoming.name!r} (the split action up to the node)"
-                )
-    forward_leaving = forward_links(nodes, actions)
-    _check_acyclic_and_reachable(nodes, actions, forward_leaving, starts[0])
-    for act in actions.values():
-        if act.retries is not None:
-            _check_back_edge(act, nodes, actions, forward_leaving, starts[0])
-
-
-def forward_links(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> dict[str, list[str]]:
-    """For each node, the names of the forward actions (not back edges) leaving it."""
-    out: dict[str, list[str]] = {n: [] for n in nodes}
-    for act in actions.values():
-        if act.retries is None and act.source in out:
-            out[act.source].append(act.name)
-    return out
-
-
-def reachable(
-    actions: Mapping[str, Any],
-    leaving: Mapping[str, list[str]],
-    start: str,
-    *,
-    avoid: str | None = None,
-) -> set[str]:
-    """The nodes reachable from ``start`` along the actions ``leaving`` lists per node,
-    never entering ``avoid`` (``start`` included unless it is ``avoid``)."""
-    if start == avoid:
-        return set()
-    seen = {start}
-    todo = [start]
-    while todo:
-        for name in leaving[todo.pop()]:
-            target = actions[name].target
-            if target not in seen and target != avoid:
-                seen.add(target)
-                todo.append(target)
-    return seen
-
-
-def _check_back_edge(
-    act: Any,
-    nodes: Mapping[str, Any],
-    actions: Mapping[str, Any],
-    leaving: Mapping[str, list[str]],
-    start: str,
-) -> None:
-    target = nodes[act.target]
-    where = f"back edge {act.name!r} (retries {act.retries})"
-    if target.kind not in ("decision", "merge"):
-        raise GraphError(
-            f"{where} leads to the {target.kind} node {target.id!r}; a back edge leads "
-            "to a decision state or merge node"
-        )
-    if act.source not in reachable(actions, leaving, target.id):
-        raise GraphError(
-            f"{where} leads from {act.source!r} to {target.id!r}, which does not come "
-            f"before it: a back edge leads back to an earlier node (make it a forward "
-            f"action: retries None)"
-        )
-    if act.source in reachable(actions, leaving, start, avoid=target.id):
-        raise GraphError(
-            f"{where} leads to {target.id!r}, but a path from the start reaches "
-            f"{act.source!r} without passing {target.id!r}; a loop must enclose its "
-            "back edge"
-        )
+    check_structure(nodes, actions, starts[0])
 
 
 def _scalar(value: Any, name: str, kind: type, *, open: bool = False, **bounds: Any) -> Any:
@@ -359,7 +273,7 @@ def _check_node(node: Any) -> None:
         raise GraphError(f"{node.kind} node {node.id!r} has {given[0]}; only {only} have one")
     if node.kind not in allowed:
         return
-    where = _what(node)
+    where = what(node)
     if node.kind == "decision":
         _check_modalities(node, where)
     if node.split_action is not None:
@@ -376,15 +290,6 @@ def _check_node(node: Any) -> None:
         and all(_is_real(v) and math.isfinite(v) for v in position)
     ):
         raise GraphError(f"{where} position must be three finite numbers, got {position!r}")
-
-
-def _what(node: Any) -> str:
-    """How messages name a node: "decision state 'ds1'", "merge node 'm1'"."""
-    return (
-        f"decision state {node.id!r}"
-        if node.kind == "decision"
-        else f"{node.kind} node {node.id!r}"
-    )
 
 
 def _check_modalities(node: Any, where: str) -> None:
@@ -423,63 +328,6 @@ def _check_action(act: Any, reference: Any) -> None:
         check_compatible(
             act.model, reference.model, f"action {act.name!r} model", f"action {reference.name!r}"
         )
-
-
-def _check_links(
-    node: Any, leaving: list[str], entering: list[str], actions: Mapping[str, Any]
-) -> None:
-    if node.kind == "end" and leaving:
-        raise GraphError(f"end node {node.id!r} has outgoing actions {leaving}")
-    if node.kind != "end" and not any(actions[a].retries is None for a in leaving):
-        what = "no outgoing action" if not leaving else f"only back edges leaving it {leaving}"
-        raise GraphError(
-            f"{_what(node)} has {what}; every node but an end node leaves by a forward "
-            "action, so every path can end"
-        )
-    if node.kind == "start" and entering:
-        raise GraphError(f"start node {node.id!r} has incoming actions {entering}")
-    if node.kind == "start" and len(leaving) != 1:
-        raise GraphError(
-            f"start node {node.id!r} must have exactly one outgoing action, has {leaving}"
-        )
-    if node.kind == "decision" and not entering:
-        raise GraphError(f"decision state {node.id!r} has no incoming action")
-    if node.kind == "merge" and (len(entering) < 2 or len(leaving) != 1):
-        raise GraphError(
-            f"merge node {node.id!r} must have two or more incoming actions and exactly "
-            f"one outgoing action, has incoming {entering} and outgoing {leaving}"
-        )
-
-
-def _check_acyclic_and_reachable(
-    nodes: Mapping[str, Any],
-    actions: Mapping[str, Any],
-    leaving: Mapping[str, list[str]],
-    start: str,
-) -> None:
-    # Depth-first search along the forward actions finds cycles and unreachable nodes.
-    seen: set[str] = set()
-    on_path: set[str] = set()
-    targets = {name: act.target for name, act in actions.items()}
-
-    def visit(node: str) -> None:
-        if node in on_path:
-            raise GraphError(
-                f"the task graph has a cycle through node {node!r} with no back edge "
-                "(an action with a retry limit) to bound it"
-            )
-        if node in seen:
-            return
-        seen.add(node)
-        on_path.add(node)
-        for name in leaving[node]:
-            visit(targets[name])
-        on_path.discard(node)
-
-    visit(start)
-    unreachable = sorted(set(nodes) - seen)
-    if unreachable:
-        raise GraphError(f"nodes not reachable from the start: {unreachable}")
 
 
 def _check_array(value: Any, shape: tuple[int, ...], what: str) -> None:

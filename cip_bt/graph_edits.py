@@ -23,10 +23,9 @@ from cip_bt.graph_checks import (
     check_model,
     check_name,
     check_record,
-    forward_links,
-    reachable,
 )
 from cip_bt.graph_parts import Action, Node, Position
+from cip_bt.graph_structure import forward_links, reachable
 from cip_bt.learning import ActionModel
 from cip_bt.records import split_step
 from cip_bt.state import POSITION, check_modality

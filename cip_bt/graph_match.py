@@ -42,8 +42,8 @@ from typing import Any
 
 import numpy as np
 
-from cip_bt.graph_checks import forward_links, reachable
 from cip_bt.graph_parts import Action, Node
+from cip_bt.graph_structure import forward_links, reachable
 from cip_bt.learning.distance import distances
 from cip_bt.state import MODALITIES, ORIENTATION
 
