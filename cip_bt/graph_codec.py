@@ -62,7 +62,7 @@ class Encoded:
 
 
 def encode_graph(graph: GraphParts) -> Encoded:
-    """The schema 2 files of ``graph`` (assumed checked: see ``check_parts``)."""
+    """The schema 3 files of ``graph`` (assumed checked: see ``check_parts``)."""
     models = write_arrays(graph_arrays(graph))
     digest = hashlib.sha256(models).hexdigest()
     return Encoded(document_text(graph, models), f"models-{digest[:16]}.npz", models)
