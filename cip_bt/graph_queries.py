@@ -184,4 +184,3 @@ class GraphQueries:
             raise GraphError(
                 f"unknown node {node!r}; the graph has {sorted(self._nodes)}"
             ) from None
-

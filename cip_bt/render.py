@@ -69,9 +69,7 @@ def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
         label = f"{action.name}\n{action.duration:.2f} s ({action.n_steps} steps)"
         if action.back_edge:
             label += f"\nback, <= {action.retries} retries"
-            dot.edge(
-                action.source, action.target, label=label, style="dashed", constraint="false"
-            )
+            dot.edge(action.source, action.target, label=label, style="dashed", constraint="false")
         else:
             dot.edge(action.source, action.target, label=label)
     return dot
