@@ -6,7 +6,15 @@ compiled from it (:mod:`cip_bt.compiler`). It grows by edits that mirror the pap
 * :meth:`TaskGraph.split` cuts an action in two around a new decision state,
 * :meth:`TaskGraph.add_action` attaches a new action to a decision state,
 * :meth:`TaskGraph.extend` does both for an anomaly (graph extension, Eq. 5),
+* :meth:`TaskGraph.add_branch` gives a decision state another branch for an anomaly
+  sensed before its branch moved on from the state,
+* :meth:`TaskGraph.merge` lets a new action end at a state of another one, so the task
+  goes on from there as one (a shared rest, or a loop back with a retry limit),
 * :meth:`TaskGraph.refine` re-encodes an action with one more trial (action refinement).
+
+Which of extend and add_branch an anomaly calls for, and which state a new action's end
+matches, are :mod:`cip_bt.graph_match`'s rules (:meth:`TaskGraph.branch_decision`,
+:meth:`TaskGraph.merge_match`).
 
 Every edit checks its arguments and the resulting graph before changing anything, so a
 failed edit leaves the graph exactly as it was; a successful one increments
@@ -22,7 +30,6 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -42,7 +49,9 @@ from cip_bt.graph_checks import (
 )
 from cip_bt.graph_edits import anomaly_fields, anomaly_record
 from cip_bt.graph_folder import read_graph, write_graph
+from cip_bt.graph_match import MergeMatch
 from cip_bt.graph_parts import Action, Edit, GraphParts, Node
+from cip_bt.graph_queries import GraphQueries
 from cip_bt.learning import ActionModel
 
 __all__ = [
@@ -54,13 +63,15 @@ __all__ = [
     "Edit",
     "GraphError",
     "GraphParts",
+    "MergeMatch",
     "Node",
     "TaskGraph",
 ]
 
 
-class TaskGraph:
-    """A task graph of nodes and actions; see the module documentation for the edits.
+class TaskGraph(GraphQueries):
+    """A task graph of nodes and actions; see the module documentation for the edits,
+    :class:`~cip_bt.graph_queries.GraphQueries` for what it can be asked.
 
     Args:
         nodes: the nodes; exactly one of kind "start".
@@ -115,88 +126,6 @@ class TaskGraph:
         )
         graph._commit(created, None)
         return graph
-
-    # -- queries --------------------------------------------------------------------
-
-    @property
-    def nodes(self) -> Mapping[str, Node]:
-        """The nodes by id (read-only)."""
-        return MappingProxyType(self._nodes)
-
-    @property
-    def actions(self) -> Mapping[str, Action]:
-        """The actions by name, in insertion order (read-only)."""
-        return MappingProxyType(self._actions)
-
-    @property
-    def start(self) -> Node:
-        """The start node."""
-        return next(n for n in self._nodes.values() if n.kind == "start")
-
-    @property
-    def decisions(self) -> list[Node]:
-        """The decision states, in insertion order."""
-        return [n for n in self._nodes.values() if n.kind == "decision"]
-
-    @property
-    def consecutive(self) -> int:
-        """e, the number of consecutive steps over threshold that raise an anomaly."""
-        return int(self.parameters["consecutive"])
-
-    @property
-    def alpha(self) -> float:
-        """alpha of Eq. 5, placing decision states between t_thresh and t_anomaly."""
-        return float(self.parameters["alpha"])
-
-    def outgoing(self, node: str) -> list[Action]:
-        """The actions leaving ``node``, in the order they were added."""
-        self._require_node(node)
-        return [a for a in self._actions.values() if a.source == node]
-
-    def action(self, name: str) -> Action:
-        """The action called ``name``; raises GraphError naming the known ones if absent."""
-        try:
-            return self._actions[name]
-        except KeyError:
-            raise GraphError(
-                f"unknown action {name!r}; the graph has {sorted(self._actions)}"
-            ) from None
-
-    def paths(self) -> list[list[str]]:
-        """Every path from the start to an end node, as lists of action names."""
-        out: list[list[str]] = []
-
-        def walk(node: str, prefix: list[str]) -> None:
-            leaving = self.outgoing(node)
-            if not leaving:
-                out.append(prefix)
-            for act in leaving:
-                walk(act.target, prefix + [act.name])
-
-        walk(self.start.id, [])
-        return out
-
-    def validate(self) -> None:
-        """Raise GraphError unless the graph is valid.
-
-        Valid means: one start node; every node reachable from it; every path ends at
-        an end node; no cycles; decision states name a modality; every action's model
-        is a finite :class:`~cip_bt.learning.ActionModel` of the 15-D state, all at one
-        sample rate and noise floor (see :mod:`cip_bt.graph_checks`).
-        """
-        check_graph(self._nodes, self._actions)
-
-    def summary(self) -> str:
-        """A short text picture: one line per path, plus the decision states."""
-        lines = [f"{self.name} (revision {self.revision})"]
-        for path in self.paths():
-            lines.append("  start -> " + " -> ".join(path) + " -> end")
-        for node in self.decisions:
-            lines.append(
-                f"  {node.id}: decides on {node.modality} "
-                f"(split of {node.split_action} at step {node.split_step})"
-            )
-        return "\n".join(lines)
 
     # -- edits ----------------------------------------------------------------------
 
@@ -293,6 +222,57 @@ class TaskGraph:
         )
         return self._commit(change, record)
 
+    def add_branch(
+        self, decision: str, model: ActionModel, *, anomaly: Any, name: str | None = None
+    ) -> str:
+        """Another branch of ``decision`` for ``anomaly``, sensed early in one of its
+        branches (see :meth:`branch_decision`): ``model`` leaves the state for the end.
+
+        Its samples should be those measured in the anomalous branch from its step 0
+        up to the anomaly, followed by the user's demonstration. Eq. 6 then chooses
+        among all branches; if the anomaly's modality is not yet one the state decides
+        on, it is added to its ``modalities``.
+
+        Returns:
+            The new action's name.
+
+        Raises:
+            GraphError: an anomaly that is not of a branch of ``decision``, and what
+                :meth:`add_action` raises. The graph is unchanged.
+        """
+        fields = anomaly_fields(anomaly)
+        record = anomaly_record(anomaly)
+        branch = fields.get("action")
+        if branch is not None and (
+            branch not in self._actions or self._actions[branch].source != decision
+        ):
+            raise GraphError(f"anomaly was sensed in {branch!r}, not in a branch of {decision!r}")
+        change = graph_edits.add_branch(
+            self._nodes, self._actions, decision, model, modality=fields["modality"], name=name
+        )
+        return self._commit(change, record)
+
+    def merge(self, action: str, into: str, step: int, *, retries: int | None = None) -> str:
+        """Let ``action``, which ends the task, end at step ``step`` of ``into`` instead.
+
+        ``into`` is split there around a new merge node (at step 0 of an action that
+        leaves a decision state or merge node, that node is used) and ``action`` is
+        retargeted to it, so the task goes on from that state as it always did: the
+        rest is shared. If the node comes before ``action``, ``action`` becomes a back
+        edge: a loop, restarted at most ``retries`` times per run
+        (:data:`~cip_bt.graph_checks.DEFAULT_RETRIES` by default).
+
+        Returns:
+            The id of the node ``action`` now ends at.
+
+        Raises:
+            GraphError: unknown actions, ``action`` not ending the task, a bad step, a
+                retry limit for a merge that makes no loop, or a loop not enclosing its
+                back edge. The graph is unchanged.
+        """
+        change = graph_edits.merge(self._nodes, self._actions, action, into, step, retries=retries)
+        return self._commit(change, None)
+
     def refine(self, action: str, trial: np.ndarray, *, anomaly: Any = None) -> None:
         """Re-encode ``action`` with one more trial (action refinement, Sect. 4.3).
 
@@ -360,14 +340,6 @@ class TaskGraph:
         self.edits: list[Edit] = list(parts.edits)
         self._nodes = {node.id: node for node in parts.nodes}
         self._actions = {action.name: action for action in parts.actions}
-
-    def _require_node(self, node: str) -> Node:
-        try:
-            return self._nodes[node]
-        except KeyError:
-            raise GraphError(
-                f"unknown node {node!r}; the graph has {sorted(self._nodes)}"
-            ) from None
 
     def _commit(self, change: graph_edits.Change, anomaly: dict[str, Any] | None) -> str:
         """Check the changed graph, then make it this graph's: a new revision, logged."""

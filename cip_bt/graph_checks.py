@@ -9,13 +9,16 @@ or the field, and the graph being edited is unchanged.
 * parameters: exactly ``consecutive`` (e, a positive integer) and ``alpha`` (in (0, 1));
 * models: :class:`~cip_bt.learning.ActionModel` with finite float64 arrays of the 15-D
   state, and one sample rate and noise floor for the whole graph;
-* decision states: a modality, the split action and split step, a finite position;
-  start and end nodes carry none of these;
+* decision states: one or more distinct modalities (``modality`` the first), the split
+  action and split step, a finite position; merge nodes: the split action and step and
+  a position, no modality; start and end nodes carry none of these;
 * the edit log and anomaly records: plain values only (None, bool, int, finite float,
   str, lists, mappings with str keys), so YAML writes and reads them unchanged
   (:mod:`cip_bt.graph_plain`);
-* structure: one start node, every node reachable, every path ends at an end node, no
-  cycles, one incoming action per decision state.
+* actions: an origin, a model as above, ``retries`` None or an int >= 1 (a back
+  edge; :data:`DEFAULT_RETRIES` when a merge makes one);
+* structure (:mod:`cip_bt.graph_structure`): one start node; links as each kind of
+  node needs them; cycles only through back edges, each enclosed by its loop.
 """
 
 from __future__ import annotations
@@ -32,18 +35,24 @@ from cip_bt.errors import GraphError
 from cip_bt.graph_parts import Edit, GraphParts
 from cip_bt.graph_plain import check_plain as check_plain  # re-exported for the graph
 from cip_bt.graph_plain import check_record
+from cip_bt.graph_structure import check_structure, what
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.state import MODALITIES, STATE_DIM
 from cip_bt.validation import check_scalar
 
-NODE_KINDS = ("start", "end", "decision")
+NODE_KINDS = ("start", "end", "decision", "merge")
 """The kinds of nodes a task graph holds."""
 
 ORIGINS = ("demonstration", "split", "extension", "refinement")
 """How an action came to be: the latest edit that gave it its model."""
 
-EDIT_KINDS = ("create", "split", "add_action", "extend", "refine")
+EDIT_KINDS = ("create", "split", "add_action", "extend", "refine", "add_branch", "merge")
 """The kinds of entries of the edit log."""
+
+DEFAULT_RETRIES = 3
+"""How many times a back edge made by a merge may restart its loop in one run: a part
+that is late three times in a row means something else is wrong, and a person should
+look. Each back edge's own ``retries`` is what counts."""
 
 DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": DEFAULT_CONSECUTIVE, "alpha": 1.0 / 3.0}
 """Anomaly run length e and decision-state placement alpha (Sect. 4.3)."""
@@ -188,34 +197,19 @@ def check_edits(edits: Sequence[Any], revision: int) -> list[Edit]:
 
 
 def check_graph(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> None:
-    """Raise GraphError unless the nodes and actions form a valid task graph."""
+    """Raise GraphError unless the nodes and actions form a valid task graph: the
+    fields of every node and action here, the structure in
+    :func:`~cip_bt.graph_structure.check_structure`."""
     starts = [n.id for n in nodes.values() if n.kind == "start"]
     if len(starts) != 1:
         raise GraphError(f"a task graph needs exactly one start node, found {starts}")
     for node in nodes.values():
         _check_node(node)
-    leaving: dict[str, list[str]] = {n: [] for n in nodes}
-    entering: dict[str, list[str]] = {n: [] for n in nodes}
     reference = None
     for act in actions.values():
         _check_action(act, reference)
         reference = reference or act
-        for end, role in ((act.source, "source"), (act.target, "target")):
-            if end not in nodes:
-                raise GraphError(f"action {act.name!r} has unknown {role} node {end!r}")
-        leaving[act.source].append(act.name)
-        entering[act.target].append(act.name)
-    for node in nodes.values():
-        _check_links(node, leaving[node.id], entering[node.id])
-        if node.kind == "decision" and node.split_step is not None:
-            incoming = actions[entering[node.id][0]]
-            if node.split_step < incoming.n_steps:
-                raise GraphError(
-                    f"decision state {node.id!r} has split_step {node.split_step}, fewer "
-                    f"than the {incoming.n_steps} steps of its incoming action "
-                    f"{incoming.name!r} (the split action up to the decision state)"
-                )
-    _check_acyclic_and_reachable(nodes, actions, leaving, starts[0])
+    check_structure(nodes, actions, starts[0])
 
 
 def _scalar(value: Any, name: str, kind: type, *, open: bool = False, **bounds: Any) -> Any:
@@ -248,24 +242,21 @@ def _check_node(node: Any) -> None:
         )
     fields = {
         "modality": node.modality,
+        "modalities": node.modalities or None,
         "split_action": node.split_action,
         "split_step": node.split_step,
         "position": node.position,
     }
-    if node.kind != "decision":
-        given = [k for k, v in fields.items() if v is not None]
-        if given:
-            raise GraphError(
-                f"{node.kind} node {node.id!r} has {given[0]}; only decision states have one"
-            )
+    allowed = {"decision": set(fields), "merge": {"split_action", "split_step", "position"}}
+    given = [k for k, v in fields.items() if v is not None and k not in allowed.get(node.kind, ())]
+    if given:
+        only = "decision states" if given[0].startswith("modalit") else "decision and merge nodes"
+        raise GraphError(f"{node.kind} node {node.id!r} has {given[0]}; only {only} have one")
+    if node.kind not in allowed:
         return
-    where = f"decision state {node.id!r}"
-    if node.modality is None:
-        raise GraphError(f"{where} has no modality")
-    if not isinstance(node.modality, str) or node.modality not in MODALITIES:
-        raise GraphError(
-            f"{where} modality must be one of {sorted(MODALITIES)}, got {node.modality!r}"
-        )
+    where = what(node)
+    if node.kind == "decision":
+        _check_modalities(node, where)
     if node.split_action is not None:
         check_name(node.split_action, f"{where} split_action")
     step = node.split_step
@@ -282,60 +273,42 @@ def _check_node(node: Any) -> None:
         raise GraphError(f"{where} position must be three finite numbers, got {position!r}")
 
 
+def _check_modalities(node: Any, where: str) -> None:
+    if node.modality is None:
+        raise GraphError(f"{where} has no modality")
+    modalities = node.modalities
+    if not isinstance(modalities, tuple) or not modalities:
+        raise GraphError(f"{where} modalities must be a non-empty tuple, got {modalities!r}")
+    for modality in (node.modality, *modalities):
+        if not isinstance(modality, str) or modality not in MODALITIES:
+            raise GraphError(
+                f"{where} modality must be one of {sorted(MODALITIES)}, got {modality!r}"
+            )
+    if modalities[0] != node.modality:
+        raise GraphError(
+            f"{where} modality {node.modality!r} must be the first of its modalities "
+            f"{list(modalities)}"
+        )
+    if len(set(modalities)) != len(modalities):
+        raise GraphError(f"{where} names a modality twice: {list(modalities)}")
+
+
 def _check_action(act: Any, reference: Any) -> None:
     check_name(act.name, "action name")
     if act.origin not in ORIGINS:
         raise GraphError(f"action {act.name!r} origin must be one of {ORIGINS}, got {act.origin!r}")
+    retries = act.retries
+    if retries is not None and (
+        isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 1
+    ):
+        raise GraphError(
+            f"action {act.name!r} retries must be None or an int >= 1, got {retries!r}"
+        )
     check_model(act.model, f"action {act.name!r} model")
     if reference is not None:
         check_compatible(
             act.model, reference.model, f"action {act.name!r} model", f"action {reference.name!r}"
         )
-
-
-def _check_links(node: Any, leaving: list[str], entering: list[str]) -> None:
-    if node.kind == "end" and leaving:
-        raise GraphError(f"end node {node.id!r} has outgoing actions {leaving}")
-    if node.kind != "end" and not leaving:
-        raise GraphError(f"{node.kind} node {node.id!r} has no outgoing action")
-    if node.kind == "start" and entering:
-        raise GraphError(f"start node {node.id!r} has incoming actions {entering}")
-    if node.kind == "start" and len(leaving) != 1:
-        raise GraphError(
-            f"start node {node.id!r} must have exactly one outgoing action, has {leaving}"
-        )
-    if node.kind == "decision" and len(entering) != 1:
-        raise GraphError(
-            f"decision state {node.id!r} must have exactly one incoming action, has {entering}"
-        )
-
-
-def _check_acyclic_and_reachable(
-    nodes: Mapping[str, Any],
-    actions: Mapping[str, Any],
-    leaving: Mapping[str, list[str]],
-    start: str,
-) -> None:
-    # Depth-first search from the start finds cycles and unreachable nodes.
-    seen: set[str] = set()
-    on_path: set[str] = set()
-    targets = {name: act.target for name, act in actions.items()}
-
-    def visit(node: str) -> None:
-        if node in on_path:
-            raise GraphError(f"the task graph has a cycle through node {node!r}")
-        if node in seen:
-            return
-        seen.add(node)
-        on_path.add(node)
-        for name in leaving[node]:
-            visit(targets[name])
-        on_path.discard(node)
-
-    visit(start)
-    unreachable = sorted(set(nodes) - seen)
-    if unreachable:
-        raise GraphError(f"nodes not reachable from the start: {unreachable}")
 
 
 def _check_array(value: Any, shape: tuple[int, ...], what: str) -> None:

@@ -122,6 +122,8 @@ class TaskTree(BoardRecords, StopOnShutdown, py_trees.decorators.Decorator):
                 reasons.append(self.anomaly.describe())
             if self.fault is not None:
                 reasons.append(f"fault in {self.fault.node}: {self.fault.reason}")
+            if self.retry_limit is not None:
+                reasons.append(self.retry_limit.describe())
             if reasons:
                 self.feedback_message = "; ".join(reasons)
         elif status == Status.SUCCESS:

@@ -3,6 +3,7 @@
 Subcommands::
 
     cip-bt demo    [--out DIR] [--seed N] [--gui]        the box-sorting experiment
+                   [--scene box-sorting-3 | late-part]   ... or a demo beyond the paper
     cip-bt teach   --scene NAME [--gui] [--out DIR]      teach a task yourself
     cip-bt run     GRAPH --scene NAME --condition C      execute a saved task [--json]
     cip-bt render  GRAPH [--out DIR]                     pictures of a saved task

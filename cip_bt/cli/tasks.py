@@ -27,13 +27,19 @@ from cip_bt.errors import CliError
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """``cip-bt demo``: the box-sorting experiment."""
+    """``cip-bt demo``: the box-sorting experiment, or a demo beyond the paper."""
     from cip_bt.demo import run_demo
 
-    result = run_demo(out=args.out, seed=args.seed, gui=args.gui, evaluation_repeats=args.repeats)
+    result = run_demo(
+        out=args.out,
+        seed=args.seed,
+        gui=args.gui,
+        evaluation_repeats=args.repeats,
+        scene=args.scene,
+    )
     ok = result.summary()["all_succeeded"]
     print(
-        f"== {'all' if ok else 'NOT all'} boxes sorted in the final evaluation; "
+        f"== {'all' if ok else 'NOT all'} {result.plan.done} in the final evaluation; "
         f"{result.session.log.count('demonstration')} demonstrations asked; "
         f"{result.seconds:.0f} s"
     )
@@ -141,7 +147,8 @@ def run_record(execution, *, graph, scene: str, wall_s: float, code: int) -> dic
     scene's check), ``status``, ``path`` (the branches chosen), ``decisions``,
     ``anomaly`` and ``fault`` (their ``to_dict()`` or None), ``ticks``, ``duration``
     (``simulated_s``: ticks at the control rate; ``wall_s``: the execution's wall time)
-    and ``exit_code``.
+    and ``exit_code``; for a graph with loops also ``retries`` (each restart) and
+    ``retry_limit`` (the limit that ended the run, or None).
     """
     from cip_bt.robot import CONTROL_RATE_HZ
 
@@ -164,6 +171,18 @@ def run_record(execution, *, graph, scene: str, wall_s: float, code: int) -> dic
             "wall_s": round(wall_s, 3),
         },
         "exit_code": code,
+        **_loops(execution, graph),
+    }
+
+
+def _loops(execution, graph) -> dict:
+    """``run --json``'s keys of a graph with loops."""
+    if not graph.back_edges:
+        return {}
+    limit = execution.retry_limit
+    return {
+        "retries": [r.to_dict() for r in execution.retries],
+        "retry_limit": limit.to_dict() if limit is not None else None,
     }
 
 
@@ -210,7 +229,17 @@ def _add_demo(sub) -> None:
     demo.add_argument("--gui", action="store_true", help="show the simulation in a window")
     demo.add_argument("--repeats", type=int, default=1,
                       help="final-evaluation runs per condition (default 1)")
+    demo.add_argument("--scene", default="box-sorting", choices=_demo_scenes(),
+                      help="the demo to run: box-sorting (the paper's, default), "
+                      "box-sorting-3 (a third box width: a decision with three branches) "
+                      "or late-part (a part that comes late: a loop back with a retry limit)")
     demo.set_defaults(func=cmd_demo)
+
+
+def _demo_scenes() -> list[str]:
+    from cip_bt.demo.plans import PLANS
+
+    return list(PLANS)
 
 
 def _add_teach(sub) -> None:
