@@ -40,6 +40,8 @@ the full law at one state, for checks and for the benchmark.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -96,11 +98,13 @@ class ImpedanceController:
         self.projector = np.eye(_ARM)
         self.cartesian_mass = np.eye(6)
         self._identity = np.eye(_ARM)
-        self._lower_triangle = np.tril_indices(_ARM, -1)
+        self._lower_triangle = np.tri(_ARM, k=-1, dtype=bool)
         # Acts on the arm's [q; qdot] (14,); the fingers' motion within a tick is ignored.
         self._gain = np.zeros((_ARM, 2 * _ARM))
-        self._reference = np.zeros(2 * _ARM)
-        self._base = np.zeros((1, _ARM))
+        self._gain_q = self._gain[:, :_ARM]
+        self._gain_v = self._gain[:, _ARM:]
+        # The rows of base (one per step) as separate arrays: indexing a list is cheaper.
+        self._base_rows: list[np.ndarray] = [np.zeros(_ARM)]
         self._tau = np.zeros(_ARM)
         self._zero_acceleration = np.zeros(_DOF)
 
@@ -141,19 +145,19 @@ class ImpedanceController:
 
     def _update_damping(self, jac: np.ndarray) -> None:
         """Cartesian mass matrix, damping and nullspace projector from the last pass."""
-        mass = self.data.M[:_ARM, :_ARM].copy()
+        upper = self.data.M[:_ARM, :_ARM]
         # Pinocchio fills the upper triangle only.
-        mass[self._lower_triangle] = mass.T[self._lower_triangle]
-        mass_inv = np.linalg.inv(mass)
+        mass_inv = np.linalg.inv(np.where(self._lower_triangle, upper.T, upper))
         jac_minv = jac @ mass_inv
         w, vecs = np.linalg.eigh(jac_minv @ jac.T)
-        w = np.maximum(w, _MIN_EIGENVALUE)
-        lam = (vecs / w) @ vecs.T
-        root_lam = (vecs / np.sqrt(w)) @ vecs.T
-        root_k = self._root_stiffness
-        self.damping = self.params.damping_ratio * (
-            root_lam * root_k + root_k[:, None] * root_lam
-        )
+        np.maximum(w, _MIN_EIGENVALUE, out=w)
+        # V W^-1/2: its outer products give Lambda^1/2 = V W^-1/2 V^T and Lambda.
+        scaled = vecs / np.sqrt(w)
+        root_lam = scaled @ vecs.T
+        lam = scaled @ scaled.T
+        # Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2 with Lambda^1/2 symmetric.
+        half = root_lam * (self.params.damping_ratio * self._root_stiffness)
+        self.damping = half + half.T
         self.projector = self._identity - jac.T @ (lam @ jac_minv)
         self.cartesian_mass = lam
 
@@ -212,38 +216,40 @@ class ImpedanceController:
         """
         p = self.params
         position, rotation, jac, nle = self._terms(q, v)
-        gain = self._gain
-        gain[:] = 0.0
-        self._reference[:_ARM] = q[:_ARM]
+        q_arm, v_arm = q[:_ARM], v[:_ARM]
         if self.gravity_only:
-            gain[:, _ARM:] = p.nullspace_damping * self._identity
-            self._base = np.broadcast_to(nle, (len(steps), _ARM)).copy()
-            self._base += gain @ self._reference
+            self._gain.fill(0.0)
+            self._gain_v[:] = p.nullspace_damping * self._identity
+            # base[k] holds + G @ [q_0; 0] (zero here), so a step needs only G @ [q; qdot].
+            self._base_rows = [nle.copy()] * len(steps)
             return
         error = np.concatenate([position_d - position, pin.log3(rotation_d @ rotation.T)])
         # A saturated spring pulls with constant force: scale the stiffness for the tick.
-        jac_k = jac.T * (self.cartesian_stiffness * self._saturation(error))
-        damping_q = jac.T @ self.damping
-        posture_k = p.nullspace_stiffness * self.projector
+        stiffness = self.cartesian_stiffness * self._saturation(error)
+        jac_k = jac.T * stiffness
+        projector = self.projector
         # First-order change of n(q, qdot) = C(q, qdot) qdot + g(q) over the tick.
         n_q = self.data.dtau_dq[:_ARM, :_ARM]
         n_v = self.data.dtau_dv[:_ARM, :_ARM]
-        gain[:, :_ARM] = jac_k @ jac + posture_k - n_q
-        gain[:, _ARM:] = (
-            damping_q @ jac
-            + p.nullspace_damping * self.projector
-            + p.joint_damping * self._identity
-            - n_v
-        )
-        constant = (
-            jac_k @ error
-            + nle
-            - n_v @ v[:_ARM]
-            + posture_k @ (self.posture - q[:_ARM])
-            + jac.T @ (self.damping @ velocity_d + self.cartesian_mass @ acceleration_d)
-        )
-        self._base = constant + steps @ jac_k.T
-        self._base += gain @ self._reference
+        gain_q, gain_v = self._gain_q, self._gain_v
+        np.subtract(jac_k @ jac, n_q, out=gain_q)
+        gain_q += p.nullspace_stiffness * projector
+        np.subtract((jac.T @ self.damping) @ jac, n_v, out=gain_v)
+        gain_v += p.nullspace_damping * projector
+        gain_v += p.joint_damping * self._identity
+        # The wrench of spring, damper and inertia at the start of the tick.
+        wrench = stiffness * error
+        wrench += self.damping @ velocity_d
+        wrench += self.cartesian_mass @ acceleration_d
+        constant = jac.T @ wrench
+        constant += nle
+        constant -= n_v @ v_arm
+        constant += projector @ (p.nullspace_stiffness * (self.posture - q_arm))
+        # base[k] holds + G @ [q_0; 0], so that a step needs only G @ [q; qdot].
+        constant += gain_q @ q_arm
+        base = steps @ jac_k.T
+        base += constant
+        self._base_rows = list(base)
 
     def step_torque(self, k: int, qv: np.ndarray) -> list[float]:
         """Arm torques for physics step ``k`` of the tick, as a list for PyBullet.
@@ -253,8 +259,8 @@ class ImpedanceController:
             qv: the arm's joint positions and velocities stacked, shape (14,).
         """
         tau = self._tau
-        # base[k] already holds + G @ [q_0; 0].
-        np.subtract(self._base[k], self._gain @ qv, out=tau)
+        np.dot(self._gain, qv, out=tau)
+        np.subtract(self._base_rows[k], tau, out=tau)
         np.maximum(tau, self._lower, out=tau)
         np.minimum(tau, self.torque_limits, out=tau)
         return tau.tolist()
@@ -263,8 +269,9 @@ class ImpedanceController:
 def _saturation(error: np.ndarray, *, max_position: float, max_rotation: float) -> np.ndarray:
     """Per-component stiffness scale (6,) that caps the spring's pose error."""
     scale = np.ones(6)
-    distance = float(np.linalg.norm(error[:3]))
-    angle = float(np.linalg.norm(error[3:]))
+    e = error.tolist()
+    distance = math.hypot(e[0], e[1], e[2])
+    angle = math.hypot(e[3], e[4], e[5])
     if distance > max_position:
         scale[:3] = max_position / distance
     if angle > max_rotation:

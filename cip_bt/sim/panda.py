@@ -10,6 +10,8 @@ that :meth:`SimRobot.measure` returns until the next period.
 
 from __future__ import annotations
 
+import math
+from operator import itemgetter
 from pathlib import Path
 
 import numpy as np
@@ -31,13 +33,17 @@ from cip_bt.state import (
     STATE_DIM,
     WRENCH,
     check_states,
-    quat_align,
     quat_to_matrix,
 )
 
 HEMISPHERE = np.array([0.0, 1.0, 0.0, 0.0])
 """Orientation samples after a reset are put on the hemisphere of this quaternion
 (the hand pointing down), later ones on the hemisphere of their predecessor."""
+
+
+# Position and velocity of a joint in what pybullet.getJointStates returns per joint.
+_position = itemgetter(0)
+_velocity = itemgetter(1)
 
 
 class SimulationError(RuntimeError):
@@ -103,6 +109,8 @@ class SimRobot:
         self._q = np.zeros(9)
         self._v = np.zeros(9)
         self._finger_force = 0.0
+        self._state_sum = 0.0
+        self._fastest = 0.0
         self._reaction: tuple[float, ...] = (0.0,) * 6
         self._time_steps = 0
         self.exact_control = False
@@ -238,10 +246,10 @@ class SimRobot:
         self._stepped = True
         for k in range(self.config.steps_per_tick):
             if k:
-                q, v, reactions, _ = zip(*get_states(body, read, physicsClientId=client),
-                                         strict=True)
-                raws.append(reactions[7])
-                qv = np.array(q[:7] + v[:7])
+                states = get_states(body, read, physicsClientId=client)
+                raws.append(states[7][2])
+                arm_states = states[:7]
+                qv = np.array([*map(_position, arm_states), *map(_velocity, arm_states)])
             if self.exact_control:
                 tau = self._exact_step(
                     qv, position_d, rotation_d, steps[k], velocity, acceleration
@@ -283,14 +291,16 @@ class SimRobot:
         self._q = np.array(q[:9])
         self._v = np.array(v[:9])
         self._finger_force = min(abs(torques[7]), abs(torques[8]))
+        self._state_sum = sum(q) + sum(v)
+        self._fastest = max(map(abs, v[: self._arm_count]))
 
     def _check(self) -> None:
-        q, v = self._q, self._v
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        # A NaN or infinite joint state makes the sum of all of them non-finite.
+        if not math.isfinite(self._state_sum):
             raise SimulationError(f"the simulation blew up at t = {self.time:.3f} s: NaN state")
-        fastest = float(np.max(np.abs(v[: self._arm_count])))
+        fastest = self._fastest
         if fastest > self.config.runaway_joint_speed:
-            joint = int(np.argmax(np.abs(v[: self._arm_count])))
+            joint = int(np.argmax(np.abs(self._v[: self._arm_count])))
             raise SimulationError(
                 f"the simulation blew up at t = {self.time:.3f} s: joint {joint} runs at "
                 f"{fastest:.1f} rad/s (limit {self.config.runaway_joint_speed} rad/s)"
@@ -298,9 +308,12 @@ class SimRobot:
 
     def _form_sample(self, *, position: np.ndarray, rotation: np.ndarray) -> None:
         sample = self._sample
-        previous = sample[ORIENTATION].copy()
+        quaternion = rotation_to_quaternion(rotation)
+        # On the hemisphere of the previous sample (q and -q are the same rotation).
+        if quaternion @ sample[ORIENTATION] < 0.0:
+            np.negative(quaternion, out=quaternion)
         sample[POSITION] = position
-        sample[ORIENTATION] = quat_align(rotation_to_quaternion(rotation), previous)
+        sample[ORIENTATION] = quaternion
         sample[WRENCH] = self.sensor.external_wrench(rotation)
         width = self._q[7] + self._q[8]
         sample[GRIPPER_WIDTH] = width

@@ -21,13 +21,6 @@ GRAVITY = np.array([0.0, 0.0, -9.81])
 """Gravitational acceleration in the world frame [m/s^2]."""
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (numpy's is slow for single vectors)."""
-    a0, a1, a2 = a
-    b0, b1, b2 = b
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
-
-
 class WristSensor:
     """Filters the raw joint reaction and turns it into the external wrench.
 
@@ -58,6 +51,12 @@ class WristSensor:
         self.filtered = np.zeros(6)
         self._decay = 1.0 - self.alpha
         self._weights = self._block_weights(1)
+        self._block_decay = self._decay
+        # Rows: support force, support torque (hand frame), link and hand centres of mass.
+        self._local = np.zeros((4, 3))
+        self._local[2] = self.link_com
+        self._local[3] = self.hand_com
+        self._weight_z = self.hand_mass * GRAVITY[2]
 
     def reset(self, *, rotation: np.ndarray) -> None:
         """Start the filter at the reading of the unloaded hand at rest in ``rotation``."""
@@ -77,7 +76,10 @@ class WristSensor:
             return
         if n != len(self._weights):
             self._weights = self._block_weights(n)
-        self.filtered = self._decay**n * self.filtered + self._weights @ np.array(raws)
+            self._block_decay = self._decay**n
+        filtered = self._weights @ np.array(raws)
+        filtered += self._block_decay * self.filtered
+        self.filtered = filtered
 
     def _block_weights(self, n: int) -> np.ndarray:
         return self.alpha * (1.0 - self.alpha) ** np.arange(n - 1, -1, -1, dtype=np.float64)
@@ -88,11 +90,18 @@ class WristSensor:
         Args:
             rotation: the hand's orientation in the world frame, shape (3, 3).
         """
-        support = rotation @ self.filtered[:3]
-        support_torque = rotation @ self.filtered[3:] + _cross(rotation @ self.link_com, support)
-        weight = self.hand_mass * GRAVITY
-        weight_torque = _cross(rotation @ self.hand_com, weight)
-        # Balance on the hand: support + weight + external = 0 when at rest.
-        force = -support - weight
-        torque = -support_torque - weight_torque
-        return np.concatenate([force, torque])
+        # One product rotates the support force and torque and both centres of mass.
+        local = self._local
+        local[:2] = self.filtered.reshape(2, 3)
+        (sx, sy, sz), (tx, ty, tz), (lx, ly, lz), (hx, hy, hz) = (local @ rotation.T).tolist()
+        wz = self._weight_z
+        # Balance on the hand: support + weight + external = 0 when at rest; the weight
+        # (0, 0, wz) acts at the hand's centre of mass, the support about the link's.
+        return np.array([
+            -sx,
+            -sy,
+            -sz - wz,
+            -tx - (ly * sz - lz * sy) - hy * wz,
+            -ty - (lz * sx - lx * sz) + hx * wz,
+            -tz - (lx * sy - ly * sx),
+        ])

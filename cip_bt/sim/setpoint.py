@@ -91,10 +91,10 @@ class SetpointInterpolator:
         ``moved`` is how far the goal itself moved since the last tick.
         """
         period = self.period
-        distance = float(np.linalg.norm(delta))
+        distance = _norm(delta)
         speed = _limited_speed(
             distance=distance,
-            target_speed=float(np.linalg.norm(moved)) / period,
+            target_speed=_norm(moved) / period,
             previous_speed=previous,
             max_speed=max_speed,
             max_acceleration=max_acceleration,
@@ -115,28 +115,34 @@ class SetpointInterpolator:
             from the last tick, per second [linear; angular].
         """
         p = self.params
-        delta = self.goal_position - self.position
-        moved = self.goal_position - self._last_goal_position
+        goal_rotation = self.goal_rotation
         step, speed = self._limited_step(
-            delta, moved, self._speed, p.max_linear_speed, p.max_linear_acceleration
+            self.goal_position - self.position, self.goal_position - self._last_goal_position,
+            self._speed, p.max_linear_speed, p.max_linear_acceleration,
         )
-        rotvec = pin.log3(self.goal_rotation @ self.rotation.T)
-        turned = pin.log3(self.goal_rotation @ self._last_goal_rotation.T)
+        rotvec = pin.log3(goal_rotation @ self.rotation.T)
+        turned = pin.log3(goal_rotation @ self._last_goal_rotation.T)
         turn, rate = self._limited_step(
             rotvec, turned, self._angular_speed, p.max_angular_speed,
             p.max_angular_acceleration,
         )
-        angle = float(np.linalg.norm(rotvec))
-        steps = self._fractions[:, None] * np.concatenate([step, turn])
+        motion = np.concatenate([step, turn])
+        steps = self._fractions[:, None] * motion
         position, rotation = self.position, self.rotation
         self.position = position + step
-        if angle > 0.0:
+        if rate > 0.0:
             self.rotation = pin.exp3(turn) @ rotation
         self._speed = speed
         self._angular_speed = rate
         self._last_goal_position = self.goal_position
-        self._last_goal_rotation = self.goal_rotation
-        velocity = np.concatenate([step, turn]) / self.period
+        self._last_goal_rotation = goal_rotation
+        velocity = motion / self.period
         acceleration = (velocity - self._velocity) / self.period
         self._velocity = velocity
         return position, rotation, steps, velocity, acceleration
+
+
+def _norm(vector: np.ndarray) -> float:
+    """Euclidean norm of a 3-vector (math.hypot is cheaper than numpy for one)."""
+    x, y, z = vector.tolist()
+    return math.hypot(x, y, z)
