@@ -41,6 +41,12 @@ HEMISPHERE = np.array([0.0, 1.0, 0.0, 0.0])
 (the hand pointing down), later ones on the hemisphere of their predecessor."""
 
 
+# Bullet's collision filter groups: static objects, and a bit of its own for the robot
+# (Bullet's predefined groups use the bits up to 32).
+_ALL_FILTERS = -1
+_STATIC_FILTER = 2
+_ROBOT_FILTER = 64
+
 # Position and velocity of a joint in what pybullet.getJointStates returns per joint.
 _position = itemgetter(0)
 _velocity = itemgetter(1)
@@ -132,6 +138,7 @@ class SimRobot:
             self.body, self._arm, pb.VELOCITY_CONTROL, forces=[0.0] * self._arm_count,
             physicsClientId=client,
         )
+        self._filter_self_collision()
         pb.enableJointForceTorqueSensor(
             self.body, config.sensor_joint, True, physicsClientId=client
         )
@@ -141,6 +148,26 @@ class SimRobot:
         )
 
     # ----------------------------------------------------------------- setup
+    def _filter_self_collision(self) -> None:
+        """Keep the robot's links out of each other's broadphase pairs.
+
+        Without ``URDF_USE_SELF_COLLISION`` PyBullet never lets two links of the robot
+        collide, but it still pairs every two links whose bounding boxes overlap and
+        rejects each pair at every step. A group bit of their own, masked out, keeps
+        the pairs from forming; the links still collide with everything else, and the
+        fixed base still does not pair with static fixtures.
+        """
+        c = self.client
+        pb.setCollisionFilterGroupMask(
+            self.body, -1, _STATIC_FILTER, _ALL_FILTERS & ~(_STATIC_FILTER | _ROBOT_FILTER),
+            physicsClientId=c,
+        )
+        for link in range(pb.getNumJoints(self.body, physicsClientId=c)):
+            pb.setCollisionFilterGroupMask(
+                self.body, link, _ROBOT_FILTER, _ALL_FILTERS & ~_ROBOT_FILTER,
+                physicsClientId=c,
+            )
+
     def _make_sensor(self) -> WristSensor:
         """The wrist sensor, with the hand's mass and centre of mass from the URDF."""
         c = self.client

@@ -93,9 +93,12 @@ def _box(
         if collide
         else -1
     )
+    # Fixtures (mass 0) are static rigid bodies: as multibodies they would cost the
+    # physics a forward-dynamics pass each step and move nothing.
     body = pb.createMultiBody(
         baseMass=mass, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual,
-        basePosition=list(position), physicsClientId=client,
+        basePosition=list(position), useMaximalCoordinates=mass == 0.0,
+        physicsClientId=client,
     )
     if collide:
         pb.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=client)
