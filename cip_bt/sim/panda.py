@@ -33,7 +33,6 @@ from cip_bt.state import (
     STATE_DIM,
     WRENCH,
     check_states,
-    quat_to_matrix,
 )
 
 HEMISPHERE = np.array([0.0, 1.0, 0.0, 0.0])
@@ -65,6 +64,12 @@ def rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
     """Scalar-first unit quaternion of a rotation matrix."""
     x, y, z, w = pin.Quaternion(rotation).coeffs()
     return np.array([w, x, y, z])
+
+
+def quaternion_to_rotation(quaternion: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) of a scalar-first unit quaternion (not normalised again)."""
+    w, x, y, z = quaternion.tolist()
+    return pin.Quaternion(w, x, y, z).toRotationMatrix()
 
 
 class SimRobot:
@@ -240,14 +245,15 @@ class SimRobot:
         if target.ndim != 1:
             raise ValueError(f"target must have shape ({STATE_DIM},), got {target.shape}")
         self.interpolator.set_goal(
-            position=target[POSITION], rotation=quat_to_matrix(target[ORIENTATION])
+            position=target[POSITION], rotation=quaternion_to_rotation(target[ORIENTATION])
         )
         self.gripper.apply(self.gripper_rule.update(target))
 
     def hold(self) -> None:
         """Stop at the measured pose; the gripper keeps its command."""
         self.interpolator.reset(
-            position=self._sample[POSITION], rotation=quat_to_matrix(self._sample[ORIENTATION])
+            position=self._sample[POSITION],
+            rotation=quaternion_to_rotation(self._sample[ORIENTATION]),
         )
 
     # ------------------------------------------------------------- stepping
@@ -262,7 +268,8 @@ class SimRobot:
         body, client, arm, read = self.body, self.client, self._arm, self._read_fast
         get_states, set_motors = pb.getJointStates, pb.setJointMotorControlArray
         simulate, torque_mode = pb.stepSimulation, pb.TORQUE_CONTROL
-        if not self.exact_control:
+        exact, step_torque = self.exact_control, controller.step_torque
+        if not exact:
             controller.begin_tick(
                 self._q, self._v, position_d=position_d, rotation_d=rotation_d,
                 steps=steps, velocity_d=velocity, acceleration_d=acceleration,
@@ -277,12 +284,12 @@ class SimRobot:
                 raws.append(states[7][2])
                 arm_states = states[:7]
                 qv = np.array([*map(_position, arm_states), *map(_velocity, arm_states)])
-            if self.exact_control:
+            if exact:
                 tau = self._exact_step(
                     qv, position_d, rotation_d, steps[k], velocity, acceleration
                 )
             else:
-                tau = controller.step_torque(k, qv)
+                tau = step_torque(k, qv)
             set_motors(body, arm, torque_mode, forces=tau, physicsClientId=client)
             simulate(physicsClientId=client)
         self.sensor.update(raws)
