@@ -93,11 +93,12 @@ def _box(
         if collide
         else -1
     )
-    # Rigid bodies, not one-link multibodies: a multibody costs a forward-dynamics pass
-    # per step, and every contact row on it the Featherstone solver's response terms.
+    # Fixtures (mass 0) are static rigid bodies: as multibodies they would cost the
+    # physics a forward-dynamics pass each step and move nothing.
     body = pb.createMultiBody(
         baseMass=mass, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual,
-        basePosition=list(position), useMaximalCoordinates=True, physicsClientId=client,
+        basePosition=list(position), useMaximalCoordinates=mass == 0.0,
+        physicsClientId=client,
     )
     if collide:
         pb.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=client)
