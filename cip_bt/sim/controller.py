@@ -91,13 +91,15 @@ class ImpedanceController:
         self.cartesian_stiffness = np.array(
             [params.translational_stiffness] * 3 + [params.rotational_stiffness] * 3
         )
-        self._root_stiffness = np.sqrt(self.cartesian_stiffness)
+        # zeta K^1/2, the factor of the damping law.
+        self._damping_root = params.damping_ratio * np.sqrt(self.cartesian_stiffness)
         self.posture = np.zeros(_ARM)
         self.gravity_only = False
         self.damping = np.zeros((6, 6))
         self.projector = np.eye(_ARM)
         self.cartesian_mass = np.eye(6)
         self._identity = np.eye(_ARM)
+        self._joint_damping = params.joint_damping * self._identity
         self._lower_triangle = np.tri(_ARM, k=-1, dtype=bool)
         # Acts on the arm's [q; qdot] (14,); the fingers' motion within a tick is ignored.
         self._gain = np.zeros((_ARM, 2 * _ARM))
@@ -113,6 +115,21 @@ class ImpedanceController:
             error, max_position=self.params.max_position_error,
             max_rotation=self.params.max_rotation_error,
         )
+
+    def _spring_stiffness(self, error: np.ndarray) -> np.ndarray:
+        """The Cartesian stiffness (6,) for ``error``, scaled down where it is capped.
+
+        The unscaled stiffness itself is returned when nothing is capped (the usual
+        case), so it must not be modified.
+        """
+        p = self.params
+        e = error.tolist()
+        if (
+            math.hypot(e[0], e[1], e[2]) <= p.max_position_error
+            and math.hypot(e[3], e[4], e[5]) <= p.max_rotation_error
+        ):
+            return self.cartesian_stiffness
+        return self.cartesian_stiffness * self._saturation(error)
 
     def set_gravity_only(self, enabled: bool) -> None:
         """Zero stiffness (gravity compensation with a little damping) or impedance."""
@@ -155,8 +172,8 @@ class ImpedanceController:
         scaled = vecs / np.sqrt(w)
         root_lam = scaled @ vecs.T
         lam = scaled @ scaled.T
-        # Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2 with Lambda^1/2 symmetric.
-        half = root_lam * (self.params.damping_ratio * self._root_stiffness)
+        # zeta (Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2) with Lambda^1/2 symmetric.
+        half = root_lam * self._damping_root
         self.damping = half + half.T
         self.projector = self._identity - jac.T @ (lam @ jac_minv)
         self.cartesian_mass = lam
@@ -225,18 +242,19 @@ class ImpedanceController:
             return
         error = np.concatenate([position_d - position, pin.log3(rotation_d @ rotation.T)])
         # A saturated spring pulls with constant force: scale the stiffness for the tick.
-        stiffness = self.cartesian_stiffness * self._saturation(error)
+        stiffness = self._spring_stiffness(error)
         jac_k = jac.T * stiffness
         projector = self.projector
+        posture_k = p.nullspace_stiffness * projector
         # First-order change of n(q, qdot) = C(q, qdot) qdot + g(q) over the tick.
         n_q = self.data.dtau_dq[:_ARM, :_ARM]
         n_v = self.data.dtau_dv[:_ARM, :_ARM]
         gain_q, gain_v = self._gain_q, self._gain_v
         np.subtract(jac_k @ jac, n_q, out=gain_q)
-        gain_q += p.nullspace_stiffness * projector
+        gain_q += posture_k
         np.subtract((jac.T @ self.damping) @ jac, n_v, out=gain_v)
         gain_v += p.nullspace_damping * projector
-        gain_v += p.joint_damping * self._identity
+        gain_v += self._joint_damping
         # The wrench of spring, damper and inertia at the start of the tick.
         wrench = stiffness * error
         wrench += self.damping @ velocity_d
@@ -244,7 +262,7 @@ class ImpedanceController:
         constant = jac.T @ wrench
         constant += nle
         constant -= n_v @ v_arm
-        constant += projector @ (p.nullspace_stiffness * (self.posture - q_arm))
+        constant += posture_k @ (self.posture - q_arm)
         # base[k] holds + G @ [q_0; 0], so that a step needs only G @ [q; qdot].
         constant += gain_q @ q_arm
         base = steps @ jac_k.T

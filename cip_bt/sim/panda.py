@@ -60,10 +60,13 @@ def urdf_path(config: RobotConfig) -> Path:
     return Path(pybullet_data.getDataPath()) / config.urdf
 
 
+_SCALAR_FIRST = np.array([3, 0, 1, 2])
+"""Pinocchio's quaternion coefficients (x, y, z, w) reordered to (w, x, y, z)."""
+
+
 def rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
     """Scalar-first unit quaternion of a rotation matrix."""
-    x, y, z, w = pin.Quaternion(rotation).coeffs()
-    return np.array([w, x, y, z])
+    return pin.Quaternion(rotation).coeffs()[_SCALAR_FIRST]
 
 
 def quaternion_to_rotation(quaternion: np.ndarray) -> np.ndarray:
