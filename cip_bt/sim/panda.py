@@ -40,10 +40,9 @@ HEMISPHERE = np.array([0.0, 1.0, 0.0, 0.0])
 (the hand pointing down), later ones on the hemisphere of their predecessor."""
 
 
-# Bullet's collision filter groups: static objects, and a bit of its own for the robot
-# (Bullet's predefined groups use the bits up to 32).
+# All collision filter groups, and a group bit of the robot's own (Bullet's predefined
+# groups use the bits up to 32).
 _ALL_FILTERS = -1
-_STATIC_FILTER = 2
 _ROBOT_FILTER = 64
 
 # Position and velocity of a joint in what pybullet.getJointStates returns per joint.
@@ -161,15 +160,12 @@ class SimRobot:
 
         Without ``URDF_USE_SELF_COLLISION`` PyBullet never lets two links of the robot
         collide, but it still pairs every two links whose bounding boxes overlap and
-        rejects each pair at every step. A group bit of their own, masked out, keeps
-        the pairs from forming; the links still collide with everything else, and the
-        fixed base still does not pair with static fixtures.
+        rejects each pair again at every step. The links get a group bit of their own
+        that their masks leave out: PyBullet pairs two objects when either one's group
+        is in the other's mask, so no two links pair, and each still pairs with every
+        other body, whose masks hold all bits.
         """
         c = self.client
-        pb.setCollisionFilterGroupMask(
-            self.body, -1, _STATIC_FILTER, _ALL_FILTERS & ~(_STATIC_FILTER | _ROBOT_FILTER),
-            physicsClientId=c,
-        )
         for link in range(pb.getNumJoints(self.body, physicsClientId=c)):
             pb.setCollisionFilterGroupMask(
                 self.body, link, _ROBOT_FILTER, _ALL_FILTERS & ~_ROBOT_FILTER,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from cip_bt.sim import make_world, replay
@@ -44,6 +45,26 @@ def test_the_filter_in_blocks_equals_the_step_by_step_filter():
         expected = expected + sensor.alpha * (np.asarray(raw) - expected)
     sensor.update(raws)
     np.testing.assert_allclose(sensor.filtered, expected, atol=1e-12)
+
+
+def test_the_external_wrench_balances_support_and_weight_at_the_sensor():
+    """The wrench the hand feels from outside: minus support and weight, moved to the
+    sensor origin and rotated into the world (computed here with numpy's cross)."""
+    rng = np.random.default_rng(3)
+    hand_com, link_com = np.array([0.0, 0.0, 0.03]), np.array([0.001, -0.002, 0.05])
+    sensor = WristSensor(hand_mass=0.9, hand_com=hand_com, link_com=link_com,
+                         cutoff_frequency=15.0, time_step=0.001)
+    for _ in range(5):
+        sensor.filtered = rng.normal(size=6)
+        q = rng.normal(size=4)
+        rotation = pin.Quaternion(*(q / np.linalg.norm(q))).toRotationMatrix()
+        support = rotation @ sensor.filtered[:3]
+        support_torque = rotation @ sensor.filtered[3:] + np.cross(rotation @ link_com, support)
+        weight = 0.9 * np.array([0.0, 0.0, -GRAVITY])
+        expected = np.concatenate(
+            [-support - weight, -support_torque - np.cross(rotation @ hand_com, weight)]
+        )
+        np.testing.assert_allclose(sensor.external_wrench(rotation), expected, atol=1e-12)
 
 
 def test_the_hands_weight_is_removed_in_any_orientation():

@@ -108,6 +108,24 @@ def test_reset_keeps_condition_and_seed_when_not_given():
         assert world.time == 0.0
 
 
+def test_the_robot_still_collides_with_the_scene_but_not_with_itself():
+    """The robot's links are kept out of each other's broadphase pairs; pressing the
+    hand onto the table must still meet the table (and nothing of the robot)."""
+    with make_world("reorientation") as world:
+        robot, client = world.robot, world.client
+        target = robot.measure()
+        target[2] = -0.03
+        for _ in range(100):
+            robot.command(target)
+            world.step()
+        contacts = pb.getContactPoints(bodyA=robot.body, physicsClientId=client)
+        others = {point[2] for point in contacts}
+        assert others and robot.body not in others
+        assert robot.measure()[2] > 0.0
+        # The table stops the hand: it pushes back on the wrist.
+        assert robot.measure()[9] > 10.0
+
+
 def test_a_blow_up_raises_simulation_error():
     with make_world("box-sorting") as world:
         pb.resetJointState(world.robot.body, 3, -1.0, targetVelocity=50.0,
