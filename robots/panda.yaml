@@ -66,7 +66,7 @@ physics:
   time_step: 0.001
   steps_per_tick: 20
   # Constraint solver iterations per step. From 20 down to 8 the sensing figures stay
-  # put (load difference 4.89-4.90 N, width difference 2.00-2.01 cm over seeds 0-4, push
+  # put (load difference 4.89-4.90 N, width difference 1.98-2.01 cm over seeds 0-4, push
   # onto the occupied target 25 N); at 6 the load difference scatters (4.90-5.01 N) and
-  # grasps settle later, at 4 a grasp fails. 10 costs 20 % less physics time than 20.
+  # grasps settle later, at 4 a grasp fails. 10 costs 17 % less physics time than 20.
   solver_iterations: 10
