@@ -44,6 +44,7 @@ import math
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from cip_bt.sim.config import ImpedanceParams
 
@@ -100,7 +101,6 @@ class ImpedanceController:
         self.cartesian_mass = np.eye(6)
         self._identity = np.eye(_ARM)
         self._joint_damping = params.joint_damping * self._identity
-        self._lower_triangle = np.tri(_ARM, k=-1, dtype=bool)
         # Acts on the arm's [q; qdot] (14,); the fingers' motion within a tick is ignored.
         self._gain = np.zeros((_ARM, 2 * _ARM))
         self._gain_q = self._gain[:, :_ARM]
@@ -162,20 +162,25 @@ class ImpedanceController:
 
     def _update_damping(self, jac: np.ndarray) -> None:
         """Cartesian mass matrix, damping and nullspace projector from the last pass."""
-        upper = self.data.M[:_ARM, :_ARM]
-        # Pinocchio fills the upper triangle only.
-        mass_inv = np.linalg.inv(np.where(self._lower_triangle, upper.T, upper))
-        jac_minv = jac @ mass_inv
-        w, vecs = np.linalg.eigh(jac_minv @ jac.T)
+        # M^-1 J^T by Cholesky from the upper triangle, the one pinocchio fills. LAPACK
+        # directly: numpy.linalg's checks cost more than the work on 7x7 matrices.
+        _, minv_jt, info = lapack.dposv(self.data.M[:_ARM, :_ARM], jac.T, lower=0)
+        if info:
+            raise np.linalg.LinAlgError(f"the arm's mass matrix is not positive definite ({info})")
+        # ndarray.dot costs half of @ on arrays this small; the tick is made of them.
+        w, vecs, info = lapack.dsyevd(jac.dot(minv_jt), compute_v=1, lower=1)
+        if info:
+            raise np.linalg.LinAlgError(f"no eigenvalues of J M^-1 J^T ({info})")
+        jac_minv = minv_jt.T
         np.maximum(w, _MIN_EIGENVALUE, out=w)
         # V W^-1/2: its outer products give Lambda^1/2 = V W^-1/2 V^T and Lambda.
         scaled = vecs / np.sqrt(w)
-        root_lam = scaled @ vecs.T
-        lam = scaled @ scaled.T
+        root_lam = scaled.dot(vecs.T)
+        lam = scaled.dot(scaled.T)
         # zeta (Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2) with Lambda^1/2 symmetric.
         half = root_lam * self._damping_root
         self.damping = half + half.T
-        self.projector = self._identity - jac.T @ (lam @ jac_minv)
+        self.projector = self._identity - jac.T.dot(lam.dot(jac_minv))
         self.cartesian_mass = lam
 
     def exact_torque(
@@ -240,7 +245,7 @@ class ImpedanceController:
             # base[k] holds + G @ [q_0; 0] (zero here), so a step needs only G @ [q; qdot].
             self._base_rows = [nle.copy()] * len(steps)
             return
-        error = np.concatenate([position_d - position, pin.log3(rotation_d @ rotation.T)])
+        error = np.concatenate([position_d - position, pin.log3(rotation_d.dot(rotation.T))])
         # A saturated spring pulls with constant force: scale the stiffness for the tick.
         stiffness = self._spring_stiffness(error)
         jac_k = jac.T * stiffness
@@ -250,22 +255,22 @@ class ImpedanceController:
         n_q = self.data.dtau_dq[:_ARM, :_ARM]
         n_v = self.data.dtau_dv[:_ARM, :_ARM]
         gain_q, gain_v = self._gain_q, self._gain_v
-        np.subtract(jac_k @ jac, n_q, out=gain_q)
+        np.subtract(jac_k.dot(jac), n_q, out=gain_q)
         gain_q += posture_k
-        np.subtract((jac.T @ self.damping) @ jac, n_v, out=gain_v)
+        np.subtract(jac.T.dot(self.damping).dot(jac), n_v, out=gain_v)
         gain_v += p.nullspace_damping * projector
         gain_v += self._joint_damping
         # The wrench of spring, damper and inertia at the start of the tick.
         wrench = stiffness * error
-        wrench += self.damping @ velocity_d
-        wrench += self.cartesian_mass @ acceleration_d
-        constant = jac.T @ wrench
+        wrench += self.damping.dot(velocity_d)
+        wrench += self.cartesian_mass.dot(acceleration_d)
+        constant = jac.T.dot(wrench)
         constant += nle
-        constant -= n_v @ v_arm
-        constant += posture_k @ (self.posture - q_arm)
+        constant -= n_v.dot(v_arm)
+        constant += posture_k.dot(self.posture - q_arm)
         # base[k] holds + G @ [q_0; 0], so that a step needs only G @ [q; qdot].
-        constant += gain_q @ q_arm
-        base = steps @ jac_k.T
+        constant += gain_q.dot(q_arm)
+        base = steps.dot(jac_k.T)
         base += constant
         self._base_rows = list(base)
 
@@ -277,7 +282,7 @@ class ImpedanceController:
             qv: the arm's joint positions and velocities stacked, shape (14,).
         """
         tau = self._tau
-        np.dot(self._gain, qv, out=tau)
+        self._gain.dot(qv, out=tau)
         np.subtract(self._base_rows[k], tau, out=tau)
         np.maximum(tau, self._lower, out=tau)
         np.minimum(tau, self.torque_limits, out=tau)

@@ -343,7 +343,7 @@ class SimRobot:
         sample = self._sample
         quaternion = rotation_to_quaternion(rotation)
         # On the hemisphere of the previous sample (q and -q are the same rotation).
-        if quaternion @ sample[ORIENTATION] < 0.0:
+        if quaternion.dot(sample[ORIENTATION]) < 0.0:
             np.negative(quaternion, out=quaternion)
         sample[POSITION] = position
         sample[ORIENTATION] = quaternion

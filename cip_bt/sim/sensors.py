@@ -77,7 +77,7 @@ class WristSensor:
         if n != len(self._weights):
             self._weights = self._block_weights(n)
             self._block_decay = self._decay**n
-        filtered = self._weights @ np.array(raws)
+        filtered = self._weights.dot(np.array(raws))
         filtered += self._block_decay * self.filtered
         self.filtered = filtered
 
@@ -93,7 +93,7 @@ class WristSensor:
         # One product rotates the support force and torque and both centres of mass.
         local = self._local
         local[:2] = self.filtered.reshape(2, 3)
-        (sx, sy, sz), (tx, ty, tz), (lx, ly, lz), (hx, hy, hz) = (local @ rotation.T).tolist()
+        (sx, sy, sz), (tx, ty, tz), (lx, ly, lz), (hx, hy, hz) = local.dot(rotation.T).tolist()
         wz = self._weight_z
         # Balance on the hand: support + weight + external = 0 when at rest; the weight
         # (0, 0, wz) acts at the hand's centre of mass, the support about the link's.

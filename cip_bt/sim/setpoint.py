@@ -120,8 +120,8 @@ class SetpointInterpolator:
             self.goal_position - self.position, self.goal_position - self._last_goal_position,
             self._speed, p.max_linear_speed, p.max_linear_acceleration,
         )
-        rotvec = pin.log3(goal_rotation @ self.rotation.T)
-        turned = pin.log3(goal_rotation @ self._last_goal_rotation.T)
+        rotvec = pin.log3(goal_rotation.dot(self.rotation.T))
+        turned = pin.log3(goal_rotation.dot(self._last_goal_rotation.T))
         turn, rate = self._limited_step(
             rotvec, turned, self._angular_speed, p.max_angular_speed,
             p.max_angular_acceleration,
@@ -131,7 +131,7 @@ class SetpointInterpolator:
         position, rotation = self.position, self.rotation
         self.position = position + step
         if rate > 0.0:
-            self.rotation = pin.exp3(turn) @ rotation
+            self.rotation = pin.exp3(turn).dot(rotation)
         self._speed = speed
         self._angular_speed = rate
         self._last_goal_position = self.goal_position
