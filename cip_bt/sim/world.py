@@ -35,7 +35,9 @@ CONE_FRICTION = False
 two friction directions clamped each on its own. The pyramid costs 13 % less physics
 time at 10 solver iterations, and the fingers then hold a box at the same width
 whatever the seed (2.00 +- 0.01 cm apart for the wide and small box over seeds 0-4,
-against 2.00-2.09 cm with the cone)."""
+against 2.00-2.09 cm with the cone). With the pyramid, Bullet's multibody solver sets
+up the rows of spinning friction (the Panda's fingers have 0.1 in the URDF) but never
+solves them, so they act only with the cone; see :func:`_drop_unsolved_friction`."""
 
 
 class World:
@@ -210,6 +212,7 @@ class World:
             pb.resetSimulation(physicsClientId=c)
             self._configure()
             self.robot.load()
+        _drop_unsolved_friction(self.robot)
         if self.gui:
             pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0, physicsClientId=c)
         self._scene.build(c, self._condition)
@@ -226,6 +229,20 @@ class World:
         self._scene.renew_objects()
         self._scene.place(self._condition, np.random.default_rng(self._seed))
         self.robot.reset(joints=self.home_joints, width=self.config.gripper.max_width)
+
+
+def _drop_unsolved_friction(robot: SimRobot) -> None:
+    """Zero the robot's spinning friction where the solver would not use it anyway.
+
+    Without the friction cone Bullet's multibody solver builds a constraint row per
+    contact point for spinning friction (a Jacobian and the arm's response to it, 6 %
+    of the physics time while the fingers hold a block) and then skips it in every
+    iteration. Without those rows the simulation is bitwise the same, only faster.
+    """
+    if CONE_FRICTION:
+        return
+    for link in range(pb.getNumJoints(robot.body, physicsClientId=robot.client)):
+        pb.changeDynamics(robot.body, link, spinningFriction=0.0, physicsClientId=robot.client)
 
 
 def _check_display() -> None:

@@ -10,7 +10,7 @@ import pytest
 
 import cip_bt.sim.world as world_module
 from cip_bt.robot import Robot
-from cip_bt.sim import SCENES, SimulationError, make_world, teach
+from cip_bt.sim import SCENES, SimulationError, demonstrate, make_world, teach
 from cip_bt.sim.scenes import object_pose
 from cip_bt.state import STATE_DIM
 
@@ -124,6 +124,32 @@ def test_the_robot_still_collides_with_the_scene_but_not_with_itself():
         assert robot.measure()[2] > 0.0
         # The table stops the hand: it pushes back on the wrist.
         assert robot.measure()[9] > 10.0
+
+
+@pytest.mark.slow
+def test_spinning_friction_the_solver_would_skip_is_dropped_and_changes_nothing():
+    """With friction pyramids Bullet sets up spinning-friction rows but never solves
+    them: the world zeroes the fingers' spinning friction, on every build, and a grasp
+    with the URDF's value restored is bitwise the same."""
+    assert not world_module.CONE_FRICTION
+    with make_world("reorientation", condition="aligned") as world:
+        robot, client = world.robot, world.client
+        fingers = world.config.finger_joints
+
+        def spinning():
+            return [pb.getDynamicsInfo(robot.body, f, physicsClientId=client)[7] for f in fingers]
+
+        assert spinning() == [0.0, 0.0]
+        world.reset("rotated", seed=0)
+        assert spinning() == [0.0, 0.0]
+        dropped = demonstrate(world, seed=0)
+        assert world.success()
+        for finger in fingers:
+            pb.changeDynamics(robot.body, finger, spinningFriction=0.1, physicsClientId=client)
+        world.reset(seed=0)
+        restored = demonstrate(world, seed=0)
+        assert spinning() == [pytest.approx(0.1)] * 2
+        np.testing.assert_array_equal(restored, dropped)
 
 
 def test_a_blow_up_raises_simulation_error():
