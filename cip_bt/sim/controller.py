@@ -40,8 +40,11 @@ the full law at one state, for checks and for the benchmark.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from cip_bt.sim.config import ImpedanceParams
 
@@ -89,18 +92,21 @@ class ImpedanceController:
         self.cartesian_stiffness = np.array(
             [params.translational_stiffness] * 3 + [params.rotational_stiffness] * 3
         )
-        self._root_stiffness = np.sqrt(self.cartesian_stiffness)
+        # zeta K^1/2, the factor of the damping law.
+        self._damping_root = params.damping_ratio * np.sqrt(self.cartesian_stiffness)
         self.posture = np.zeros(_ARM)
         self.gravity_only = False
         self.damping = np.zeros((6, 6))
         self.projector = np.eye(_ARM)
         self.cartesian_mass = np.eye(6)
         self._identity = np.eye(_ARM)
-        self._lower_triangle = np.tril_indices(_ARM, -1)
+        self._joint_damping = params.joint_damping * self._identity
         # Acts on the arm's [q; qdot] (14,); the fingers' motion within a tick is ignored.
         self._gain = np.zeros((_ARM, 2 * _ARM))
-        self._reference = np.zeros(2 * _ARM)
-        self._base = np.zeros((1, _ARM))
+        self._gain_q = self._gain[:, :_ARM]
+        self._gain_v = self._gain[:, _ARM:]
+        # The rows of base (one per step) as separate arrays: indexing a list is cheaper.
+        self._base_rows: list[np.ndarray] = [np.zeros(_ARM)]
         self._tau = np.zeros(_ARM)
         self._zero_acceleration = np.zeros(_DOF)
 
@@ -109,6 +115,21 @@ class ImpedanceController:
             error, max_position=self.params.max_position_error,
             max_rotation=self.params.max_rotation_error,
         )
+
+    def _spring_stiffness(self, error: np.ndarray) -> np.ndarray:
+        """The Cartesian stiffness (6,) for ``error``, scaled down where it is capped.
+
+        The unscaled stiffness itself is returned when nothing is capped (the usual
+        case), so it must not be modified.
+        """
+        p = self.params
+        e = error.tolist()
+        if (
+            math.hypot(e[0], e[1], e[2]) <= p.max_position_error
+            and math.hypot(e[3], e[4], e[5]) <= p.max_rotation_error
+        ):
+            return self.cartesian_stiffness
+        return self.cartesian_stiffness * self._saturation(error)
 
     def set_gravity_only(self, enabled: bool) -> None:
         """Zero stiffness (gravity compensation with a little damping) or impedance."""
@@ -141,20 +162,25 @@ class ImpedanceController:
 
     def _update_damping(self, jac: np.ndarray) -> None:
         """Cartesian mass matrix, damping and nullspace projector from the last pass."""
-        mass = self.data.M[:_ARM, :_ARM].copy()
-        # Pinocchio fills the upper triangle only.
-        mass[self._lower_triangle] = mass.T[self._lower_triangle]
-        mass_inv = np.linalg.inv(mass)
-        jac_minv = jac @ mass_inv
-        w, vecs = np.linalg.eigh(jac_minv @ jac.T)
-        w = np.maximum(w, _MIN_EIGENVALUE)
-        lam = (vecs / w) @ vecs.T
-        root_lam = (vecs / np.sqrt(w)) @ vecs.T
-        root_k = self._root_stiffness
-        self.damping = self.params.damping_ratio * (
-            root_lam * root_k + root_k[:, None] * root_lam
-        )
-        self.projector = self._identity - jac.T @ (lam @ jac_minv)
+        # M^-1 J^T by Cholesky from the upper triangle, the one pinocchio fills. LAPACK
+        # directly: numpy.linalg's checks cost more than the work on 7x7 matrices.
+        _, minv_jt, info = lapack.dposv(self.data.M[:_ARM, :_ARM], jac.T, lower=0)
+        if info:
+            raise np.linalg.LinAlgError(f"the arm's mass matrix is not positive definite ({info})")
+        # ndarray.dot costs half of @ on arrays this small; the tick is made of them.
+        w, vecs, info = lapack.dsyevd(jac.dot(minv_jt), compute_v=1, lower=1)
+        if info:
+            raise np.linalg.LinAlgError(f"no eigenvalues of J M^-1 J^T ({info})")
+        jac_minv = minv_jt.T
+        np.maximum(w, _MIN_EIGENVALUE, out=w)
+        # V W^-1/2: its outer products give Lambda^1/2 = V W^-1/2 V^T and Lambda.
+        scaled = vecs / np.sqrt(w)
+        root_lam = scaled.dot(vecs.T)
+        lam = scaled.dot(scaled.T)
+        # zeta (Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2) with Lambda^1/2 symmetric.
+        half = root_lam * self._damping_root
+        self.damping = half + half.T
+        self.projector = self._identity - jac.T.dot(lam.dot(jac_minv))
         self.cartesian_mass = lam
 
     def exact_torque(
@@ -212,38 +238,41 @@ class ImpedanceController:
         """
         p = self.params
         position, rotation, jac, nle = self._terms(q, v)
-        gain = self._gain
-        gain[:] = 0.0
-        self._reference[:_ARM] = q[:_ARM]
+        q_arm, v_arm = q[:_ARM], v[:_ARM]
         if self.gravity_only:
-            gain[:, _ARM:] = p.nullspace_damping * self._identity
-            self._base = np.broadcast_to(nle, (len(steps), _ARM)).copy()
-            self._base += gain @ self._reference
+            self._gain.fill(0.0)
+            self._gain_v[:] = p.nullspace_damping * self._identity
+            # base[k] holds + G @ [q_0; 0] (zero here), so a step needs only G @ [q; qdot].
+            self._base_rows = [nle.copy()] * len(steps)
             return
-        error = np.concatenate([position_d - position, pin.log3(rotation_d @ rotation.T)])
+        error = np.concatenate([position_d - position, pin.log3(rotation_d.dot(rotation.T))])
         # A saturated spring pulls with constant force: scale the stiffness for the tick.
-        jac_k = jac.T * (self.cartesian_stiffness * self._saturation(error))
-        damping_q = jac.T @ self.damping
-        posture_k = p.nullspace_stiffness * self.projector
+        stiffness = self._spring_stiffness(error)
+        jac_k = jac.T * stiffness
+        projector = self.projector
+        posture_k = p.nullspace_stiffness * projector
         # First-order change of n(q, qdot) = C(q, qdot) qdot + g(q) over the tick.
         n_q = self.data.dtau_dq[:_ARM, :_ARM]
         n_v = self.data.dtau_dv[:_ARM, :_ARM]
-        gain[:, :_ARM] = jac_k @ jac + posture_k - n_q
-        gain[:, _ARM:] = (
-            damping_q @ jac
-            + p.nullspace_damping * self.projector
-            + p.joint_damping * self._identity
-            - n_v
-        )
-        constant = (
-            jac_k @ error
-            + nle
-            - n_v @ v[:_ARM]
-            + posture_k @ (self.posture - q[:_ARM])
-            + jac.T @ (self.damping @ velocity_d + self.cartesian_mass @ acceleration_d)
-        )
-        self._base = constant + steps @ jac_k.T
-        self._base += gain @ self._reference
+        gain_q, gain_v = self._gain_q, self._gain_v
+        np.subtract(jac_k.dot(jac), n_q, out=gain_q)
+        gain_q += posture_k
+        np.subtract(jac.T.dot(self.damping).dot(jac), n_v, out=gain_v)
+        gain_v += p.nullspace_damping * projector
+        gain_v += self._joint_damping
+        # The wrench of spring, damper and inertia at the start of the tick.
+        wrench = stiffness * error
+        wrench += self.damping.dot(velocity_d)
+        wrench += self.cartesian_mass.dot(acceleration_d)
+        constant = jac.T.dot(wrench)
+        constant += nle
+        constant -= n_v.dot(v_arm)
+        constant += posture_k.dot(self.posture - q_arm)
+        # base[k] holds + G @ [q_0; 0], so that a step needs only G @ [q; qdot].
+        constant += gain_q.dot(q_arm)
+        base = steps.dot(jac_k.T)
+        base += constant
+        self._base_rows = list(base)
 
     def step_torque(self, k: int, qv: np.ndarray) -> list[float]:
         """Arm torques for physics step ``k`` of the tick, as a list for PyBullet.
@@ -253,8 +282,8 @@ class ImpedanceController:
             qv: the arm's joint positions and velocities stacked, shape (14,).
         """
         tau = self._tau
-        # base[k] already holds + G @ [q_0; 0].
-        np.subtract(self._base[k], self._gain @ qv, out=tau)
+        self._gain.dot(qv, out=tau)
+        np.subtract(self._base_rows[k], tau, out=tau)
         np.maximum(tau, self._lower, out=tau)
         np.minimum(tau, self.torque_limits, out=tau)
         return tau.tolist()
@@ -263,8 +292,9 @@ class ImpedanceController:
 def _saturation(error: np.ndarray, *, max_position: float, max_rotation: float) -> np.ndarray:
     """Per-component stiffness scale (6,) that caps the spring's pose error."""
     scale = np.ones(6)
-    distance = float(np.linalg.norm(error[:3]))
-    angle = float(np.linalg.norm(error[3:]))
+    e = error.tolist()
+    distance = math.hypot(e[0], e[1], e[2])
+    angle = math.hypot(e[3], e[4], e[5])
     if distance > max_position:
         scale[:3] = max_position / distance
     if angle > max_rotation:

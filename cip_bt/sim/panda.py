@@ -10,6 +10,8 @@ that :meth:`SimRobot.measure` returns until the next period.
 
 from __future__ import annotations
 
+import math
+from operator import itemgetter
 from pathlib import Path
 
 import numpy as np
@@ -32,8 +34,6 @@ from cip_bt.state import (
     STATE_DIM,
     WRENCH,
     check_states,
-    quat_align,
-    quat_to_matrix,
 )
 
 HEMISPHERE = np.array([0.0, 1.0, 0.0, 0.0])
@@ -41,15 +41,35 @@ HEMISPHERE = np.array([0.0, 1.0, 0.0, 0.0])
 (the hand pointing down), later ones on the hemisphere of their predecessor."""
 
 
+# All collision filter groups, and a group bit of the robot's own (Bullet's predefined
+# groups use the bits up to 32).
+_ALL_FILTERS = -1
+_ROBOT_FILTER = 64
+
+# Position and velocity of a joint in what pybullet.getJointStates returns per joint.
+_position = itemgetter(0)
+_velocity = itemgetter(1)
+
+
+
 def urdf_path(config: RobotConfig) -> Path:
     """The robot's URDF file inside ``pybullet_data``."""
     return Path(pybullet_data.getDataPath()) / config.urdf
 
 
+_SCALAR_FIRST = np.array([3, 0, 1, 2])
+"""Pinocchio's quaternion coefficients (x, y, z, w) reordered to (w, x, y, z)."""
+
+
 def rotation_to_quaternion(rotation: np.ndarray) -> np.ndarray:
     """Scalar-first unit quaternion of a rotation matrix."""
-    x, y, z, w = pin.Quaternion(rotation).coeffs()
-    return np.array([w, x, y, z])
+    return pin.Quaternion(rotation).coeffs()[_SCALAR_FIRST]
+
+
+def quaternion_to_rotation(quaternion: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) of a scalar-first unit quaternion (not normalised again)."""
+    w, x, y, z = quaternion.tolist()
+    return pin.Quaternion(w, x, y, z).toRotationMatrix()
 
 
 class SimRobot:
@@ -100,6 +120,8 @@ class SimRobot:
         self._q = np.zeros(9)
         self._v = np.zeros(9)
         self._finger_force = 0.0
+        self._state_sum = 0.0
+        self._fastest = 0.0
         self._reaction: tuple[float, ...] = (0.0,) * 6
         self._time_steps = 0
         self.exact_control = False
@@ -121,6 +143,7 @@ class SimRobot:
             self.body, self._arm, pb.VELOCITY_CONTROL, forces=[0.0] * self._arm_count,
             physicsClientId=client,
         )
+        self._filter_self_collision()
         pb.enableJointForceTorqueSensor(
             self.body, config.sensor_joint, True, physicsClientId=client
         )
@@ -130,6 +153,23 @@ class SimRobot:
         )
 
     # ----------------------------------------------------------------- setup
+    def _filter_self_collision(self) -> None:
+        """Keep the robot's links out of each other's broadphase pairs.
+
+        Without ``URDF_USE_SELF_COLLISION`` PyBullet never lets two links of the robot
+        collide, but it still pairs every two links whose bounding boxes overlap and
+        rejects each pair again at every step. The links get a group bit of their own
+        that their masks leave out: PyBullet pairs two objects when either one's group
+        is in the other's mask, so no two links pair, and each still pairs with every
+        other body, whose masks hold all bits.
+        """
+        c = self.client
+        for link in range(pb.getNumJoints(self.body, physicsClientId=c)):
+            pb.setCollisionFilterGroupMask(
+                self.body, link, _ROBOT_FILTER, _ALL_FILTERS & ~_ROBOT_FILTER,
+                physicsClientId=c,
+            )
+
     def _make_sensor(self) -> WristSensor:
         """The wrist sensor, with the hand's mass and centre of mass from the URDF."""
         c = self.client
@@ -202,14 +242,15 @@ class SimRobot:
         if target.ndim != 1:
             raise ValueError(f"target must have shape ({STATE_DIM},), got {target.shape}")
         self.interpolator.set_goal(
-            position=target[POSITION], rotation=quat_to_matrix(target[ORIENTATION])
+            position=target[POSITION], rotation=quaternion_to_rotation(target[ORIENTATION])
         )
         self.gripper.apply(self.gripper_rule.update(target))
 
     def hold(self) -> None:
         """Stop at the measured pose; the gripper keeps its command."""
         self.interpolator.reset(
-            position=self._sample[POSITION], rotation=quat_to_matrix(self._sample[ORIENTATION])
+            position=self._sample[POSITION],
+            rotation=quaternion_to_rotation(self._sample[ORIENTATION]),
         )
 
     # ------------------------------------------------------------- stepping
@@ -224,7 +265,8 @@ class SimRobot:
         body, client, arm, read = self.body, self.client, self._arm, self._read_fast
         get_states, set_motors = pb.getJointStates, pb.setJointMotorControlArray
         simulate, torque_mode = pb.stepSimulation, pb.TORQUE_CONTROL
-        if not self.exact_control:
+        exact, step_torque = self.exact_control, controller.step_torque
+        if not exact:
             controller.begin_tick(
                 self._q, self._v, position_d=position_d, rotation_d=rotation_d,
                 steps=steps, velocity_d=velocity, acceleration_d=acceleration,
@@ -235,16 +277,16 @@ class SimRobot:
         self._stepped = True
         for k in range(self.config.steps_per_tick):
             if k:
-                q, v, reactions, _ = zip(*get_states(body, read, physicsClientId=client),
-                                         strict=True)
-                raws.append(reactions[7])
-                qv = np.array(q[:7] + v[:7])
-            if self.exact_control:
+                states = get_states(body, read, physicsClientId=client)
+                raws.append(states[7][2])
+                arm_states = states[:7]
+                qv = np.array([*map(_position, arm_states), *map(_velocity, arm_states)])
+            if exact:
                 tau = self._exact_step(
                     qv, position_d, rotation_d, steps[k], velocity, acceleration
                 )
             else:
-                tau = controller.step_torque(k, qv)
+                tau = step_torque(k, qv)
             set_motors(body, arm, torque_mode, forces=tau, physicsClientId=client)
             simulate(physicsClientId=client)
         self.sensor.update(raws)
@@ -280,14 +322,16 @@ class SimRobot:
         self._q = np.array(q[:9])
         self._v = np.array(v[:9])
         self._finger_force = min(abs(torques[7]), abs(torques[8]))
+        self._state_sum = sum(q) + sum(v)
+        self._fastest = max(map(abs, v[: self._arm_count]))
 
     def _check(self) -> None:
-        q, v = self._q, self._v
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        # A NaN or infinite joint state makes the sum of all of them non-finite.
+        if not math.isfinite(self._state_sum):
             raise SimulationError(f"the simulation blew up at t = {self.time:.3f} s: NaN state")
-        fastest = float(np.max(np.abs(v[: self._arm_count])))
+        fastest = self._fastest
         if fastest > self.config.runaway_joint_speed:
-            joint = int(np.argmax(np.abs(v[: self._arm_count])))
+            joint = int(np.argmax(np.abs(self._v[: self._arm_count])))
             raise SimulationError(
                 f"the simulation blew up at t = {self.time:.3f} s: joint {joint} runs at "
                 f"{fastest:.1f} rad/s (limit {self.config.runaway_joint_speed} rad/s)"
@@ -295,9 +339,12 @@ class SimRobot:
 
     def _form_sample(self, *, position: np.ndarray, rotation: np.ndarray) -> None:
         sample = self._sample
-        previous = sample[ORIENTATION].copy()
+        quaternion = rotation_to_quaternion(rotation)
+        # On the hemisphere of the previous sample (q and -q are the same rotation).
+        if quaternion.dot(sample[ORIENTATION]) < 0.0:
+            np.negative(quaternion, out=quaternion)
         sample[POSITION] = position
-        sample[ORIENTATION] = quat_align(rotation_to_quaternion(rotation), previous)
+        sample[ORIENTATION] = quaternion
         sample[WRENCH] = self.sensor.external_wrench(rotation)
         width = self._q[7] + self._q[8]
         sample[GRIPPER_WIDTH] = width

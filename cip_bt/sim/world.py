@@ -31,6 +31,15 @@ HOME_ROTATION = np.diag([1.0, -1.0, -1.0])
 HOME_SEED = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, np.pi / 4, 0.04, 0.04])
 """Where the search for the home configuration starts: elbow up, wrist turned."""
 
+CONE_FRICTION = False
+"""Friction model of the contacts: PyBullet's implicit friction cone, or the pyramid of
+two friction directions clamped each on its own. The pyramid costs 13 % less physics
+time at 10 solver iterations, and the fingers then hold a box at the same width
+whatever the seed (2.00 +- 0.01 cm apart for the wide and small box over seeds 0-4,
+against 2.00-2.09 cm with the cone). With the pyramid, Bullet's multibody solver sets
+up the rows of spinning friction (the Panda's fingers have 0.1 in the URDF) but never
+solves them, so they act only with the cone; see :func:`_drop_unsolved_friction`."""
+
 
 class World:
     """A scene in PyBullet with the simulated Panda; use :func:`make_world` to build one.
@@ -195,6 +204,7 @@ class World:
         pb.setPhysicsEngineParameter(
             deterministicOverlappingPairs=1,
             numSolverIterations=self.config.solver_iterations,
+            enableConeFriction=int(CONE_FRICTION),
             physicsClientId=c,
         )
 
@@ -205,6 +215,7 @@ class World:
             pb.resetSimulation(physicsClientId=c)
             self._configure()
             self.robot.load()
+        _drop_unsolved_friction(self.robot)
         if self.gui:
             pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0, physicsClientId=c)
         self._scene.build(c, self._condition)
@@ -221,6 +232,20 @@ class World:
         self._scene.renew_objects()
         self._scene.place(self._condition, np.random.default_rng(self._seed))
         self.robot.reset(joints=self.home_joints, width=self.config.gripper.max_width)
+
+
+def _drop_unsolved_friction(robot: SimRobot) -> None:
+    """Zero the robot's spinning friction where the solver would not use it anyway.
+
+    Without the friction cone Bullet's multibody solver builds a constraint row per
+    contact point for spinning friction (a Jacobian and the arm's response to it, 6 %
+    of the physics time while the fingers hold a block) and then skips it in every
+    iteration. Without those rows the simulation is bitwise the same, only faster.
+    """
+    if CONE_FRICTION:
+        return
+    for link in range(pb.getNumJoints(robot.body, physicsClientId=robot.client)):
+        pb.changeDynamics(robot.body, link, spinningFriction=0.0, physicsClientId=robot.client)
 
 
 def _check_display() -> None:
