@@ -11,7 +11,9 @@ clear of the table, move above the object, descend and close. Once held: lift,
 carry it above its goal (turning the hand when the goal's yaw needs it), lower it,
 open, retreat and return home. If the object already lies at its goal, only the
 retreat is left. A seed varies speed, pauses and via points by a few
-millimetres, as a person's demonstrations vary.
+millimetres, as a person's demonstrations vary; a :class:`~cip_bt.sim.manner.Manner`
+gives one person's habits (speed, pauses, approach, grasp, when the object is turned,
+the place path, tremor), and the default manner is the demonstrator's own.
 
 :func:`replay` is the robot repetition: it commands a recorded series row by row.
 """
@@ -19,12 +21,12 @@ millimetres, as a person's demonstrations vary.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 import pybullet as pb
 
+from cip_bt.sim.manner import Manner, Style
 from cip_bt.sim.panda import rotation_to_quaternion
 from cip_bt.sim.recorder import Recorder
 from cip_bt.sim.scenes import Task, object_pose
@@ -43,11 +45,8 @@ from cip_bt.state import (
     quat_to_matrix,
 )
 
-_GRASP_DEPTH = 0.025
-"""How far below an object's top the fingers grasp it [m]."""
 _FINGERTIP_CLEARANCE = 0.012
 """The TCP stays this high above the surface an object rests on [m]."""
-_APPROACH_HEIGHT = 0.10
 _LIFT_HEIGHT = 0.06
 _CARRY_CLEARANCE = 0.08
 _PLACE_CLEARANCE = 0.002
@@ -55,50 +54,8 @@ _FINAL_HEIGHT = 0.02
 _SPEED = 0.2
 _VERTICAL_SPEED = 0.12
 _FINAL_SPEED = 0.03
-_TURN_RATE = 1.0
-_MIN_DURATION = 0.6
 _GRIPPER_TIMEOUT = 2.5
 _SETTLED_TICKS = 3
-
-
-@dataclass(frozen=True)
-class Style:
-    """How one demonstration varies: a person's speed, pauses and placement offsets.
-
-    Attributes:
-        speed: overall speed factor.
-        rng: the generator for per-segment draws.
-    """
-
-    speed: float
-    rng: np.random.Generator
-
-    @classmethod
-    def draw(cls, seed: int) -> Style:
-        """The style of the demonstration with ``seed``."""
-        rng = np.random.default_rng(seed)
-        return cls(speed=float(rng.uniform(0.85, 1.2)), rng=rng)
-
-    def duration(self, *, distance: float, speed: float, angle: float = 0.0) -> float:
-        """Time for a segment of ``distance`` [m] and ``angle`` [rad]."""
-        nominal = max(distance / speed, angle / _TURN_RATE, _MIN_DURATION)
-        return nominal / (self.speed * float(self.rng.uniform(0.9, 1.1)))
-
-    def pause(self) -> float:
-        """A pause between phases [s]."""
-        return float(self.rng.uniform(0.05, 0.3))
-
-    def settle(self) -> float:
-        """The wait after setting an object down, before letting go of it [s].
-
-        A person waits until the object rests; an action learned from it keeps the object
-        pressed there as long, which is what lets the robot feel an occupied target.
-        """
-        return float(self.rng.uniform(0.4, 0.8))
-
-    def offset(self, scale: float) -> np.ndarray:
-        """A via-point offset (3,), uniform within +-``scale`` [m] (z halved)."""
-        return self.rng.uniform(-scale, scale, size=3) * np.array([1.0, 1.0, 0.5])
 
 
 def _rot_z(angle: float) -> np.ndarray:
@@ -134,6 +91,7 @@ class _Executor:
         self.quaternion = sample[ORIENTATION].copy()
         self.closed = self.robot.gripper.command.close
         self.width = self.robot.gripper.command.width
+        self.tremor = style.tremor()
 
     def _target(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         target = np.zeros(STATE_DIM)
@@ -147,6 +105,8 @@ class _Executor:
 
     def tick(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         """Command one pose (with the current gripper command), step, return the sample."""
+        if self.tremor is not None:
+            position = position + self.tremor.sample()
         target = self._target(position, rotation)
         self.targets.append(target)
         self.robot.command(target)
@@ -224,14 +184,15 @@ def _lower(run: _Executor, target: np.ndarray, rotation: np.ndarray) -> None:
 def _grasp(run: _Executor, world: World, task: Task) -> None:
     """From a state without the object in hand: open, approach, descend, close."""
     style = run.style
+    manner = style.manner
     max_width = world.config.gripper.max_width
     if run.closed or run.robot.measure()[GRIPPER_WIDTH] < max_width - 0.005:
         run.gripper(close=False, width=max_width)
         run.wait(style.pause())
     centre, top, bottom = _object_top_bottom(world, task)
     pose = object_pose(world.client, task.object_id)
-    grasp_z = max(top - _GRASP_DEPTH, bottom + _FINGERTIP_CLEARANCE)
-    approach_z = grasp_z + _APPROACH_HEIGHT
+    grasp_z = max(top - manner.grasp_depth, bottom + _FINGERTIP_CLEARANCE)
+    approach_z = grasp_z + manner.approach_height
     # The hand keeps its usual yaw, squared to the object's nearest edge.
     yaw = _wrap(pose.yaw, period=math.pi / 2, low=-math.pi / 4)
     rotation = _rot_z(yaw) @ HOME_ROTATION
@@ -239,17 +200,35 @@ def _grasp(run: _Executor, world: World, task: Task) -> None:
         run.move(np.array([run.position[0], run.position[1], approach_z]), run.rotation,
                  speed=_VERTICAL_SPEED)
     grasp = np.array([centre[0], centre[1], grasp_z]) + style.offset(0.0015) * [1, 1, 0]
-    run.move(grasp + [0.0, 0.0, _APPROACH_HEIGHT] + style.offset(0.004), rotation,
-             speed=_SPEED)
+    if manner.grasp_along:
+        grasp = grasp + _along_pads(task, pose.yaw, yaw) * manner.grasp_along
+    above = np.array([0.0, 0.0, manner.approach_height])
+    if manner.approach_offset:
+        azimuth = style.approach_direction()
+        above[:2] = manner.approach_offset * np.array([math.cos(azimuth), math.sin(azimuth)])
+    run.move(grasp + above + style.via(0.004), rotation, speed=_SPEED)
     _lower(run, grasp, rotation)
     run.wait(style.pause())
     run.gripper(close=True, width=max_width)
     run.wait(style.pause())
 
 
+def _along_pads(task: Task, object_yaw: float, hand_yaw: float) -> np.ndarray:
+    """Half the object's extent along the finger pads (the hand's x axis), as a vector."""
+    pads = np.array([math.cos(hand_yaw), math.sin(hand_yaw), 0.0])
+    d = object_yaw - hand_yaw
+    extent = abs(math.cos(d)) * task.size[0] + abs(math.sin(d)) * task.size[1]
+    return 0.5 * extent * pads
+
+
 def _place(run: _Executor, world: World, task: Task) -> None:
-    """From a state with the object in hand: lift, carry, turn, lower, release, home."""
+    """From a state with the object in hand: lift, carry, turn, lower, release, home.
+
+    The manner says when the hand turns (while lifting, while carrying, or above the
+    goal just before lowering) and whether the carry goes by way of another target.
+    """
     style = run.style
+    turn_at = style.manner.turn
     centre, _, _ = _object_top_bottom(world, task)
     pose = object_pose(world.client, task.object_id)
     measured = run.robot.measure()
@@ -270,10 +249,17 @@ def _place(run: _Executor, world: World, task: Task) -> None:
     ])
     place = place + style.offset(0.002) * [1, 1, 0]
     carry_z = max(run.position[2] + _LIFT_HEIGHT, place[2] + _CARRY_CLEARANCE)
-    run.move(np.array([run.position[0], run.position[1], carry_z]), run.rotation,
-             speed=_VERTICAL_SPEED)
-    run.move(np.array([place[0], place[1], carry_z]) + style.offset(0.004), rotation,
+    run.move(np.array([run.position[0], run.position[1], carry_z]),
+             rotation if turn_at == "lift" else run.rotation, speed=_VERTICAL_SPEED)
+    carry_rotation = run.rotation if turn_at == "place" else rotation
+    if style.manner.path == "via-other" and task.others:
+        other = np.asarray(task.others[0], dtype=np.float64)[:2] - carried[:2]
+        run.move(np.array([other[0], other[1], carry_z]) + style.via(0.004), carry_rotation,
+                 speed=_SPEED)
+    run.move(np.array([place[0], place[1], carry_z]) + style.via(0.004), carry_rotation,
              speed=_SPEED)
+    if turn_at == "place":
+        run.move(run.position, rotation, speed=_SPEED)
     run.wait(style.pause())
     # A person sees where the object is: make up for the load's sag under the spring.
     place = place + (run.position - run.robot.measure()[POSITION])
@@ -290,35 +276,39 @@ def _retreat(run: _Executor, world: World) -> None:
     if run.closed:
         run.gripper(close=False, width=max_width)
         run.wait(run.style.pause())
-    rise = min(_APPROACH_HEIGHT, max(0.0, world.scene_object().home_position[2] - run.position[2]))
+    height = run.style.manner.approach_height
+    rise = min(height, max(0.0, world.scene_object().home_position[2] - run.position[2]))
     if rise > 0.01:
         run.move(run.position + [0.0, 0.0, rise], run.rotation, speed=_VERTICAL_SPEED)
-    home = world.scene_object().home_position + run.style.offset(0.005)
+    home = world.scene_object().home_position + run.style.via(0.005)
     run.move(home, HOME_ROTATION, speed=_SPEED)
 
 
-def demonstrate(world: World, *, seed: int) -> np.ndarray:
+def demonstrate(world: World, *, seed: int, manner: Manner | None = None) -> np.ndarray:
     """Demonstrate the rest of the task from the robot's current state.
 
     Args:
         world: the world, in the state to continue from.
         seed: varies speed, pauses and via points as a person's demonstrations vary.
+        manner: the demonstrating person's habits; the demonstrator's own by default.
 
     Returns:
         The measured 50 Hz state series, shape (N, 15): one sample after each tick.
     """
-    measured, _ = demonstrate_with_plan(world, seed=seed)
+    measured, _ = demonstrate_with_plan(world, seed=seed, manner=manner)
     return measured
 
 
-def demonstrate_with_plan(world: World, *, seed: int) -> tuple[np.ndarray, np.ndarray]:
+def demonstrate_with_plan(
+    world: World, *, seed: int, manner: Manner | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Like :func:`demonstrate`, and also return the targets that were commanded.
 
     Returns:
         ``(measured, targets)``, both (N, 15): row k of ``targets`` was commanded
         before tick k, row k of ``measured`` was measured after it.
     """
-    style = Style.draw(int(seed))
+    style = Style.draw(int(seed), manner)
     world.robot.hold()
     world.robot.gripper_rule.reset()
     run = _Executor(world, style)

@@ -42,12 +42,15 @@ class Task:
         size: its edge lengths (x, y, z) in its own frame [m].
         goal: where its centre goes: (x, y) and the height of the surface it rests on.
         goal_yaw: the yaw its x edge must have there (modulo pi), or None for any.
+        others: the scene's other targets, (x, y, surface height) each: places a person
+            sees but that are not this condition's goal.
     """
 
     object_id: int
     size: np.ndarray
     goal: np.ndarray
     goal_yaw: float | None
+    others: tuple[np.ndarray, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -340,12 +343,29 @@ class ContactSorting(_BlockScene):
     block already lies on target I, so lowering the held block there meets it 2 cm
     early: the impedance controller yields and the wrist senses a clear upward force.
     Target II is then the right place.
+
+    Args:
+        spacing: the distance [m] between the two targets' centres, symmetric about
+            their default middle; None keeps the default 14 cm.
     """
 
     name = "contact-sorting"
     conditions = ("free", "occupied")
     targets = {"I": np.array([0.42, 0.20]), "II": np.array([0.56, 0.20])}
     tolerance = 0.025
+    min_spacing = 0.08
+    """Closer than this [m] the two 6.8 cm blocks and their 8.5 cm marks would touch."""
+
+    def __init__(self, *, spacing: float | None = None) -> None:
+        super().__init__()
+        if spacing is not None:
+            if not (math.isfinite(spacing) and spacing >= self.min_spacing):
+                raise ValueError(
+                    f"spacing must be at least {self.min_spacing} m, got {spacing}"
+                )
+            middle = 0.5 * (self.targets["I"] + self.targets["II"])
+            half = np.array([0.5 * spacing, 0.0])
+            self.targets = {"I": middle - half, "II": middle + half}
 
     def build(self, client: int, condition: str) -> None:
         super().build(client, condition)
@@ -368,9 +388,11 @@ class ContactSorting(_BlockScene):
             self._set_pose(self.occupant, xy=self.targets["I"] + dxy, z=z, yaw=dyaw)
 
     def task(self, condition: str) -> Task:
-        spot = self.targets["II" if condition == "occupied" else "I"]
+        name = "II" if condition == "occupied" else "I"
+        spot = self.targets[name]
+        others = tuple(np.array([*xy, 0.0]) for key, xy in self.targets.items() if key != name)
         return Task(object_id=self.block, size=self.block_size,
-                    goal=np.array([spot[0], spot[1], 0.0]), goal_yaw=None)
+                    goal=np.array([spot[0], spot[1], 0.0]), goal_yaw=None, others=others)
 
     def success(self, condition: str) -> bool:
         task = self.task(condition)
