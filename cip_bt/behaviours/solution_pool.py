@@ -1,11 +1,17 @@
 """``SolutionPool``: sequential batch programming's execution (SBP, Sect. 2.3, 6.2).
 
 The robot tracks the nominal solution while monitoring it. On an anomaly it switches to
-the state, among all steps of all other solutions, nearest to the current measurement
-in Mahalanobis distance (the confidence bound of each solution), moves there (the
-controller interpolates the jump) and continues that solution from that step. There are
-no decision states: any step of any solution can be an entry point, which is what makes
-the method prone to perceptual aliasing.
+the entry point (Sect. 2.3): the state, among all steps of all alternative solutions
+(every solution but the one running), nearest to the current measurement in Mahalanobis
+distance under the step's full covariance (the confidence bound of each solution; the
+Cholesky factors are computed once per solution when the pool is made). It moves the
+hand there, the gripper keeping its state until the entry is reached, and continues
+that solution from that step. There are no decision states: any step of any solution can
+be an entry point, which is what makes the method prone to perceptual aliasing.
+
+A solution already executed stays a candidate: the paper's pool has no memory.
+``exclude_visited=True`` leaves out every solution already executed in this run (a
+departure from Sect. 2.3, kept as an option to measure its effect).
 """
 
 from __future__ import annotations
@@ -13,7 +19,7 @@ from __future__ import annotations
 import math
 import weakref
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -26,7 +32,9 @@ from cip_bt.behaviours.stopping import StopOnShutdown
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel, AnomalyMonitor
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
-from cip_bt.state import ORIENTATION, POSITION, STATE_DIM, quat_angle
+from cip_bt.state import MODALITIES, ORIENTATION, POSITION, quat_angle
+
+_GRIPPER = MODALITIES["gripper"]
 
 ARRIVAL_POSITION = 0.005
 """The robot has reached an entry state when it is this close [m] ..."""
@@ -46,8 +54,11 @@ class Transition:
         modality: the modality of the anomaly.
         to_solution: index of the solution switched to.
         to_step: the entry step in it.
-        distance: the Mahalanobis distance of the measurement to the entry state.
+        distance: the Mahalanobis distance of the measurement to the entry state, under
+            the entry step's full covariance.
         measured: the state sample measured at the anomaly.
+        distances: the Mahalanobis distance per modality there (each modality's block of
+            the covariance), by modality name.
     """
 
     from_solution: int
@@ -57,6 +68,7 @@ class Transition:
     to_step: int
     distance: float
     measured: tuple[float, ...] = ()
+    distances: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values for JSON."""
@@ -68,30 +80,78 @@ class Transition:
             "to_step": self.to_step,
             "distance": float(self.distance),
             "measured": [float(v) for v in self.measured],
+            "distances": {k: float(v) for k, v in self.distances.items()},
         }
 
 
-def entry_point(
-    solutions: Sequence[ActionModel], x: np.ndarray, *, exclude: Sequence[int] = ()
-) -> tuple[int, int, float]:
-    """The (solution, step) nearest to ``x`` in Mahalanobis distance, and the distance.
+def full_whitening(model: ActionModel) -> np.ndarray:
+    """Per step the inverse Cholesky factor of the full covariance, shape (N, 15, 15).
 
-    The distance at a step is the square root of the sum of the squared per-modality
-    distances (Eq. 2), i.e. the Mahalanobis distance under the step's block-diagonal
-    covariance; solutions in ``exclude`` are not considered.
+    ``||W_t (x - mean_t)||`` is the Mahalanobis distance under ``cov[t]``.
+    """
+    return np.linalg.inv(np.linalg.cholesky(model.cov))
+
+
+def full_distances(model: ActionModel, x: np.ndarray, factors: np.ndarray) -> np.ndarray:
+    """The Mahalanobis distance (N,) of sample ``x`` to every step of ``model``.
+
+    ``factors`` are the model's :func:`full_whitening`; the quaternion of ``x`` is put
+    on the hemisphere of each step's mean first.
+    """
+    d = np.tile(np.asarray(x, dtype=np.float64), (model.n_steps, 1))
+    q = model.mean[:, ORIENTATION]
+    flip = np.sum(d[:, ORIENTATION] * q, axis=1) < 0.0
+    d[flip, ORIENTATION] *= -1.0
+    d -= model.mean
+    z = np.matmul(factors, d[..., None])[..., 0]
+    return np.sqrt(np.sum(z * z, axis=1))
+
+
+@dataclass(frozen=True)
+class EntryPoint:
+    """Where a switch enters: the solution, its step, and the distances there.
+
+    Attributes:
+        solution: the index of the solution entered.
+        step: the entry step.
+        distance: the Mahalanobis distance under the step's full covariance.
+        distances: the per-modality distances (block-diagonal), by modality name.
+    """
+
+    solution: int
+    step: int
+    distance: float
+    distances: dict[str, float]
+
+
+def entry_point(
+    solutions: Sequence[ActionModel],
+    x: np.ndarray,
+    *,
+    exclude: Sequence[int] = (),
+    factors: Sequence[np.ndarray] | None = None,
+) -> EntryPoint:
+    """The state of all steps of all solutions not in ``exclude`` nearest to ``x``.
+
+    Nearest in Mahalanobis distance under each step's full covariance (Sect. 2.3).
+    ``factors`` are the solutions' :func:`full_whitening` (computed here if None).
+
+    Raises:
+        ValueError: every solution is excluded.
     """
     best = (-1, -1, math.inf)
     for index, model in enumerate(solutions):
         if index in exclude:
             continue
-        series = np.broadcast_to(np.asarray(x, dtype=np.float64), (model.n_steps, STATE_DIM))
-        distances = np.sqrt((model.mahalanobis_series(series) ** 2).sum(axis=1))
+        own = factors[index] if factors is not None else full_whitening(model)
+        distances = full_distances(model, x, own)
         step = int(np.argmin(distances))
         if distances[step] < best[2]:
             best = (index, step, float(distances[step]))
     if best[0] < 0:
         raise ValueError("no solution to switch to")
-    return best
+    per_modality = solutions[best[0]].mahalanobis(best[1], np.asarray(x, dtype=np.float64))
+    return EntryPoint(best[0], best[1], best[2], per_modality)
 
 
 class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
@@ -112,6 +172,8 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         robot: what is commanded and measured.
         consecutive: e, the anomaly run length.
         max_switches: how many switches one execution may make.
+        exclude_visited: leave solutions already executed in this run out of the
+            entry-point search (not the paper's pool; off by default).
         board: where faults are published; by default a board of its own at a fresh
             namespace, released by ``shutdown()`` (or when the pool is collected).
     """
@@ -124,6 +186,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         robot: Robot,
         consecutive: int = DEFAULT_CONSECUTIVE,
         max_switches: int = 2,
+        exclude_visited: bool = False,
         board: TaskBoard | None = None,
     ) -> None:
         super().__init__(name=name)
@@ -138,6 +201,8 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.board = board
         self.io = RobotIO(robot, node=name, board=self.board)
         self.max_switches = int(max_switches)
+        self.exclude_visited = bool(exclude_visited)
+        self.factors = [full_whitening(m) for m in self.solutions]
         self.monitors = [AnomalyMonitor(m, consecutive=consecutive) for m in self.solutions]
         self.current = 0
         self.step = 0
@@ -148,6 +213,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self._approach: np.ndarray | None = None
         self._approach_ticks = 0
         self._visited: set[int] = set()
+        self._commanded: np.ndarray | None = None
 
     def initialise(self) -> None:
         """Start the nominal solution from its first step; refuse corrupted solutions."""
@@ -159,6 +225,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.reason = ""
         self._approach = None
         self._visited = {0}
+        self._commanded = None
         if self._owns_board:
             self.board.reset()
         for monitor in self.monitors:
@@ -184,7 +251,8 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
             if found is not None:
                 return self._switch(found, x)
             last = self.step >= model.n_steps - 1
-            self.io.command(model.mean[self.step if last else self.step + 1], self.step)
+            self._commanded = model.mean[self.step if last else self.step + 1]
+            self.io.command(self._commanded, self.step)
         except RobotFault as fault:
             return self._faulted(fault.record)
         if last:
@@ -211,8 +279,9 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.anomaly = found
         if len(self.transitions) >= self.max_switches:
             return self._fail(f"anomaly ({found.modality}) after {len(self.transitions)} switches")
+        exclude = self._visited if self.exclude_visited else {self.current}
         try:
-            solution, step, distance = entry_point(self.solutions, x, exclude=sorted(self._visited))
+            entry = entry_point(self.solutions, x, exclude=sorted(exclude), factors=self.factors)
         except ValueError:
             return self._fail(f"{found.modality} anomaly and no other solution to switch to")
         self.transitions.append(
@@ -220,16 +289,22 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
                 self.current,
                 self.step,
                 found.modality,
-                solution,
-                step,
-                distance,
+                entry.solution,
+                entry.step,
+                entry.distance,
                 tuple(float(v) for v in x),
+                entry.distances,
             )
         )
+        solution, step = entry.solution, entry.step
         self._visited.add(solution)
         self.current, self.step = solution, step
         self.monitors[solution].reset()
-        self._approach = self.solutions[solution].mean[step]
+        # The hand goes to the entry's pose; the gripper keeps doing what it was told.
+        approach = self.solutions[solution].mean[step].copy()
+        if self._commanded is not None:
+            approach[_GRIPPER] = self._commanded[_GRIPPER]
+        self._approach = approach
         self._approach_ticks = 0
         self.io.command(self._approach, self.step)
         self.feedback_message = (

@@ -1,10 +1,12 @@
 """What SBP's switches did: where in the other solution each one entered, and why there.
 
 A solution pool switches at an anomaly to the state of another solution nearest in
-Mahalanobis distance (a :class:`~cip_bt.behaviours.Transition`). The study
-tells from the solutions which phase that state lies in, how far the hand had turned
-there, and how far the measured position was from it and from the nearest state that
-holds the object: the figures behind the perceptual aliasing of Sect. 6.6.1.
+Mahalanobis distance under the step's full covariance (a
+:class:`~cip_bt.behaviours.Transition`, which keeps that distance and the per-modality
+ones). The study tells from the solutions which phase that state lies in, how far the
+hand had turned there, and how far the measured position was from it and from the
+nearest state that holds the object, with the distances per modality at both: the
+figures behind the perceptual aliasing of Sect. 6.6.1.
 :class:`Switch` is the one form of these figures, in results.json and in the report.
 """
 
@@ -18,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from cip_bt.behaviours import Transition
+from cip_bt.behaviours.solution_pool import full_distances, full_whitening
 from cip_bt.learning import ActionModel
 from cip_bt.state import GRASP_STATUS, ORIENTATION, quat_angle
 
@@ -40,15 +43,16 @@ def entry_geometry(model: ActionModel, measured: np.ndarray, step: int) -> dict[
     state of the solution while it holds the object, with the Mahalanobis distances
     there: the figures that show whether a switch chose a near state or an uncertain one.
 
-    The keys are the :class:`Switch` fields they fill; the two ``nearest_holding`` ones
-    are missing when the solution never holds the object.
+    The keys are the :class:`Switch` fields they fill; the ``nearest_holding`` ones
+    are missing when the solution never holds the object. Mahalanobis distances are
+    under the full covariance, as the pool chose by; the per-modality ones use each
+    modality's block.
     """
     measured = np.asarray(measured, dtype=np.float64)
     position = measured[:3]
     held = _held(model)
-    series = np.broadcast_to(measured, (model.n_steps, measured.shape[0]))
-    total = np.sqrt((model.mahalanobis_series(series) ** 2).sum(axis=1))
-    out = {
+    total = full_distances(model, measured, full_whitening(model))
+    out: dict[str, Any] = {
         "entry_distance_m": float(np.linalg.norm(model.mean[step, :3] - position)),
         "entry_mahalanobis": float(total[step]),
     }
@@ -57,6 +61,7 @@ def entry_geometry(model: ActionModel, measured: np.ndarray, step: int) -> dict[
         nearest = int(held[np.argmin(gaps)])
         out["nearest_holding_m"] = float(gaps.min())
         out["nearest_holding_mahalanobis"] = float(total[nearest])
+        out["nearest_holding_distances"] = model.mahalanobis(nearest, measured)
     return out
 
 
@@ -77,7 +82,13 @@ def turn_while_holding(model: ActionModel) -> float:
     return math.degrees(float(np.max(angles)))
 
 
-_OPTIONAL = {"measured", "nearest_holding_m", "nearest_holding_mahalanobis"}
+_OPTIONAL = {
+    "measured",
+    "distances",
+    "nearest_holding_m",
+    "nearest_holding_mahalanobis",
+    "nearest_holding_distances",
+}
 """Fields of :class:`Switch`'s dict form that may be missing."""
 
 
@@ -95,6 +106,7 @@ class Switch:
         nearest_holding_m: its distance to the nearest state of the solution that holds
             the object; None when the solution never holds it.
         nearest_holding_mahalanobis: the Mahalanobis distance to that state, or None.
+        nearest_holding_distances: the per-modality distances there, or None.
     """
 
     transition: Transition
@@ -105,6 +117,7 @@ class Switch:
     entry_mahalanobis: float
     nearest_holding_m: float | None = None
     nearest_holding_mahalanobis: float | None = None
+    nearest_holding_distances: dict[str, float] | None = None
 
     @classmethod
     def of(cls, transition: Transition, solutions: Sequence[ActionModel]) -> Switch:
@@ -137,6 +150,7 @@ class Switch:
             raise ValueError(f"a switch needs the fields {missing}; got {sorted(data)}")
         values = {f.name: data[f.name] for f in fields(Transition) if f.name in data}
         values["measured"] = tuple(values.get("measured", ()))
+        values["distances"] = dict(values.get("distances", {}))
         return cls(
             transition=Transition(**values),
             **{f.name: data.get(f.name) for f in fields(cls)[1:]},

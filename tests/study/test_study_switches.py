@@ -88,7 +88,13 @@ def test_the_dict_form_is_the_transitions_then_the_figures_and_reads_back(lift):
         "entry_mahalanobis",
         "nearest_holding_m",
         "nearest_holding_mahalanobis",
+        "nearest_holding_distances",
     ]
+    assert set(data["nearest_holding_distances"]) == {
+        "pose",
+        "wrench",
+        "gripper",
+    }
     assert Switch.from_dict(data) == switch
     del data["entry_phase"]
     with pytest.raises(ValueError, match=r"needs the fields \['entry_phase'\]"):

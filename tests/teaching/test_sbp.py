@@ -31,23 +31,42 @@ def test_entry_point_is_the_nearest_state_of_another_solution(pool):
     for step in (60, 150, 210):  # moving: every step is a different state
         x = small.mean[step].copy()
         x[0] += 0.001  # a millimetre off
-        solution, entry, distance = entry_point(pool, x, exclude=[0])
-        assert solution == 1
-        assert abs(entry - step) <= 3
-        assert distance < 1.0
+        entry = entry_point(pool, x, exclude=[0])
+        assert entry.solution == 1
+        assert abs(entry.step - step) <= 3
+        assert entry.distance < 1.0
     # among all solutions, a state of the first is its own nearest
-    assert entry_point(pool, wide.mean[200])[:2] == (0, 200)
+    nearest = entry_point(pool, wide.mean[200])
+    assert (nearest.solution, nearest.step) == (0, 200)
     with pytest.raises(ValueError, match="no solution to switch to"):
         entry_point(pool, wide.mean[0], exclude=[0, 1])
 
 
-def test_entry_point_weighs_by_confidence(pool):
+def _full(model, step, x):
+    """sqrt(d^T Sigma^-1 d) at one step, by a linear solve (quaternion on mean's side)."""
+    d = x.copy()
+    if d[3:7] @ model.mean[step, 3:7] < 0:
+        d[3:7] *= -1
+    d -= model.mean[step]
+    return float(np.sqrt(d @ np.linalg.solve(model.cov[step], d)))
+
+
+def test_entry_point_weighs_by_the_full_covariance(pool):
     wide, small = pool
     x = small.mean[250].copy()
-    distances = [np.sqrt((m.mahalanobis_series(np.tile(x, (m.n_steps, 1))) ** 2).sum(1))
-                 for m in pool]
-    solution, entry, distance = entry_point(pool, x)
-    assert distance == pytest.approx(min(d.min() for d in distances))
+    x[2] += 0.004
+    x[13] -= 0.003
+    entry = entry_point(pool, x)
+    best = min(
+        (_full(m, t, x), i, t) for i, m in enumerate(pool) for t in range(0, m.n_steps, 1)
+    )
+    assert entry.distance == pytest.approx(best[0], rel=1e-9)
+    assert (entry.solution, entry.step) == best[1:]
+    # the per-modality distances are those of each modality's block at the entry
+    blocks = pool[entry.solution].mahalanobis(entry.step, x)
+    assert entry.distances == pytest.approx(blocks)
+    # the full covariance counts the cross-modal terms: not the blocks' root sum of squares
+    assert entry.distance != pytest.approx(np.sqrt(sum(v * v for v in blocks.values())))
 
 
 def test_pool_switches_at_the_anomaly_and_finishes_the_alternative(pool):
