@@ -62,6 +62,7 @@ class CipSession:
         parameters: ``consecutive`` (e) and ``alpha`` of the graph.
         components_per_second: GMM components per second of each new action
             (:data:`SESSION_COMPONENTS_PER_SECOND` by default: why 2, not the paper's 1).
+        fit_options: further keywords for :meth:`ActionModel.fit` of each new action.
 
     Attributes:
         graph: the task graph (None until :meth:`teach`).
@@ -81,9 +82,11 @@ class CipSession:
         echo: Callable[[str], None] | None = None,
         parameters: dict[str, float] | None = None,
         components_per_second: float = SESSION_COMPONENTS_PER_SECOND,
+        fit_options: dict[str, Any] | None = None,
     ) -> None:
         self.world = world
         self.components_per_second = float(components_per_second)
+        self.fit_options = dict(fit_options or {})
         self.teacher = teacher
         self.seed = int(seed)
         self.task_name = task_name or world.scene
@@ -301,6 +304,7 @@ class CipSession:
             [demonstration, repetition],
             seed=self.seed,
             components_per_second=self.components_per_second,
+            **self.fit_options,
         )
         eps = ", ".join(f"{k} {v:.2f}" for k, v in model.thresholds.items())
         self.log.add(

@@ -130,11 +130,23 @@ def settle(world: World) -> None:
         world.step()
 
 
+def running_action(tree: TaskTree) -> tuple[str, int] | None:
+    """The action the tree's last tick ran, and the step it measured, or None.
+
+    Where one action ends and the next starts in the same tick, the next one.
+    """
+    for node in tree.decorated.iterate():
+        if isinstance(node, TrackAction) and node.status == Status.RUNNING:
+            return node.action, int(node.last_step)
+    return None
+
+
 def execute(
     tree: TaskTree,
     world: World,
     *,
     stop_at: tuple[str, int] | None = None,
+    until: Callable[[], bool] | None = None,
 ) -> Execution:
     """Execute a task graph's tree in ``world``, already reset to the run's condition.
 
@@ -145,6 +157,9 @@ def execute(
             step (to bring the robot back to a state of an earlier run); the status is
             then RUNNING and the robot is held there. Otherwise the world settles after
             the task ends, before the success check.
+        until: called after every tick while the task runs (before the world steps);
+            True stops the run there as ``stop_at`` does. With ``stop_at``, either
+            stops it.
 
     The run always starts at step 0: a tree left RUNNING by its caller is stopped
     first (holding the robot). Whatever raises during the run (``world.step()``, say)
@@ -154,14 +169,15 @@ def execute(
         tree.stop(Status.INVALID)
     if tree.compiled_revision != tree.graph.revision:
         tree.recompile()
-    until = None
+    stop = until
     if stop_at is not None:
         tracker = find_tracker(tree, stop_at[0])
 
-        def until() -> bool:
-            return tracker.last_step == stop_at[1]
+        def stop() -> bool:
+            reached = tracker.last_step == stop_at[1] and tracker.status == Status.RUNNING
+            return reached or (until is not None and until())
 
-    status, ticks = tick_in_world(tree, world, until=until)
+    status, ticks = tick_in_world(tree, world, until=stop)
     if status != Status.RUNNING:
         settle(world)
     return Execution(

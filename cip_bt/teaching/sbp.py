@@ -4,14 +4,17 @@ Teaching and execution are separate phases. The teacher first demonstrates every
 solution, one per condition, each followed by its robot repetition and encoded as an
 action of a solution pool. Execution runs the nominal solution; at an anomaly a
 :class:`~cip_bt.behaviours.SolutionPool` switches to the nearest state, in Mahalanobis
-distance, of any other solution and continues from there.
+distance, of any other solution and continues from there. A user who checks the pool
+and sees a condition fail may :meth:`SbpSession.replace` its solution with a new
+demonstration.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import py_trees
 
 from cip_bt.behaviours import SolutionPool, Transition
@@ -35,6 +38,11 @@ class SbpSession:
         echo: called with each log line.
         components_per_second: GMM components per second (as for CIP).
         consecutive: e, the anomaly run length.
+        exclude_visited: the pool leaves solutions already executed out of its
+            entry-point search (not the paper's pool; off by default).
+        noise_floor: the sensor-resolution floor the solutions are encoded with
+            (:data:`~cip_bt.learning.noise.DEFAULT_NOISE_FLOOR` by default).
+        fit_options: further keywords for :meth:`ActionModel.fit`.
 
     Attributes:
         solutions: the encoded solutions, the nominal one first.
@@ -53,8 +61,14 @@ class SbpSession:
         echo: Callable[[str], None] | None = None,
         components_per_second: float = SESSION_COMPONENTS_PER_SECOND,
         consecutive: int = DEFAULT_CONSECUTIVE,
+        exclude_visited: bool = False,
+        noise_floor: np.ndarray | None = None,
+        fit_options: dict[str, Any] | None = None,
     ) -> None:
         self.world = world
+        self.exclude_visited = bool(exclude_visited)
+        self.noise_floor = noise_floor
+        self.fit_options = dict(fit_options or {})
         self.teacher = teacher
         self.seed = int(seed)
         self.components_per_second = float(components_per_second)
@@ -73,35 +87,53 @@ class SbpSession:
 
     def program(self, conditions: Sequence[str]) -> list[ActionModel]:
         """Demonstrate one solution per condition, the nominal condition first."""
-        from cip_bt.sim import replay
-
-        world = self.world
         for condition in conditions:
-            world.reset(condition, self.next_seed())
-            demonstration = self.teacher.demonstrate(world)
-            self.log.add(
-                "demonstration",
-                f"  the user demonstrates the solution for {condition} "
-                f"({len(demonstration) / 50:.1f} s)",
-                condition=condition,
-                n_steps=len(demonstration),
-            )
-            self.teacher.restore(world)
-            repetition = replay(world, demonstration)
-            self.log.add("repetition", f"  the robot repeats it ({len(repetition) / 50:.1f} s)")
-            model = ActionModel.fit(
-                [demonstration, repetition],
-                seed=self.seed,
-                components_per_second=self.components_per_second,
-            )
-            self.solutions.append(model)
+            self.solutions.append(self.demonstrate_solution(condition))
             self.conditions.append(condition)
             self.log.add(
                 "encoding",
-                f"  solution {len(self.solutions) - 1} ({condition}): {model.n_steps} steps",
-                n_steps=model.n_steps,
+                f"  solution {len(self.solutions) - 1} ({condition}): "
+                f"{self.solutions[-1].n_steps} steps",
+                n_steps=self.solutions[-1].n_steps,
             )
         return self.solutions
+
+    def replace(self, condition: str) -> ActionModel:
+        """Demonstrate the solution of ``condition`` anew; it replaces the old one."""
+        index = self.conditions.index(condition)
+        self.solutions[index] = self.demonstrate_solution(condition)
+        self.log.add(
+            "encoding",
+            f"  solution {index} ({condition}) replaced: {self.solutions[index].n_steps} steps",
+            n_steps=self.solutions[index].n_steps,
+            replaced=index,
+        )
+        return self.solutions[index]
+
+    def demonstrate_solution(self, condition: str) -> ActionModel:
+        """One demonstration of ``condition`` from home, its repetition, their encoding."""
+        from cip_bt.sim import replay
+
+        world = self.world
+        world.reset(condition, self.next_seed())
+        demonstration = self.teacher.demonstrate(world)
+        self.log.add(
+            "demonstration",
+            f"  the user demonstrates the solution for {condition} "
+            f"({len(demonstration) / 50:.1f} s)",
+            condition=condition,
+            n_steps=len(demonstration),
+        )
+        self.teacher.restore(world)
+        repetition = replay(world, demonstration)
+        self.log.add("repetition", f"  the robot repeats it ({len(repetition) / 50:.1f} s)")
+        return ActionModel.fit(
+            [demonstration, repetition],
+            seed=self.seed,
+            components_per_second=self.components_per_second,
+            noise_floor=self.noise_floor,
+            **self.fit_options,
+        )
 
     def tree(self) -> py_trees.behaviour.Behaviour:
         """The execution as a py_trees tree: the pool, then the end."""
@@ -110,6 +142,7 @@ class SbpSession:
             solutions=self.solutions,
             robot=self.world.robot,
             consecutive=self.consecutive,
+            exclude_visited=self.exclude_visited,
         )
         return py_trees.composites.Sequence(
             "sbp", memory=True, children=[pool, py_trees.behaviours.Success(name="end")]

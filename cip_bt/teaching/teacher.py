@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from cip_bt.graph import TaskGraph
     from cip_bt.learning import ActionModel
     from cip_bt.sim import World
+    from cip_bt.sim.manner import Manner
 
 PLACE_TOLERANCE = 0.03
 """How close to its goal [m] a person accepts an action to put the object."""
@@ -135,13 +136,18 @@ class ScriptedTeacher:
     Args:
         seed: varies this user's demonstrations; each one draws the next seed.
         refine: the refinement this user picks, ``refine_auto`` or ``refine_user``.
+        manner: how this user demonstrates (a :class:`~cip_bt.sim.manner.Manner`); the
+            scripted demonstrator's own way by default.
     """
 
-    def __init__(self, *, seed: int = 0, refine: Choice = Choice.REFINE_AUTO) -> None:
+    def __init__(
+        self, *, seed: int = 0, refine: Choice = Choice.REFINE_AUTO, manner: Manner | None = None
+    ) -> None:
         if refine not in (Choice.REFINE_AUTO, Choice.REFINE_USER):
             raise ValueError(f"refine must be refine_auto or refine_user, got {refine!r}")
         self.seed = int(seed)
         self.refine = Choice(refine)
+        self.manner = manner
         self.demonstrations = 0
         self._taught: set[tuple] = set()
 
@@ -151,7 +157,7 @@ class ScriptedTeacher:
 
         self._taught.add(solution_key(world))
         self.demonstrations += 1
-        return demonstrate(world, seed=self.seed * 1000 + self.demonstrations)
+        return demonstrate(world, seed=self.seed * 1000 + self.demonstrations, manner=self.manner)
 
     def choose(self, anomaly: AnomalyRecord, *, world: World, graph: TaskGraph) -> Choice:
         """Refine when the current action suits the situation, else extend."""

@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,7 +29,10 @@ from cip_bt.learning import ActionModel
 from cip_bt.state import MODALITIES, ORIENTATION, quat_align
 from cip_bt.task_tree import TaskTree
 from cip_bt.teaching.cip import CipSession, SessionError
-from cip_bt.teaching.execution import Execution, execute, find_tracker
+from cip_bt.teaching.execution import Execution, execute, find_tracker, running_action
+
+if TYPE_CHECKING:
+    from cip_bt.sim import World
 
 
 def modality_differences(branches: Sequence[ActionModel]) -> dict[str, float]:
@@ -58,59 +63,159 @@ def decision_modality(branches: Sequence[ActionModel]) -> str:
     return max(differences, key=differences.__getitem__)
 
 
+@dataclass(frozen=True)
+class Sensed:
+    """When a monitored execution first sensed its condition (t_thresh of its anomaly).
+
+    Attributes:
+        tick: the tick of the execution, from 0.
+        action: the action the anomaly was sensed in.
+        step: t_thresh, the step of that action.
+        modality: the modality that fired.
+    """
+
+    tick: int
+    action: str
+    step: int
+    modality: str
+
+
+@dataclass(frozen=True)
+class Press:
+    """Where a UIP user's button press put a decision state.
+
+    Attributes:
+        tick: the tick of the execution at the press, from 0.
+        action: the action running then.
+        step: its step (the split step of the decision state).
+        decision: the id of the new decision state.
+        modality: the modality it decides on.
+        differences: the first-sample differences per modality it was chosen by.
+    """
+
+    tick: int
+    action: str
+    step: int
+    decision: str
+    modality: str
+    differences: dict[str, float]
+
+
 class UipSession(CipSession):
     """A UIP teaching session: the CIP graph, grown where the user presses the button.
 
     :meth:`teach` is CIP's first demonstration; :meth:`press` is one programming run
-    with the user's button press. Executions after programming (:meth:`run` with
-    ``learn=False``, :meth:`evaluate`) are monitored like CIP's, so a wrong branch ends
-    in an anomaly stop rather than a collision; success is judged by the scene alone.
+    during which the user watches and may press the button, at any tick of the
+    execution: the press splits whichever action is running there. :meth:`check` is a
+    programming run the user only watches. Programming runs are not monitored (in UIP
+    the robot detects nothing itself while it is programmed); executions after
+    programming (:meth:`run` with ``learn=False``, :meth:`evaluate`) are monitored like
+    CIP's, so a wrong branch ends in an anomaly stop rather than a collision; success is
+    judged by the scene alone.
     """
 
-    def sense_step(self, condition: str, action: str = "s1") -> int | None:
-        """The first step at which the robot could sense ``condition`` during ``action``.
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._unmonitored: TaskTree | None = None
 
-        A monitored execution that nobody sees: the t_thresh of the anomaly it raises,
-        or None if it raises none. This is the reference the study draws users' button
-        presses from; it does not change the graph.
+    def _unwatched(self) -> TaskTree:
+        """The task without monitoring, made once; it recompiles with the graph."""
+        if self._unmonitored is None:
+            namespace = f"/cip_bt/{self.task_name}/uip"
+            self._unmonitored = TaskTree(
+                self._require_graph(), self.world.robot, namespace=namespace, monitoring=False
+            )
+        return self._unmonitored
+
+    def sense(self, condition: str, *, seed: int | None = None) -> Sensed | None:
+        """When the robot could first sense ``condition``: a monitored run nobody sees.
+
+        The t_thresh of the anomaly the current graph raises on ``condition`` (with the
+        placement ``seed``, a fresh one by default), as a tick of the execution; None if
+        it raises none. The study reports button presses against it; it changes nothing.
         """
         tree = self._require_tree()
-        self.world.reset(condition, self.next_seed())
-        execution = execute(tree, self.world)
+        self.world.reset(condition, self.next_seed() if seed is None else seed)
+        timeline: list[tuple[str, int] | None] = []
+        execution = execute(tree, self.world, until=lambda: timeline.append(running_action(tree)))
         anomaly = execution.anomaly
-        if anomaly is None or anomaly.action != action:
+        if anomaly is None:
             return None
-        return int(anomaly.t_thresh)
+        where = (anomaly.action, int(anomaly.t_thresh))
+        ticks = [k for k, at in enumerate(timeline) if at == where]
+        if not ticks:
+            return None
+        return Sensed(ticks[0], anomaly.action, int(anomaly.t_thresh), anomaly.modality)
 
-    def press(self, condition: str, step: int, *, action: str = "s1") -> str:
-        """The user presses the button at ``step`` of ``action`` while it runs on ``condition``.
+    def check(self, condition: str) -> Execution:
+        """A programming run on ``condition`` that the user watches without pressing."""
+        self.world.reset(condition, self.next_seed())
+        execution = execute(self._unwatched(), self.world)
+        self.executions.append(execution)
+        self.log.add("run", "  check " + execution.describe(), **execution.to_dict())
+        return execution
+
+    def press(
+        self, condition: str, presses: Callable[[World], bool], *, seed: int | None = None
+    ) -> Press | None:
+        """A programming run on ``condition`` during which the user may press the button.
+
+        Args:
+            condition: the scene's condition.
+            presses: called after every tick with the world (what the user sees); the
+                first True is the press.
+            seed: the placement; a fresh one by default.
 
         Returns:
-            The id of the new decision state.
+            Where the press put the new decision state, or None if the run ended
+            without a press.
         """
-        graph = self._require_graph()
         world = self.world
-        current = graph.action(action)
-        if not 0 < step < current.n_steps:
-            raise SessionError(
-                f"the button must be pressed within {action}, steps 1..{current.n_steps - 1}"
-            )
-        unwatched = TaskTree(
-            graph, world.robot, namespace=f"/cip_bt/{self.task_name}/uip", monitoring=False
-        )
-        seed = self.next_seed()
+        unwatched = self._unwatched()
+        seed = self.next_seed() if seed is None else seed
         world.reset(condition, seed)
-        run = execute(unwatched, world, stop_at=(action, step))
-        self._expect_stopped(run, action, step)
-        at_press = find_tracker(unwatched, action).measurements()[-1:]
+        state: dict[str, Any] = {"ticks": 0, "pressed": False, "at": None}
+
+        def stop() -> bool:
+            state["ticks"] += 1
+            if not state["pressed"]:
+                state["pressed"] = bool(presses(world))
+                if not state["pressed"]:
+                    return False
+            at = running_action(unwatched)
+            if at is None or at[1] < 1:  # an action's first step cannot be split: a tick on
+                return False
+            state["at"] = at
+            return True
+
+        run = execute(unwatched, world, until=stop)
+        if state["at"] is None:
+            self.executions.append(run)
+            self.log.add("run", f"  {condition}: no press; " + run.describe(), **run.to_dict())
+            return None
+        tick = state["ticks"] - 1
+        action, step = state["at"]
         self.log.add(
             "run",
             f"{condition}: the user presses the button at step {step} of {action} "
-            f"({step / 50:.2f} s)",
+            f"(tick {tick}, {tick / 50:.2f} s)",
             condition=condition,
             step=step,
             action=action,
+            tick=tick,
         )
+        at_press = find_tracker(unwatched, action).measurements()[-1:]
+        decision, modality, differences = self._split_at(condition, seed, action, step, at_press)
+        return Press(tick, action, step, decision, modality, differences)
+
+    def _split_at(
+        self, condition: str, seed: int, action: str, step: int, at_press: np.ndarray
+    ) -> tuple[str, str, dict[str, float]]:
+        """Demonstrate from the press, bring the robot back, encode, split, attach."""
+        graph = self._require_graph()
+        world = self.world
+        unwatched = self._unwatched()
+        current = graph.action(action)
         rest = self.demonstrate("demonstration of a new action from the button press")
         user = np.concatenate([at_press, rest])
         self.teacher.restore(world)
@@ -135,7 +240,7 @@ class UipSession(CipSession):
             modality=modality,
             differences=differences,
         )
-        return decision
+        return decision, modality, differences
 
     @staticmethod
     def _expect_stopped(run: Execution, action: str, step: int) -> None:
