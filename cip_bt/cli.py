@@ -8,6 +8,7 @@ Subcommands::
     cip-bt render  GRAPH [--out DIR]                     pictures of a saved task
     cip-bt trees                                         the task graphs that ship
     cip-bt study   [--users N] [--executions K] ...      the simulated user study
+    cip-bt study   --sweep NAME [--users N] ...          one of the study's sweeps
 
 GRAPH is a folder with ``graph.yaml`` and ``models.npz``, or, when no such folder
 exists, the name of a shipped task graph (``cip-bt trees`` lists them). ``teach`` and
@@ -195,19 +196,51 @@ def cmd_trees(args: argparse.Namespace) -> int:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from cip_bt.study import StudyConfig, run_study
+    from cip_bt.study import StudyConfig, rewrite_report, run_study, run_sweep
+    from cip_bt.study.sweeps import SWEEP_EXECUTIONS, SWEEP_USERS
 
-    config = StudyConfig(
-        users=args.users,
-        executions=args.executions,
-        seed=args.seed,
-        workers=args.workers,
-    )
+    if args.report is not None:
+        if not (Path(args.report) / "results.json").exists():
+            raise CliError(f"{args.report}: no results.json to write a report from")
+        print(f"== wrote {rewrite_report(Path(args.report))}")
+        return EXIT_OK
+    sweep = args.sweep is not None
+    default_users, default_executions = (SWEEP_USERS, SWEEP_EXECUTIONS) if sweep else (21, 5)
+    settings = {
+        "users": args.users if args.users is not None else default_users,
+        "executions": args.executions if args.executions is not None else default_executions,
+        "seed": args.seed,
+        "workers": args.workers,
+        "protocol": args.protocol,
+        "threshold_floor": args.floors == "on",
+        "exclude_visited": args.exclude_visited,
+    }
+    if args.methods:
+        settings["methods"] = tuple(_names(args.methods))
+    if args.tasks:
+        settings["tasks"] = tuple(_names(args.tasks))
+    try:
+        config = StudyConfig(**settings)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
     started = time.perf_counter()
-    result = run_study(config, out=args.out, progress=print)
-    print(result.table())
-    print(f"== {time.perf_counter() - started:.0f} s; results in {args.out}")
+    if sweep:
+        out = Path(args.out or f"out/sweeps/{args.sweep}")
+        try:
+            run_sweep(args.sweep, base=config, out=out, progress=print)
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+        print((out / "sweep.md").read_text(), end="")
+    else:
+        out = Path(args.out or "out/study")
+        result = run_study(config, out=out, progress=print)
+        print(result.table())
+    print(f"== {time.perf_counter() - started:.0f} s; results in {out}")
     return EXIT_OK
+
+
+def _names(text: str) -> list[str]:
+    return [name.strip() for name in text.split(",") if name.strip()]
 
 
 # -- parser ------------------------------------------------------------------------------
@@ -314,19 +347,38 @@ def _add_trees(sub) -> None:
     trees.set_defaults(func=cmd_trees)
 
 
+SWEEP_NAMES = ("uip-press", "sbp-floor", "sbp-spacing", "turn", "cip-e", "cip-alpha")
+"""The sweeps ``cip-bt study --sweep`` runs (cip_bt.study.sweeps.SWEEPS; named here so that
+the parser does not load the simulation)."""
+
+
 def _add_study(sub) -> None:
     study = sub.add_parser(
-        "study", help="the simulated user study comparing CIP, SBP and UIP",
-        description="Simulated users program both tasks with all three methods; each "
-        "program is executed on both conditions of its task.",
+        "study",
+        help="the simulated user study comparing CIP, SBP and UIP",
+        description="Simulated users program both tasks with all three methods within one "
+        "budget; each program is executed on both conditions of its task. --sweep runs one "
+        "of the sweeps instead; --report writes a folder's report.md again.",
     )
-    study.add_argument("--users", type=int, default=21, help="simulated users (default 21)")
-    study.add_argument("--executions", type=int, default=5,
-                       help="executions per condition and program (default 5)")
-    study.add_argument("--seed", type=int, default=0, help="seed of the study (default 0)")
-    study.add_argument("--workers", type=int, default=None,
-                       help="worker processes (default: one per core)")
-    study.add_argument("--out", default="out/study", help="where results go (default out/study)")
+    add = study.add_argument
+    add("--users", type=int, default=None, help="simulated users (default 21; sweeps 10)")
+    add("--executions", type=int, default=None,
+        help="executions per condition and program (default 5; sweeps 3)")
+    add("--seed", type=int, default=0, help="seed of the study (default 0)")
+    add("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    add("--out", default=None, help="where results go (default out/study, out/sweeps/NAME)")
+    add("--protocol", choices=("equal", "paper"), default="equal",
+        help="equal budgets for all methods (default), or the paper's strict protocols")
+    add("--floors", choices=("on", "off"), default="on",
+        help="off: thresholds of pure Eq. 3-4, without the chi-square floor")
+    add("--exclude-visited", action="store_true",
+        help="SBP's pool leaves solutions it already executed out of its entry-point search")
+    add("--methods", default=None, help="comma-separated methods (default CIP,SBP,UIP)")
+    add("--tasks", default=None,
+        help="comma-separated tasks (default reorientation,contact-sorting)")
+    add("--sweep", choices=SWEEP_NAMES, default=None, help="run this sweep")
+    add("--report", default=None, metavar="DIR",
+        help="write DIR/report.md again from its results, variants and sweeps")
     study.set_defaults(func=cmd_study)
 
 

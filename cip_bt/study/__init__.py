@@ -18,9 +18,10 @@ by the scene's success check (the paper's binary metric, Sect. 6.5.1).
 Nothing here is tuned per task or method: every outcome comes from the mechanisms.
 """
 
-from cip_bt.study.config import CIP_CLEAN_ROUNDS, CIP_ROUNDS, METHODS, TASKS, StudyConfig
-from cip_bt.study.outputs import write_outputs
-from cip_bt.study.report import report
+from cip_bt.study.config import METHODS, PROTOCOLS, TASKS, Budget, StudyConfig
+from cip_bt.study.outputs import rewrite_report, write_outputs
+from cip_bt.study.perception import CUES, REACTION_TIME, ButtonPress, CueDetector
+from cip_bt.study.report import folder_report, report
 from cip_bt.study.results import ProgramResult, StudyResult
 from cip_bt.study.runner import (
     Job,
@@ -31,30 +32,38 @@ from cip_bt.study.runner import (
     run_study,
 )
 from cip_bt.study.statistics import cochrans_q, mcnemar
+from cip_bt.study.sweeps import SWEEPS, run_sweep
 from cip_bt.study.switches import Switch
-from cip_bt.study.users import EARLY_FRACTION, EARLY_PRESS, LATE_PRESS, SimulatedUser
+from cip_bt.study.users import POPULATION, SimulatedUser, UserProfile
 
 __all__ = [
-    "CIP_CLEAN_ROUNDS",
-    "CIP_ROUNDS",
-    "EARLY_FRACTION",
-    "EARLY_PRESS",
-    "LATE_PRESS",
+    "CUES",
+    "POPULATION",
+    "REACTION_TIME",
+    "SWEEPS",
     "METHODS",
+    "PROTOCOLS",
     "TASKS",
+    "Budget",
+    "ButtonPress",
+    "CueDetector",
     "Job",
     "ProgramResult",
     "SimulatedUser",
     "StudyConfig",
     "StudyResult",
     "Switch",
+    "UserProfile",
     "cochrans_q",
     "executions_per_minute",
+    "folder_report",
     "jobs_for",
     "mcnemar",
     "report",
+    "rewrite_report",
     "run_jobs",
     "run_program",
     "run_study",
+    "run_sweep",
     "write_outputs",
 ]

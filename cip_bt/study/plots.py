@@ -1,8 +1,10 @@
-"""The study's figures: success rates (like Fig. 14) and decision-state distances (Fig. 15)."""
+"""The study's figures: success rates with their 95 % intervals (like Fig. 14),
+decision-state distances (Fig. 15), UIP's presses against t_sense, and sweeps."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -22,8 +24,8 @@ def _save(figure: Figure, path: Path) -> Path:
 
 
 def plot_success(result: StudyResult, path: str | Path) -> Path:
-    """Success rate per task and method, as bars (Fig. 14)."""
-    rates = result.success_rates()
+    """Success rate per task and method, as bars with 95 % Wilson intervals (Fig. 14)."""
+    successes = result.successes()
     methods = result.config.methods
     tasks = result.config.tasks
     figure = Figure(figsize=(6.5, 3.6))
@@ -31,8 +33,23 @@ def plot_success(result: StudyResult, path: str | Path) -> Path:
     width = 0.8 / len(methods)
     for k, method in enumerate(methods):
         xs = np.arange(len(tasks)) + (k - (len(methods) - 1) / 2) * width
-        values = [100 * rates[t][method] for t in tasks]
-        bars = ax.bar(xs, values, width, label=method, color=_COLOURS.get(method))
+        values = [100 * successes[t][method]["rate"] for t in tasks]
+        low = [
+            v - 100 * successes[t][method]["ci95"][0] for t, v in zip(tasks, values, strict=True)
+        ]
+        high = [
+            100 * successes[t][method]["ci95"][1] - v for t, v in zip(tasks, values, strict=True)
+        ]
+        bars = ax.bar(
+            xs,
+            values,
+            width,
+            label=method,
+            color=_COLOURS.get(method),
+            yerr=[low, high],
+            capsize=3,
+            error_kw={"elinewidth": 0.8},
+        )
         for bar, value in zip(bars, values, strict=True):
             ax.text(
                 bar.get_x() + bar.get_width() / 2,
@@ -73,4 +90,61 @@ def plot_decision_states(result: StudyResult, path: str | Path) -> Path:
             ax.set_title(f"{task}: {method}", fontsize=9)
             ax.set_xlabel("distance to ground truth [cm]", fontsize=8)
             ax.set_ylabel("density", fontsize=8)
+    return _save(figure, Path(path))
+
+
+def plot_presses(result: StudyResult, path: str | Path) -> Path:
+    """Every UIP press: its offset to t_sense, and whether the program succeeded."""
+    tasks = result.config.tasks
+    figure = Figure(figsize=(7.0, 1.4 + 1.1 * len(tasks)))
+    ax = figure.subplots()
+    for row, task in enumerate(tasks):
+        for p in result.programs:
+            if p.task != task or p.method != "UIP":
+                continue
+            for number, press in enumerate(p.details.get("presses", [])):
+                if press.get("offset_s") is None:
+                    continue
+                marker = "o" if number == 0 else "^"
+                colour = "tab:green" if p.success else "tab:red"
+                jitter = 0.25 * ((p.user * 7919) % 11 / 10 - 0.5)
+                ax.plot(press["offset_s"], row + jitter, marker, color=colour, markersize=5)
+    ax.axvline(0.0, color="k", linewidth=0.8)
+    ax.set_yticks(range(len(tasks)), [t.replace("-", " ") for t in tasks])
+    ax.set_xlabel("press - t_sense [s] (o first press, ^ retry; green: program succeeded)")
+    return _save(figure, Path(path))
+
+
+def plot_sweep(data: dict[str, Any], path: str | Path) -> Path:
+    """Success rate against a sweep's values, per task and method, with 95 % intervals."""
+    points = data["points"]
+    values = [p["value"] for p in points]
+    numeric = all(isinstance(v, (int, float)) for v in values)
+    xs = np.array(values, dtype=float) if numeric else np.arange(len(values))
+    figure = Figure(figsize=(6.5, 3.6))
+    ax = figure.subplots()
+    styles = {"reorientation": "-", "contact-sorting": "--"}
+    for task in points[0]["successes"]:
+        for method in points[0]["successes"][task]:
+            cells = [p["successes"][task][method] for p in points]
+            rate = np.array([100 * c["rate"] for c in cells])
+            low = rate - [100 * c["ci95"][0] for c in cells]
+            high = np.array([100 * c["ci95"][1] for c in cells]) - rate
+            ax.errorbar(
+                xs,
+                rate,
+                yerr=[low, high],
+                capsize=3,
+                linestyle=styles.get(task, "-"),
+                marker="o",
+                color=_COLOURS.get(method),
+                label=f"{method}, {task}",
+            )
+    if not numeric:
+        ax.set_xticks(xs, [str(v) for v in values])
+    ax.set_xlabel(data["label"])
+    ax.set_ylabel("successful programs [%]")
+    ax.set_ylim(-5, 105)
+    ax.legend(fontsize=7)
+    ax.set_title(f"sweep {data['name']}: {data['users']} users, {data['protocol']} protocol")
     return _save(figure, Path(path))

@@ -1,15 +1,28 @@
 """How a simulated user programs one task with one method, and how the program is evaluated.
 
-* **CIP**: the first demonstration on the nominal condition; then executions of both
-  conditions, the user answering the robot at every anomaly, until
-  :data:`~cip_bt.study.config.CIP_CLEAN_ROUNDS` rounds in a row of both have no anomaly
-  (at most :data:`~cip_bt.study.config.CIP_ROUNDS` rounds): a user who has seen every
-  condition go right twice in a row stops teaching.
-* **SBP**: one demonstration (and robot repetition) per condition into the solution pool.
-* **UIP**: the first demonstration; then one execution of the other condition during
-  which the user presses the button (:meth:`SimulatedUser.press_step
-  <cip_bt.study.users.SimulatedUser.press_step>`), the decision state goes in there, and
-  the user demonstrates the new action from there.
+Every user has the same :class:`~cip_bt.study.config.Budget` whatever the method, and the
+same stopping rule: rounds of programming executions, one per condition (the other
+conditions first, the nominal one last), until ``clean_rounds`` rounds in a row are
+clean (every condition visibly done: the scene's goal reached and the robot never
+stopped), or the user's patience (rounds, a user parameter) or the budget runs out. A
+demonstration the budget no longer allows ends programming where it is. Within that,
+each method has its own protocol (``protocol="equal"``, the default):
+
+* **CIP**: the first demonstration on the nominal condition; then monitored executions
+  in rounds, the user answering the robot at every anomaly (extend or refine, the
+  :class:`~cip_bt.teaching.ScriptedTeacher`'s rule).
+* **SBP**: one demonstration (and robot repetition) per condition into the solution
+  pool, up front; then the user checks the pool in rounds, and replaces the solution of
+  a condition that failed with a new demonstration of it.
+* **UIP**: the first demonstration; then executions in rounds, not monitored (in UIP the
+  robot detects nothing itself while programming). The user knows the other condition
+  needs another behaviour, so in its first execution they watch and press the button
+  (:mod:`~cip_bt.study.pressing`); every other execution is a check. After a failed
+  check, the next execution of the failing condition is again one with a press, at a
+  later cue.
+
+``protocol="paper"`` is the paper's strict protocols: CIP as above, SBP without
+checking (its demonstrations only), UIP with one press and no check or retry.
 
 The sessions are imported inside the functions, which run in the worker processes.
 """
@@ -20,7 +33,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from cip_bt.study.config import CIP_CLEAN_ROUNDS, CIP_ROUNDS
+from cip_bt.study.budget import BudgetedTeacher, checking_rounds, fit_options, rounds_for
+from cip_bt.study.config import StudyConfig
+from cip_bt.study.pressing import program_uip
 from cip_bt.study.results import ProgramResult
 from cip_bt.study.switches import Switch
 from cip_bt.study.users import SimulatedUser
@@ -36,63 +51,127 @@ def program(
     world: World,
     user: SimulatedUser,
     result: ProgramResult,
+    config: StudyConfig,
     *,
     save_graph: Path | None = None,
 ) -> Any:
     """Program ``task`` in ``world`` with ``method`` as ``user``; returns the session.
 
-    Fills the effort of ``result`` (demonstrations, interactions, programming runs), the
-    decision states, and UIP's press in ``details``. A CIP session that ends without a
-    clean round sets ``result.error`` and returns the session all the same; any other
-    failure raises. With ``save_graph`` a CIP or UIP task graph is saved there.
+    Fills the effort of ``result`` (demonstrations, interactions, programming
+    executions), the rounds the user ran, the decision states, the thresholds of every
+    action, and the method's details (UIP's presses). Any failure of a programming step
+    raises. With ``save_graph`` a CIP or UIP task graph is saved there.
     """
-    from cip_bt.teaching import CipSession, ScriptedTeacher
-    from cip_bt.teaching.cip import SessionError
-    from cip_bt.teaching.sbp import SbpSession
-    from cip_bt.teaching.uip import UipSession
+    from cip_bt.teaching import ScriptedTeacher
 
+    teacher = BudgetedTeacher(
+        ScriptedTeacher(seed=user.seed, manner=user.profile.manner()),
+        limit=config.budget.demonstrations,
+    )
     conditions = list(world.conditions)
-    nominal, other = conditions[0], conditions[1:]
-    teacher = ScriptedTeacher(seed=user.seed)
-    seed = user.session_seed(task)
     if method == "SBP":
-        session = SbpSession(world, teacher, seed=seed)
-        session.program(conditions)
-        result.demonstrations = session.log.count("demonstration")
-        return session
-    if method == "CIP":
-        session = CipSession(world, teacher, seed=seed)
-        session.teach(nominal)
-        try:
-            session.teach_until_clean(
-                [*other, nominal], max_rounds=CIP_ROUNDS, clean_rounds=CIP_CLEAN_ROUNDS
-            )
-        except SessionError as exc:
-            result.error = str(exc)
-        result.interactions = session.log.count("choice")
+        session = program_sbp(world, teacher, user, result, config, conditions)
+        actions = {f"solution {i}": m for i, m in enumerate(session.solutions)}
     else:
-        session = UipSession(world, teacher, seed=seed)
-        session.teach(nominal)
-        result.details = _press(session, task, other[0], user)
-        result.interactions = 1
-    result.demonstrations = session.log.count("demonstration")
-    result.programming_runs = session.log.count("run")
-    result.decision_states = [n.to_dict() for n in session.graph.decisions]
-    if save_graph:
-        session.graph.save(Path(save_graph))
+        run = program_cip if method == "CIP" else program_uip
+        session = run(world, teacher, user, result, config, conditions)
+        result.decision_states = [n.to_dict() for n in session.graph.decisions]
+        actions = {name: a.model for name, a in session.graph.actions.items()}
+        if save_graph:
+            session.graph.save(Path(save_graph))
+    result.demonstrations = teacher.given
+    result.thresholds = [threshold_record(name, model) for name, model in actions.items()]
     return session
 
 
-def _press(session: Any, task: str, condition: str, user: SimulatedUser) -> dict[str, Any]:
-    """The user presses UIP's button during an execution of ``condition``."""
-    action = session.graph.action("s1")
-    t_sense = session.sense_step(condition)
-    sensed = t_sense is not None
-    if t_sense is None:  # nothing to sense: the user's timing has no reference
-        t_sense = action.n_steps // 2
-    step, early = user.press_step(task, t_sense, action.n_steps)
-    session.press(condition, step)
-    return {"t_sense": t_sense, "sensed": sensed, "press": step, "early": early}
+def program_cip(world, teacher, user, result, config, conditions) -> Any:
+    """CIP's protocol (module docs)."""
+    from cip_bt.teaching import CipSession
+
+    session = CipSession(
+        world,
+        teacher,
+        seed=user.session_seed(world.scene),
+        parameters={"consecutive": config.consecutive, "alpha": config.alpha},
+        fit_options=fit_options(config),
+    )
+    session.teach(conditions[0])
+    result.series = {conditions[0]: first_trials(session.graph.action("s1").model)}
+
+    def run(condition: str) -> dict[str, Any]:
+        execution = session.run(condition)
+        clean = execution.anomaly is None and execution.fault is None and execution.success
+        out = {"kind": "run", "clean": bool(clean), "success": bool(execution.success)}
+        if execution.anomaly is not None:
+            out["anomaly"] = execution.anomaly.modality
+            out["answer"] = session.log.of("choice")[-1].data["choice"]
+        return out
+
+    result.rounds = checking_rounds(
+        run,
+        [*conditions[1:], conditions[0]],
+        rounds=rounds_for(user, config, conditions),
+        clean_rounds=config.budget.clean_rounds,
+        executions=config.budget.executions,
+    )
+    result.programming_runs = result.rounds["executions"]
+    result.interactions = session.log.count("choice")
+    return session
+
+
+def program_sbp(world, teacher, user, result, config, conditions) -> Any:
+    """SBP's protocol (module docs)."""
+    from cip_bt.learning import DEFAULT_NOISE_FLOOR
+    from cip_bt.teaching.sbp import SbpSession
+
+    session = SbpSession(
+        world,
+        teacher,
+        seed=user.session_seed(world.scene),
+        consecutive=config.consecutive,
+        exclude_visited=config.exclude_visited,
+        noise_floor=DEFAULT_NOISE_FLOOR * config.sbp_noise_floor_scale,
+        fit_options=fit_options(config),
+    )
+    session.program(conditions)
+    result.series = {c: first_trials(m) for c, m in zip(conditions, session.solutions, strict=True)}
+    if config.protocol == "paper":
+        result.rounds = {"rounds": [], "executions": 0, "stopped": "no checking"}
+        return session
+    replaced = []
+
+    def run(condition: str) -> dict[str, Any]:
+        execution = session.run(condition)
+        clean = bool(execution.success and execution.status.name == "SUCCESS")
+        out = {"kind": "check", "clean": clean, "success": bool(execution.success)}
+        out["switches"] = len(execution.details.get("transitions", []))
+        if not clean:
+            session.replace(condition)
+            replaced.append(condition)
+            out["replaced"] = True
+        return out
+
+    result.rounds = checking_rounds(
+        run,
+        [*conditions[1:], conditions[0]],
+        rounds=rounds_for(user, config, conditions),
+        clean_rounds=config.budget.clean_rounds,
+        executions=config.budget.executions,
+    )
+    result.programming_runs = result.rounds["executions"]
+    result.interactions = len(replaced)
+    return session
+
+
+def first_trials(model: Any) -> tuple[Any, Any]:
+    """An action's demonstration and its (aligned) robot repetition."""
+    return model.trials[0].copy(), model.trials[1].copy()
+
+
+def threshold_record(name: str, model: Any) -> dict[str, Any]:
+    """An action's thresholds: Eq. 4's raw value and the one used, per modality."""
+    raw = getattr(model, "raw_thresholds", None) or model.thresholds
+    return {"action": name, "raw": dict(raw), "used": dict(model.thresholds)}
 
 
 def evaluate(session: Any, conditions: Sequence[str], *, repeats: int) -> list[dict[str, Any]]:
@@ -117,6 +196,7 @@ def execution_summary(
         "condition": execution.condition,
         "success": bool(execution.success),
         "anomaly": execution.anomaly.modality if execution.anomaly else None,
+        "anomaly_action": execution.anomaly.action if execution.anomaly else None,
         "path": execution.path,
     }
     out.update(execution.details)

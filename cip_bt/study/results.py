@@ -1,22 +1,24 @@
 """What a study found: one ProgramResult per program, and StudyResult, their analysis.
 
-A :class:`StudyResult` gives the success rates, Cochran's Q and McNemar tests
-(Sect. 6.1.4), the distances of decision states to the ground truth (Sect. 6.5.1) and the
-effort per method; :meth:`StudyResult.to_dict` is results.json and
-:meth:`StudyResult.from_dict` reads it back.
+A :class:`StudyResult` gives the success rates with their 95 % Wilson intervals,
+Cochran's Q and McNemar tests with Holm-adjusted p-values (Sect. 6.1.4), the distances of
+decision states to the ground truth (Sect. 6.5.1), the effort per method and how often
+the chi-square floor rather than Eq. 4 set a threshold; it also keeps each user's
+parameters and the spread of their demonstrations. :meth:`StudyResult.to_dict` is
+results.json and :meth:`StudyResult.from_dict` reads it back.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
 from cip_bt.records import plain
 from cip_bt.study.config import StudyConfig
-from cip_bt.study.statistics import cochrans_q, mcnemar
+from cip_bt.study.statistics import cochrans_q, holm, mcnemar, wilson
 
 
 @dataclass
@@ -32,9 +34,14 @@ class ProgramResult:
         interactions: answers to the robot (CIP), button presses (UIP), none (SBP).
         programming_runs: executions during programming.
         decision_states: id, modality, split step and end-effector position of each.
-        details: method-specific figures (UIP's press).
+        details: method-specific figures (UIP's presses).
         seconds: wall time of the program.
-        error: why programming stopped early, if it did.
+        error: why programming failed, if it did.
+        rounds: the programming rounds the user ran, the executions used and why they
+            stopped (:func:`~cip_bt.study.budget.checking_rounds`).
+        thresholds: every action's thresholds, Eq. 4's raw value and the one used.
+        series: the first demonstration and its repetition (not in results.json; the
+            study computes the spread of users' demonstrations from them).
     """
 
     user: int
@@ -49,6 +56,16 @@ class ProgramResult:
     details: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
     error: str = ""
+    rounds: dict[str, Any] = field(default_factory=dict)
+    thresholds: list[dict[str, Any]] = field(default_factory=list)
+    series: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for results.json (without the series)."""
+        return {
+            **{f.name: getattr(self, f.name) for f in fields(self) if f.name != "series"},
+            "runs": self.runs,
+        }
 
     @property
     def runs(self) -> int:
@@ -58,11 +75,22 @@ class ProgramResult:
 
 @dataclass
 class StudyResult:
-    """The outcome of a study: per-program results and the analysis."""
+    """The outcome of a study: per-program results and the analysis.
+
+    Attributes:
+        config: what ran.
+        programs: one result per (user, task, method).
+        seconds: wall time.
+        users: each user's parameters (:class:`~cip_bt.study.users.UserProfile` dicts).
+        population: the spread of the users' demonstrations
+            (:func:`~cip_bt.study.population.demonstration_spread`).
+    """
 
     config: StudyConfig
     programs: list[ProgramResult]
     seconds: float
+    users: list[dict[str, Any]] = field(default_factory=list)
+    population: dict[str, Any] = field(default_factory=dict)
 
     def outcomes(self, task: str) -> np.ndarray:
         """Binary success, users x methods, for ``task``."""
@@ -80,8 +108,25 @@ class StudyResult:
             for task in self.config.tasks
         }
 
+    def successes(self) -> dict[str, dict[str, dict[str, Any]]]:
+        """Per task, per method: successful programs, programs, rate and 95 % Wilson CI."""
+        out: dict[str, dict[str, dict[str, Any]]] = {}
+        for task in self.config.tasks:
+            x = self.outcomes(task)
+            out[task] = {}
+            for j, method in enumerate(self.config.methods):
+                k, n = int(x[:, j].sum()), len(x)
+                out[task][method] = {
+                    "successes": k,
+                    "programs": n,
+                    "rate": k / n,
+                    "ci95": list(wilson(k, n)),
+                }
+        return out
+
     def tests(self) -> dict[str, Any]:
-        """Cochran's Q per task, and McNemar post-hoc tests between each pair of methods."""
+        """Cochran's Q per task, and McNemar post-hoc tests between each pair of methods,
+        their p-values Holm-adjusted over the pairs of the task."""
         out: dict[str, Any] = {}
         methods = self.config.methods
         for task in self.config.tasks:
@@ -96,7 +141,25 @@ class StudyResult:
                         f"only {methods[j]}": only_b,
                         "p": pm,
                     }
+            for pair, adjusted in zip(pairs, holm([v["p"] for v in pairs.values()]), strict=True):
+                pairs[pair]["p_holm"] = adjusted
             out[task] = {"cochran_q": q, "p": p, "mcnemar": pairs}
+        return out
+
+    def floor_decisions(self) -> dict[str, dict[str, dict[str, int]]]:
+        """Per method and modality: thresholds, and how many the chi-square floor set.
+
+        The floor decides when it lies above Eq. 4's raw value (the largest Mahalanobis
+        distance of the training samples).
+        """
+        out: dict[str, dict[str, dict[str, int]]] = {}
+        for program in self.programs:
+            per = out.setdefault(program.method, {})
+            for record in program.thresholds:
+                for modality, raw in record["raw"].items():
+                    entry = per.setdefault(modality, {"thresholds": 0, "floor": 0})
+                    entry["thresholds"] += 1
+                    entry["floor"] += int(record["used"][modality] > raw * (1 + 1e-12))
         return out
 
     def decision_state_errors(self) -> dict[str, Any]:
@@ -143,17 +206,23 @@ class StudyResult:
             "median_m": float(np.median(distances)) if distances else None,
         }
 
-    def effort(self) -> dict[str, dict[str, dict[str, float]]]:
-        """Mean demonstrations, interactions and programming runs per task and method."""
-        out: dict[str, dict[str, dict[str, float]]] = {}
+    def effort(self) -> dict[str, dict[str, dict[str, Any]]]:
+        """Mean demonstrations, interactions and programming runs per task and method,
+        and why the users stopped programming (counts)."""
+        out: dict[str, dict[str, dict[str, Any]]] = {}
         for task in self.config.tasks:
             out[task] = {}
             for method in self.config.methods:
                 ps = [p for p in self.programs if p.task == task and p.method == method]
+                stopped: dict[str, int] = {}
+                for p in ps:
+                    reason = p.rounds.get("stopped", "error" if p.error else "?")
+                    stopped[reason] = stopped.get(reason, 0) + 1
                 out[task][method] = {
                     "demonstrations": float(np.mean([p.demonstrations for p in ps])),
                     "interactions": float(np.mean([p.interactions for p in ps])),
                     "programming_runs": float(np.mean([p.programming_runs for p in ps])),
+                    "stopped": dict(sorted(stopped.items())),
                 }
         return out
 
@@ -173,15 +242,19 @@ class StudyResult:
         """Everything for results.json."""
         return plain(
             {
-                "config": asdict(self.config),
+                "config": self.config.to_dict(),
                 "success_rates": self.success_rates(),
+                "successes": self.successes(),
                 "tests": self.tests(),
                 "decision_state_errors": self.decision_state_errors(),
                 "effort": self.effort(),
+                "floor_decisions": self.floor_decisions(),
+                "users": self.users,
+                "population": self.population,
                 "wall_time_s": self.seconds,
                 "executions_total": sum(p.runs for p in self.programs),
                 "programs": [
-                    {**asdict(p), "runs": p.runs}
+                    p.to_dict()
                     for p in sorted(self.programs, key=lambda p: (p.task, p.method, p.user))
                 ],
             }
@@ -196,11 +269,13 @@ class StudyResult:
         for key in ("config", "programs", "wall_time_s"):
             if key not in data:
                 raise ValueError(f"study results need {key!r}; got {sorted(data)}")
-        config = dict(data["config"])
-        for key in ("tasks", "methods"):
-            if key in config:
-                config[key] = tuple(config[key])
-        names = [f.name for f in fields(ProgramResult)]
+        names = [f.name for f in fields(ProgramResult) if f.name != "series"]
         programs = [ProgramResult(**{k: p[k] for k in names if k in p}) for p in data["programs"]]
         programs.sort(key=lambda p: (p.user, p.task, p.method))
-        return cls(config=StudyConfig(**config), programs=programs, seconds=data["wall_time_s"])
+        return cls(
+            config=StudyConfig.from_dict(dict(data["config"])),
+            programs=programs,
+            seconds=data["wall_time_s"],
+            users=list(data.get("users", [])),
+            population=dict(data.get("population", {})),
+        )

@@ -1,6 +1,9 @@
-"""The study's tests on paired binary outcomes (Sect. 6.1.4): Cochran's Q and McNemar."""
+"""The study's tests on paired binary outcomes (Sect. 6.1.4): Cochran's Q and McNemar,
+Holm's adjustment of the post-hoc p-values, and Wilson intervals for success rates."""
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 from scipy.stats import binomtest, chi2
@@ -34,3 +37,37 @@ def mcnemar(a: np.ndarray, b: np.ndarray) -> tuple[int, int, float]:
     n = only_a + only_b
     p = 1.0 if n == 0 else float(binomtest(only_a, n, 0.5).pvalue)
     return only_a, only_b, p
+
+
+def wilson(successes: int, n: int, *, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion (95 % by default).
+
+    Better than the normal approximation at the small counts and extreme rates of a
+    study (it stays inside [0, 1] and is not empty at 0 or n successes).
+    """
+    if n < 1:
+        raise ValueError(f"n must be at least 1, got {n}")
+    if not 0 <= successes <= n:
+        raise ValueError(f"successes must be in [0, {n}], got {successes}")
+    p = successes / n
+    denominator = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denominator
+    half = z / denominator * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
+
+
+def holm(p_values: Sequence[float]) -> list[float]:
+    """Holm's step-down adjustment of ``p_values`` (family-wise error), in their order.
+
+    The i-th smallest p is multiplied by (m - i + 1); adjusted values never decrease
+    along the sorted order and never exceed 1.
+    """
+    p = np.asarray(p_values, dtype=float)
+    m = len(p)
+    order = np.argsort(p, kind="stable")
+    adjusted = np.empty(m)
+    running = 0.0
+    for rank, index in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * p[index]))
+        adjusted[index] = running
+    return adjusted.tolist()

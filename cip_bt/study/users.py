@@ -1,33 +1,149 @@
-"""The simulated users of the study: their seeds, and when a UIP user presses the button.
+"""The simulated users: every parameter a user has, drawn from a named distribution.
 
-Users differ in their demonstrations (speed, pauses, via points: the scripted
-demonstrator's seed) and, for UIP, in when they press the button. The press is drawn
-relative to the first step at which the robot could sense the new condition
-(``t_sense``, the t_thresh of the anomaly an unseen, monitored execution raises), from a
-seeded distribution modelled on the paper's observation (Sect. 6.6.1): in task 1, 13 of
-21 participants pressed before the gripper had closed, in task 2, 16 of 21 before the
-robot could sense the occupied target. An early user presses :data:`EARLY_PRESS` steps
-before ``t_sense``, a late one :data:`LATE_PRESS` steps after it (uniform ranges).
+Each user of a study draws a :class:`UserProfile` once, from :data:`POPULATION`; the same
+user programs both tasks with every method (the paired design of Sect. 6.1). Each
+parameter has a stream of its own (seeded by the user's seed and the parameter's name),
+so adding a parameter changes no other. A study can fix a parameter for every user
+(``StudyConfig.fixed``, e.g. the turn strategy in the ``turn`` sweep).
+
+============== ================================ ==========================================
+parameter      distribution                     reasoning
+============== ================================ ==========================================
+speed          lognormal, median 1, sigma 0.2,  people guide a robot at their own pace;
+               within [0.6, 1.6]                speed is a positive factor, log-symmetric
+pause_max      uniform 0.15-0.8 s               the longest pause between phases (a pause
+                                                is drawn from 0.05 s to it)
+via_scale      uniform 0.5-4                    via points scatter 2-16 mm around the
+                                                demonstrator's (4 mm at 1)
+approach_      uniform over the circle          no direction is preferred
+azimuth
+approach_      uniform 0-6 cm                   0 comes straight down; 6 cm is a clearly
+offset                                          slanted final approach
+approach_      uniform 5-15 cm                  where the descent to the grasp starts
+height
+grasp_depth    uniform 3-12 mm                  below the top; the fingertips' clearance
+                                                above the table caps it for the 2 cm block
+grasp_along    uniform -0.35..0.35              fraction of half the object's extent along
+                                                the finger pads: off-centre, never at the
+                                                end (the block must not slip)
+turn           uniform over lift, carry, place  when the block is turned (reorientation)
+path           uniform over direct, via-other   by way of the other target
+                                                (contact-sorting)
+tremor         uniform 0-0.8 mm RMS             8-12 Hz physiological tremor of a hand
+                                                guiding the arm; its inertia damps it
+patience       uniform over 3..6 rounds         checking rounds a user runs at most,
+                                                within the common budget
+cue            uniform over the five cues       the visible event a UIP user presses at
+                                                (:mod:`~cip_bt.study.perception`); no
+                                                data say which one people use, so none is
+                                                preferred
+============== ================================ ==========================================
+
+The reaction time of each button press is drawn per press
+(:data:`~cip_bt.study.perception.REACTION_TIME`). Nothing here depends on the task or the
+method, and nothing carries a result the paper observed.
 """
 
 from __future__ import annotations
 
+import math
 import zlib
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, fields
+from typing import Any
 
 import numpy as np
 
-EARLY_FRACTION = {"reorientation": 13 / 21, "contact-sorting": 16 / 21}
-"""The share of users who press the UIP button before the robot can sense the change."""
-EARLY_PRESS = (5, 75)
-"""Steps before t_sense at which an early user presses (uniform, inclusive)."""
-LATE_PRESS = (3, 20)
-"""Steps after t_sense at which a late user presses (uniform, inclusive)."""
+from cip_bt.sim.manner import PATHS, TURNS, Manner
+from cip_bt.study.distributions import Choice, Distribution, LogNormal, Uniform
+from cip_bt.study.perception import CUES
 
 
 def task_key(task: str) -> int:
     """A stable number for a task, to derive seeds from."""
     return zlib.crc32(task.encode()) % 1000
+
+
+POPULATION: dict[str, Distribution] = {
+    "speed": LogNormal(median=1.0, sigma=0.2, low=0.6, high=1.6),
+    "pause_max": Uniform(0.15, 0.8),
+    "via_scale": Uniform(0.5, 4.0),
+    "approach_azimuth": Uniform(-math.pi, math.pi),
+    "approach_offset": Uniform(0.0, 0.06),
+    "approach_height": Uniform(0.05, 0.15),
+    "grasp_depth": Uniform(0.003, 0.012),
+    "grasp_along": Uniform(-0.35, 0.35),
+    "turn": Choice(TURNS),
+    "path": Choice(PATHS),
+    "tremor": Uniform(0.0, 0.0008),
+    "patience": Choice((3, 4, 5, 6)),
+    "cue": Choice(CUES),
+}
+"""The named distribution of every user parameter (the table in the module docs)."""
+
+
+@dataclass(frozen=True)
+class UserProfile:
+    """One user's parameters, as drawn from :data:`POPULATION` (units in its table)."""
+
+    speed: float
+    pause_max: float
+    via_scale: float
+    approach_azimuth: float
+    approach_offset: float
+    approach_height: float
+    grasp_depth: float
+    grasp_along: float
+    turn: str
+    path: str
+    tremor: float
+    patience: int
+    cue: str
+
+    @classmethod
+    def draw(cls, seed: int, *, fixed: Mapping[str, Any] | None = None) -> UserProfile:
+        """The profile of the user with ``seed``; ``fixed`` sets parameters for everyone.
+
+        Raises:
+            ValueError: ``fixed`` names a parameter that does not exist.
+        """
+        fixed = dict(fixed or {})
+        unknown = sorted(set(fixed) - set(POPULATION))
+        if unknown:
+            raise ValueError(f"unknown user parameters {unknown}; valid: {', '.join(POPULATION)}")
+        values = {}
+        for name, distribution in POPULATION.items():
+            rng = np.random.default_rng([seed, zlib.crc32(name.encode())])
+            values[name] = fixed[name] if name in fixed else distribution.draw(rng)
+        return cls(**values)
+
+    def manner(self) -> Manner:
+        """How this user demonstrates (the demonstrator's :class:`Manner`)."""
+        return Manner(
+            speed=self.speed,
+            pauses=(0.05, self.pause_max),
+            via_scale=self.via_scale,
+            approach_azimuth=self.approach_azimuth,
+            approach_offset=self.approach_offset,
+            approach_height=self.approach_height,
+            grasp_depth=self.grasp_depth,
+            grasp_along=self.grasp_along,
+            turn=self.turn,
+            path=self.path,
+            tremor=self.tremor,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for results.json."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> UserProfile:
+        """The profile of :meth:`to_dict`; ValueError names a missing field."""
+        missing = [f.name for f in fields(cls) if f.name not in data]
+        if missing:
+            raise ValueError(f"a user profile needs {missing}; got {sorted(data)}")
+        return cls(**{f.name: data[f.name] for f in fields(cls)})
 
 
 @dataclass(frozen=True)
@@ -37,29 +153,41 @@ class SimulatedUser:
     Attributes:
         index: the user's number in the study, from 0.
         study_seed: the seed of the study.
+        fixed: parameters set for every user, as (name, value) pairs.
     """
 
     index: int
     study_seed: int
+    fixed: tuple[tuple[str, Any], ...] = ()
 
     @property
     def seed(self) -> int:
-        """The user's own seed: their demonstrations and their button press."""
+        """The user's own seed: their profile, demonstrations and presses."""
         return self.study_seed * 1000 + self.index
+
+    @property
+    def profile(self) -> UserProfile:
+        """The user's parameters."""
+        return UserProfile.draw(self.seed, fixed=dict(self.fixed))
 
     def session_seed(self, task: str) -> int:
         """The placements of the user's sessions on ``task``; the same for every method."""
         return self.seed * 1000 + task_key(task)
 
-    def press_step(self, task: str, t_sense: int, n_steps: int) -> tuple[int, bool]:
-        """When the user presses UIP's button on ``task``, and whether before ``t_sense``.
+    def press_rng(self, task: str, press: int) -> np.random.Generator:
+        """The generator of the user's ``press``-th button press on ``task``."""
+        return np.random.default_rng([self.seed, task_key(task), press])
 
-        The step is kept 10 steps inside the action of ``n_steps`` steps.
-        """
-        rng = np.random.default_rng([self.seed, task_key(task)])
-        early = bool(rng.random() < EARLY_FRACTION.get(task, 0.5))
-        if early:
-            step = t_sense - int(rng.integers(EARLY_PRESS[0], EARLY_PRESS[1] + 1))
-        else:
-            step = t_sense + int(rng.integers(LATE_PRESS[0], LATE_PRESS[1] + 1))
-        return int(min(max(step, 10), n_steps - 10)), early
+
+def profiles_table(profiles: Sequence[UserProfile]) -> dict[str, dict[str, float]]:
+    """Per numeric parameter, the min, median and max over ``profiles``."""
+    out = {}
+    for f in fields(UserProfile):
+        values = [getattr(p, f.name) for p in profiles]
+        if values and all(isinstance(v, (int, float)) for v in values):
+            out[f.name] = {
+                "min": float(np.min(values)),
+                "median": float(np.median(values)),
+                "max": float(np.max(values)),
+            }
+    return out

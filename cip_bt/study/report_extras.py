@@ -1,0 +1,113 @@
+"""The report's sections on the variants beside the default study and on the sweeps.
+
+A variant is a whole study with one thing changed (its own results.json in
+``variants/NAME/``); a sweep varies one setting over values (``sweeps/NAME/sweep.json``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from cip_bt.study.report_text import fmt_p, median, rate_cell, table
+from cip_bt.study.results import StudyResult
+from cip_bt.study.statistics import mcnemar
+
+VARIANTS = {
+    "paper": "the paper's strict protocols: SBP without checking, UIP with one press and "
+    "no check or retry (CIP as in the default)",
+    "floors-off": "the thresholds of pure Eq. 3-4: no chi-square floor under any threshold",
+    "sbp-exclude-visited": "SBP's pool leaves the solutions it has already executed out of "
+    "its entry-point search (the departure from Sect. 2.3 the earlier pool had)",
+}
+"""The variants the report knows, and what each changes."""
+
+
+def variants_section(main: StudyResult, variants: Mapping[str, StudyResult]) -> list[str]:
+    """Each variant's success rates beside the default's, with paired McNemar tests."""
+    if not variants:
+        return []
+    lines = ["", "## Variants", ""]
+    lines.append(
+        "Each variant is the same study (the same users, placements and seeds) with one "
+        "thing changed; the McNemar test pairs each user's program in the default with "
+        "the same user's in the variant."
+    )
+    for name, variant in variants.items():
+        lines += ["", f"### {name}", "", f"{VARIANTS.get(name, name)}.", ""]
+        lines += _variant_table(main, variant)
+        lines.append("")
+        lines.append(f"Wall time {variant.seconds / 60:.0f} min.")
+    return lines
+
+
+def _variant_table(main: StudyResult, variant: StudyResult) -> list[str]:
+    ours, theirs = main.successes(), variant.successes()
+    rows = []
+    for task in variant.config.tasks:
+        for method in variant.config.methods:
+            if task not in ours or method not in ours[task]:
+                continue
+            a = _outcomes(main, task, method)
+            b = _outcomes(variant, task, method)
+            only_a, only_b, p = mcnemar(a, b)
+            rows.append(
+                [
+                    task,
+                    method,
+                    rate_cell(ours[task][method]),
+                    rate_cell(theirs[task][method]),
+                    f"{only_a} / {only_b}",
+                    fmt_p(p),
+                ]
+            )
+    head = ["task", "method", "default", "variant", "only default / only variant", "p"]
+    return table(head, rows)
+
+
+def _outcomes(result: StudyResult, task: str, method: str) -> list[bool]:
+    index = result.config.methods.index(method)
+    return list(result.outcomes(task)[:, index])
+
+
+def sweep_table(data: Mapping[str, Any]) -> list[str]:
+    """A sweep's success rates per value, as a markdown table."""
+    points = data["points"]
+    columns = [(t, m) for t in points[0]["successes"] for m in points[0]["successes"][t]]
+    head = [data["label"], *(f"{m}, {t}" for t, m in columns)]
+    offsets = any("press_offsets_s" in p for p in points)
+    if offsets:
+        head.append("median press offset [s]")
+    rows = []
+    for point in points:
+        value = point["value"]
+        shown = f"{value:.3g}" if isinstance(value, float) else str(value)
+        row = [shown, *(rate_cell(point["successes"][t][m]) for t, m in columns)]
+        if offsets:
+            row.append(f"{median(point.get('press_offsets_s', [])):+.2f}")
+        rows.append(row)
+    return table(head, rows)
+
+
+def sweeps_section(sweeps: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """Every sweep found: what it varied, its table and its plot."""
+    if not sweeps:
+        return []
+    lines = ["", "## Sweeps", ""]
+    lines.append(
+        "Each cell: successful programs (successes/programs; 95 % Wilson interval). A sweep "
+        "runs only the methods it concerns, with the users and executions it names."
+    )
+    for name, data in sweeps.items():
+        lines += [
+            "",
+            f"### {name}",
+            "",
+            f"{data['label']}; {data['users']} users, {data['executions']} executions per "
+            f"condition, {data['protocol']} protocol; {data['wall_time_s'] / 60:.0f} min.",
+            "",
+            *sweep_table(data),
+            "",
+            f"![{name}](sweeps/{name}/sweep.png)",
+        ]
+    return lines
