@@ -16,7 +16,8 @@ changes) never make a covariance singular or a distance infinite:
   scikit-learn's ``reg_covar`` (1e-6) in the z-scored space;
 * a threshold is never below the modality's :data:`MIN_THRESHOLDS`: a modality in
   which all trials agree exactly would otherwise get epsilon = 0, and sensor noise
-  alone would fire.
+  alone would fire. Eq. 4's own value is kept beside it (``raw_thresholds``), and
+  ``threshold_floor=False`` (a rule that refine and split keep) uses it alone.
 
 Fitting runs BLAS and OpenMP on :data:`FIT_THREADS` thread(s): for problems this small
 extra threads only add overhead, and when a simulation or a controller keeps a core busy
@@ -104,6 +105,10 @@ class ActionModel:
         seed: random state of the k-means initialisation of EM.
         noise_floor: per-dimension sensor-resolution standard deviation, shape (15,).
         whitening: per-step block-diagonal whitening matrices, shape (N, 15, 15).
+        raw_thresholds: Eq. 4's value per modality, the largest Mahalanobis distance of
+            any training sample, before the floor.
+        threshold_floor: whether :data:`MIN_THRESHOLDS` bounds the thresholds from below
+            (kept by :meth:`refine` and :meth:`split`).
     """
 
     def __init__(
@@ -118,6 +123,8 @@ class ActionModel:
         seed: int,
         noise_floor: np.ndarray,
         whitening: np.ndarray,
+        raw_thresholds: Mapping[str, float] | None = None,
+        threshold_floor: bool = True,
     ) -> None:
         self.mean = mean
         self.cov = cov
@@ -129,6 +136,16 @@ class ActionModel:
         self.seed = seed
         self.noise_floor = noise_floor
         self.whitening = whitening
+        self._raw_thresholds = None if raw_thresholds is None else dict(raw_thresholds)
+        self.threshold_floor = bool(threshold_floor)
+
+    @property
+    def raw_thresholds(self) -> dict[str, float]:
+        """Eq. 4's value per modality before the floor (computed from the trials if it
+        was not given)."""
+        if self._raw_thresholds is None:
+            self._raw_thresholds = _thresholds(self.mean, self.whitening, self.trials, floor=False)
+        return self._raw_thresholds
 
     def __repr__(self) -> str:
         eps = ", ".join(f"{name}={value:.3g}" for name, value in self.thresholds.items())
@@ -151,6 +168,7 @@ class ActionModel:
         components_per_second: float = 1.0,
         seed: int = 0,
         noise_floor: np.ndarray | None = None,
+        threshold_floor: bool = True,
     ) -> ActionModel:
         """Encode the trials of an action.
 
@@ -163,8 +181,11 @@ class ActionModel:
             seed: random state of the k-means initialisation of EM.
             noise_floor: per-dimension sensor-resolution std (15,); by default
                 :data:`cip_bt.learning.noise.DEFAULT_NOISE_FLOOR`.
+            threshold_floor: False sets every threshold to Eq. 4's value alone, without
+                the floor :data:`MIN_THRESHOLDS`.
 
         Raises:
+            TypeError: ``threshold_floor`` not a bool.
             ValueError: bad parameters or trials (see the argument descriptions), or
                 trials whose encoding is not finite (values so large that the mean,
                 covariances or thresholds overflow); the message names the argument.
@@ -172,11 +193,15 @@ class ActionModel:
         params = _check_params(
             rate_hz=rate_hz, components_per_second=components_per_second, seed=seed
         )
+        if not isinstance(threshold_floor, bool):
+            raise TypeError(f"threshold_floor must be a bool, got {threshold_floor!r}")
         floor = check_noise_floor(noise_floor)
         checked = check_trials(trials, min_steps=min_trial_steps(params["rate_hz"]))
         with _fit_threads():
             aligned = align(checked, std_floor=floor)
-            return _encode(aligned, noise_floor=floor, name="trials", **params)
+            return _encode(
+                aligned, noise_floor=floor, name="trials", threshold_floor=threshold_floor, **params
+            )
 
     def refine(self, trial: np.ndarray) -> ActionModel:
         """Return a new model that also encodes ``trial``; this model is unchanged.
@@ -202,6 +227,7 @@ class ActionModel:
                 seed=self.seed,
                 noise_floor=self.noise_floor,
                 name="trial",
+                threshold_floor=self.threshold_floor,
             )
 
     def split(self, t: int) -> tuple[ActionModel, ActionModel]:
@@ -247,8 +273,9 @@ class ActionModel:
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Every array and scalar needed to rebuild this model, for ``np.savez``.
 
-        Scalars are 0-d arrays; thresholds a vector in ``MODALITIES`` order; trials one
-        (M, N, 15) array. Loads back with ``allow_pickle=False``.
+        Scalars are 0-d arrays; thresholds (and Eq. 4's raw values) a vector in
+        ``MODALITIES`` order; the floor rule 1 or 0; trials one (M, N, 15) array. Loads
+        back with ``allow_pickle=False``.
         """
         return {
             "version": np.array(FORMAT_VERSION),
@@ -260,11 +287,17 @@ class ActionModel:
             "components_per_second": np.array(float(self.components_per_second)),
             "seed": np.array(int(self.seed)),
             "noise_floor": self.noise_floor.copy(),
+            "raw_thresholds": np.array([self.raw_thresholds[name] for name in _NAMES]),
+            "threshold_floor": np.array(int(self.threshold_floor)),
         }
 
     @classmethod
     def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> ActionModel:
         """Rebuild a model saved by :meth:`to_arrays`; unknown keys are ignored.
+
+        Arrays saved before ``raw_thresholds`` and ``threshold_floor`` existed load too:
+        the raw values are computed again from the trials (as they were at fit time),
+        and the floor rule is the one they were made with.
 
         Raises:
             ValueError: a key missing or an array of the wrong shape or values; the
@@ -279,13 +312,15 @@ class ActionModel:
         return ActionModel(
             mean=mean,
             cov=self.cov[start:stop].copy(),
-            thresholds=_thresholds(mean, whitening, trials),
+            thresholds=_thresholds(mean, whitening, trials, floor=self.threshold_floor),
             trials=trials,
             rate_hz=self.rate_hz,
             components_per_second=self.components_per_second,
             seed=self.seed,
             noise_floor=self.noise_floor.copy(),
             whitening=whitening,
+            raw_thresholds=_thresholds(mean, whitening, trials, floor=False),
+            threshold_floor=self.threshold_floor,
         )
 
     @functools.cached_property
@@ -383,12 +418,13 @@ def _distances(mean: np.ndarray, whitening: np.ndarray, x: np.ndarray) -> np.nda
 
 
 def _thresholds(
-    mean: np.ndarray, whitening: np.ndarray, trials: Sequence[np.ndarray]
+    mean: np.ndarray, whitening: np.ndarray, trials: Sequence[np.ndarray], *, floor: bool = True
 ) -> dict[str, float]:
-    """Eqs. 3-4: per modality the largest distance over all steps of all trials."""
+    """Eqs. 3-4: per modality the largest distance over all steps of all trials, never
+    below :data:`MIN_THRESHOLDS` when ``floor``."""
     largest = _distances(mean, whitening, np.stack(trials)).max(axis=(0, 1))
     return {
-        name: max(float(value), MIN_THRESHOLDS[name])
+        name: max(float(value), MIN_THRESHOLDS[name]) if floor else float(value)
         for name, value in zip(_NAMES, largest, strict=True)
     }
 
@@ -401,6 +437,7 @@ def _encode(
     seed: int,
     noise_floor: np.ndarray,
     name: str,
+    threshold_floor: bool = True,
 ) -> ActionModel:
     """GMM, GMR, regularisation and thresholds for trials already on one time axis.
 
@@ -424,7 +461,8 @@ def _encode(
         whitening = whitening_factors(cov)
     except ValueError as error:
         raise ValueError(f"{name}: the encoding is unusable: {error}") from None
-    thresholds = _thresholds(mean, whitening, trials)
+    raw = _thresholds(mean, whitening, trials, floor=False)
+    thresholds = _thresholds(mean, whitening, trials, floor=threshold_floor)
     _check_encoding(trials, name, whitening=whitening, thresholds=np.array([*thresholds.values()]))
     return ActionModel(
         mean=mean,
@@ -436,6 +474,8 @@ def _encode(
         seed=seed,
         noise_floor=noise_floor,
         whitening=whitening,
+        raw_thresholds=raw,
+        threshold_floor=threshold_floor,
     )
 
 
@@ -544,6 +584,7 @@ def _from_arrays(arrays: Mapping[str, np.ndarray]) -> ActionModel:
         whitening = whitening_factors(cov)
     except ValueError as error:
         raise ValueError(f"arrays['cov']: {error}") from None
+    raw, rule = _threshold_rule(arrays)
     return ActionModel(
         mean=np.array(mean, dtype=np.float64),
         cov=cov,
@@ -551,5 +592,27 @@ def _from_arrays(arrays: Mapping[str, np.ndarray]) -> ActionModel:
         trials=trial_list,
         noise_floor=floor,
         whitening=whitening,
+        raw_thresholds=raw,
+        threshold_floor=rule,
         **params,
     )
+
+
+def _threshold_rule(arrays: Mapping[str, np.ndarray]) -> tuple[dict[str, float] | None, bool]:
+    """The saved raw thresholds (None: compute them) and floor rule (True if not saved)."""
+    raw = None
+    if "raw_thresholds" in arrays:
+        values = np.asarray(arrays["raw_thresholds"])
+        if values.shape != (len(_NAMES),) or not np.isfinite(values).all() or (values < 0).any():
+            raise ValueError(
+                f"arrays['raw_thresholds'] must have shape ({len(_NAMES)},) in order {_NAMES}, "
+                f"finite and >= 0; got {values!r}"
+            )
+        raw = dict(zip(_NAMES, values.astype(np.float64).tolist(), strict=True))
+    rule = True
+    if "threshold_floor" in arrays:
+        flag = np.asarray(arrays["threshold_floor"])
+        if flag.shape != () or flag.item() not in (0, 1):
+            raise ValueError(f"arrays['threshold_floor'] must be 0 or 1, got {flag!r}")
+        rule = bool(flag.item())
+    return raw, rule

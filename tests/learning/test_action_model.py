@@ -136,8 +136,9 @@ def test_constant_dimensions_stay_finite_and_at_the_noise_floor():
     assert model.thresholds["gripper"] == MIN_THRESHOLDS["gripper"]
     assert model.thresholds["wrench"] == MIN_THRESHOLDS["wrench"]
     std = model.std
-    assert std[:, 7:15] == pytest.approx(np.broadcast_to(DEFAULT_NOISE_FLOOR[7:15], (151, 8)),
-                                         rel=1e-3)
+    assert std[:, 7:15] == pytest.approx(
+        np.broadcast_to(DEFAULT_NOISE_FLOOR[7:15], (151, 8)), rel=1e-3
+    )
     x = model.mean[60].copy()
     x[state.GRIPPER_WIDTH] += 1e-3  # one floor: 1 mm
     assert model.mahalanobis(60, x)["gripper"] == pytest.approx(1.0, rel=1e-3)
@@ -253,9 +254,10 @@ def test_arrays_round_trip_through_npz(lift_model):
     assert (loaded.rate_hz, loaded.components_per_second, loaded.seed) == (50.0, 1.0, 0)
     heavy = synthetic.grasp_and_lift(seed=31, load_kg=1.5)
     assert run(loaded, heavy) == run(lift_model, heavy)
-    assert loaded.mahalanobis_series(heavy[:301]).tolist() == lift_model.mahalanobis_series(
-        heavy[:301]
-    ).tolist()
+    assert (
+        loaded.mahalanobis_series(heavy[:301]).tolist()
+        == lift_model.mahalanobis_series(heavy[:301]).tolist()
+    )
 
 
 @pytest.mark.parametrize(
@@ -300,8 +302,12 @@ def _short(n: int) -> list[np.ndarray]:
         ("lift", {"noise_floor": np.ones(14)}, r"noise_floor must have shape \(15,\)"),
         ("lift", {"noise_floor": np.zeros(15)}, "noise_floor must be finite and > 0"),
         (_short(45), {}, r"trials\[0\] must have at least 50 samples, got 45"),
-        (_short(90), {"rate_hz": 100.0}, r"trials\[1\] must have at least 100 samples, got 90"[:0]
-         + r"trials\[0\] must have at least 100 samples, got 90"),
+        (
+            _short(90),
+            {"rate_hz": 100.0},
+            r"trials\[1\] must have at least 100 samples, got 90"[:0]
+            + r"trials\[0\] must have at least 100 samples, got 90",
+        ),
         ([np.zeros((60, 15))], {}, "trials\\[0\\] has a quaternion of norm 0.000"),
         ([np.zeros((60, 13))], {}, r"trials\[0\] must have shape \(N, 15\)"),
         ("nan", {}, r"trials\[1\] contains NaN or inf \(first at step 12, dimension fz\)"),
@@ -390,3 +396,50 @@ def test_large_but_encodable_values_fit_finitely(lift_trials):
     model = ActionModel.fit([demo, rep])
     assert np.isfinite(model.mean).all() and np.isfinite(model.cov).all()
     assert all(np.isfinite(v) for v in model.thresholds.values())
+
+
+def test_eq4_raw_thresholds_lie_beside_the_floor(lift_model, lift_trials):
+    # the raw value is the largest distance of any training sample (Eq. 4)
+    for name in NAMES:
+        largest = max(
+            lift_model.mahalanobis_series(t)[:, NAMES.index(name)].max() for t in lift_model.trials
+        )
+        assert lift_model.raw_thresholds[name] == pytest.approx(largest, rel=1e-12)
+        assert lift_model.thresholds[name] == max(largest, MIN_THRESHOLDS[name])
+    # two near-identical trials: the floor decides at least one modality
+    assert any(lift_model.thresholds[n] > lift_model.raw_thresholds[n] for n in NAMES)
+    assert lift_model.threshold_floor is True
+
+
+def test_without_the_floor_the_thresholds_are_eq4s_and_refine_and_split_keep_the_rule(
+    lift_trials,
+):
+    bare = ActionModel.fit(list(lift_trials), threshold_floor=False)
+    assert bare.thresholds == bare.raw_thresholds
+    assert any(bare.thresholds[n] < MIN_THRESHOLDS[n] for n in NAMES)
+    head, tail = bare.split(120)
+    refined = bare.refine(lift_trials[1])
+    for part in (head, tail, refined):
+        assert part.threshold_floor is False and part.thresholds == part.raw_thresholds
+    floored_head = ActionModel.fit(list(lift_trials)).split(120)[0]
+    assert floored_head.threshold_floor is True
+    assert all(floored_head.thresholds[n] >= MIN_THRESHOLDS[n] for n in NAMES)
+    with pytest.raises(TypeError, match="threshold_floor must be a bool"):
+        ActionModel.fit(list(lift_trials), threshold_floor="no")
+
+
+def test_raw_thresholds_and_the_rule_are_saved_and_old_arrays_still_load(lift_trials):
+    bare = ActionModel.fit(list(lift_trials), threshold_floor=False)
+    arrays = bare.to_arrays()
+    assert arrays["threshold_floor"].dtype.kind == "i"  # integers: what the codec allows
+    again = ActionModel.from_arrays(arrays)
+    assert again.threshold_floor is False and again.raw_thresholds == bare.raw_thresholds
+    # arrays saved before these keys existed: raw values computed again, the floor on
+    old = {k: v for k, v in arrays.items() if k not in ("raw_thresholds", "threshold_floor")}
+    loaded = ActionModel.from_arrays(old)
+    assert loaded.threshold_floor is True
+    assert loaded.raw_thresholds == pytest.approx(bare.raw_thresholds, rel=1e-12)
+    with pytest.raises(ValueError, match=r"arrays\['threshold_floor'\] must be 0 or 1"):
+        ActionModel.from_arrays({**arrays, "threshold_floor": np.array(2)})
+    with pytest.raises(ValueError, match=r"arrays\['raw_thresholds'\] must have shape"):
+        ActionModel.from_arrays({**arrays, "raw_thresholds": np.array([1.0, np.nan, 1.0])})
