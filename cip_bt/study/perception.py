@@ -189,17 +189,20 @@ class ButtonPress:
         """Look at ``world`` after this tick; True if the user presses now."""
         if self._object is None:
             self._object = world.task().object_id
-        tick = self._tick
-        self._tick += 1
-        self.detector.see(look(world, tick, self._object))
+        return self.observe(look(world, self._tick, self._object))
+
+    def observe(self, view: View) -> bool:
+        """Take in the view of the next tick; True if the user presses at it."""
+        self._tick = view.tick + 1
+        self.detector.see(view)
         if self.at_tick is not None:
             due = self.at_tick
         elif self.cue in self.detector.times:
             due = self.detector.times[self.cue] + int(round(self.reaction_s * self.rate_hz))
         else:
             return False
-        if tick >= due:
-            self.press_tick = tick
+        if view.tick >= due:
+            self.press_tick = view.tick
             return True
         return False
 

@@ -174,18 +174,55 @@ def threshold_record(name: str, model: Any) -> dict[str, Any]:
     return {"action": name, "raw": dict(raw), "used": dict(model.thresholds)}
 
 
-def evaluate(session: Any, conditions: Sequence[str], *, repeats: int) -> list[dict[str, Any]]:
-    """Execute the program ``repeats`` times on each condition; one summary per execution."""
-    from cip_bt.teaching.sbp import SbpSession
+class OverThreshold:
+    """Watches a CIP program's monitors during an execution: per modality the longest run
+    of steps over its threshold, in any action (the monitor fires at e of them)."""
 
-    executions = session.evaluate(conditions, repeats=repeats)
-    if not isinstance(session, SbpSession):
-        return [execution_summary(e) for e in executions]
-    made = session.transitions[len(session.transitions) - len(executions) :]
-    return [
-        execution_summary(e, [Switch.of(t, session.solutions) for t in transitions])
-        for e, transitions in zip(executions, made, strict=True)
-    ]
+    def __init__(self, tree: Any) -> None:
+        self.tree = tree
+        self.guards: list[Any] | None = None
+        self.longest = {"pose": 0, "wrench": 0, "gripper": 0}
+
+    def __call__(self) -> None:
+        """After a tick: take the monitors' current runs."""
+        if self.guards is None:
+            from cip_bt.behaviours import AnomalyGuard
+
+            self.guards = [n for n in self.tree.decorated.iterate() if isinstance(n, AnomalyGuard)]
+        for guard in self.guards:
+            if guard.status.name != "RUNNING":  # others hold runs of earlier executions
+                continue
+            for modality, run in guard.monitor.runs.items():
+                if run > self.longest[modality]:
+                    self.longest[modality] = run
+
+
+def evaluate(session: Any, conditions: Sequence[str], *, repeats: int) -> list[dict[str, Any]]:
+    """Execute the program ``repeats`` times on each condition; one summary per execution.
+
+    A CIP execution also tells the longest run over threshold per modality; an SBP one
+    its switches.
+    """
+    from cip_bt.teaching import CipSession
+    from cip_bt.teaching.sbp import SbpSession
+    from cip_bt.teaching.uip import UipSession
+
+    if isinstance(session, SbpSession):
+        executions = session.evaluate(conditions, repeats=repeats)
+        made = session.transitions[len(session.transitions) - len(executions) :]
+        return [
+            execution_summary(e, [Switch.of(t, session.solutions) for t in transitions])
+            for e, transitions in zip(executions, made, strict=True)
+        ]
+    if isinstance(session, UipSession) or not isinstance(session, CipSession):
+        return [execution_summary(e) for e in session.evaluate(conditions, repeats=repeats)]
+    out = []
+    for condition in conditions:
+        for _ in range(repeats):
+            watch = OverThreshold(session.tree)
+            execution = session.run(condition, learn=False, watch=watch)
+            out.append({**execution_summary(execution), "longest_over": dict(watch.longest)})
+    return out
 
 
 def execution_summary(

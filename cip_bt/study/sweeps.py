@@ -123,11 +123,13 @@ def run_sweep(
     base: StudyConfig,
     out: str | Path | None = None,
     progress: Callable[[str], None] | None = None,
+    values: tuple[Any, ...] | None = None,
 ) -> dict[str, Any]:
     """Run the sweep ``name`` from ``base`` (its users, executions, seed, workers).
 
-    All values run in one pool of workers. With ``out`` it writes sweep.json, sweep.png
-    and sweep.md there. Returns the sweep.json contents.
+    All values run in one pool of workers; ``values`` replaces the sweep's own (for a
+    quick check). With ``out`` it writes sweep.json, sweep.png and sweep.md there.
+    Returns the sweep.json contents.
 
     Raises:
         ValueError: an unknown sweep name.
@@ -137,6 +139,8 @@ def run_sweep(
     if name not in SWEEPS:
         raise ValueError(f"unknown sweep {name!r}; valid: {', '.join(SWEEPS)}")
     sweep = SWEEPS[name]
+    if values is not None:
+        sweep = replace(sweep, values=tuple(values))
     started = time.perf_counter()
     configs = [sweep.config(base, value) for value in sweep.values]
     jobs = [job for config in configs for job in jobs_for(config)]

@@ -118,18 +118,28 @@ class CipSession:
         self.log_edit()
         return self.graph
 
-    def run(self, condition: str, *, seed: int | None = None, learn: bool = True) -> Execution:
+    def run(
+        self,
+        condition: str,
+        *,
+        seed: int | None = None,
+        learn: bool = True,
+        watch: Callable[[], object] | None = None,
+    ) -> Execution:
         """Execute the task once on ``condition``; at an anomaly, ask and learn.
 
         Args:
             condition: the scene's condition.
             seed: the scene's placement; a fresh one by default.
             learn: False executes only (an evaluation run).
+            watch: called after every tick (to record what the monitors saw); what it
+                returns is ignored.
         """
         tree = self._require_tree()
         world = self.world
         world.reset(condition, self.next_seed() if seed is None else seed)
-        execution = execute(tree, world)
+        until = None if watch is None else (lambda: bool(watch()) and False)
+        execution = execute(tree, world, until=until)
         self.executions.append(execution)
         self.log.add("run", execution.describe(), **execution.to_dict())
         if execution.anomaly is not None:

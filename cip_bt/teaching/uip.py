@@ -107,11 +107,10 @@ class UipSession(CipSession):
     :meth:`teach` is CIP's first demonstration; :meth:`press` is one programming run
     during which the user watches and may press the button, at any tick of the
     execution: the press splits whichever action is running there. :meth:`check` is a
-    programming run the user only watches. Programming runs are not monitored (in UIP
-    the robot detects nothing itself while it is programmed); executions after
-    programming (:meth:`run` with ``learn=False``, :meth:`evaluate`) are monitored like
-    CIP's, so a wrong branch ends in an anomaly stop rather than a collision; success is
-    judged by the scene alone.
+    programming run the user only watches. No run is monitored, in programming or in
+    :meth:`evaluate`: in UIP the robot detects nothing itself, and success is judged by
+    the scene alone. (:meth:`sense` is the one monitored run, which nobody sees: the
+    study's reference for when the robot could have sensed the condition.)
     """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -154,6 +153,22 @@ class UipSession(CipSession):
         self.executions.append(execution)
         self.log.add("run", "  check " + execution.describe(), **execution.to_dict())
         return execution
+
+    def evaluate(self, conditions: Sequence[str], *, repeats: int = 1) -> list[Execution]:
+        """Execute each condition ``repeats`` times with fresh placements, unmonitored.
+
+        In UIP the robot never detects anything itself: a wrong branch fails by the
+        scene's check (a collision, a misplaced object), not by a stop.
+        """
+        results = []
+        for condition in conditions:
+            for _ in range(repeats):
+                self.world.reset(condition, self.next_seed())
+                execution = execute(self._unwatched(), self.world)
+                self.executions.append(execution)
+                self.log.add("run", "  evaluation " + execution.describe(), quiet=True)
+                results.append(execution)
+        return results
 
     def press(
         self, condition: str, presses: Callable[[World], bool], *, seed: int | None = None

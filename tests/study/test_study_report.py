@@ -8,22 +8,24 @@ from pathlib import Path
 import pytest
 
 from cip_bt.behaviours import Transition
-from cip_bt.study import ProgramResult, StudyConfig, StudyResult, Switch, report
+from cip_bt.study import ProgramResult, StudyConfig, StudyResult, Switch, folder_report, report
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "study"
+DISTANCES = {"pose": 50.0, "wrench": 20.0, "gripper": 3.0}
 
 
 def _switch() -> dict:
-    transition = Transition(0, 408, "wrench", 1, 96, 82.8, measured=(0.42, 0.2, 0.03))
+    transition = Transition(0, 408, "wrench", 1, 96, 60.0, (0.42, 0.2, 0.03), DISTANCES)
     return Switch(
         transition=transition,
         entry_phase="before grasp",
         turn_done_deg=0.4,
         turn_total_deg=1.4,
         entry_distance_m=0.429,
-        entry_mahalanobis=82.8,
+        entry_mahalanobis=60.0,
         nearest_holding_m=0.139,
         nearest_holding_mahalanobis=137.5,
+        nearest_holding_distances={"pose": 130.0, "wrench": 40.0, "gripper": 1.1},
     ).to_dict()
 
 
@@ -35,84 +37,150 @@ def _run(success: bool, **more) -> dict:
     return {"condition": "occupied", "success": success, "anomaly": None, "path": [], **more}
 
 
+def _press(tick: int, t_sense: int, cue: str = "lower") -> dict:
+    return {
+        "condition": "occupied",
+        "cue": cue,
+        "reaction_s": 0.4,
+        "pressed": True,
+        "tick": tick,
+        "press_tick": tick,
+        "t_sense_tick": t_sense,
+        "offset_s": (tick - t_sense) / 50,
+        "early": tick < t_sense,
+        "cue_ticks": {"close": 100, cue: tick - 20},
+    }
+
+
+def _thresholds(raw_pose: float) -> list[dict]:
+    raw = {"pose": raw_pose, "wrench": 6.0, "gripper": 2.0}
+    used = {"pose": max(raw_pose, 4.93), "wrench": 6.0, "gripper": 3.72}
+    return [{"action": "s1", "raw": raw, "used": used}]
+
+
 @pytest.fixture()
 def result() -> StudyResult:
     """Two users on contact-sorting: SBP and UIP each fail once, CIP never."""
     task = "contact-sorting"
+    clean = {"rounds": [], "executions": 6, "stopped": "clean"}
     programs = [
-        ProgramResult(0, task, "CIP", True, [_run(True)], 2, 1, 4, [_state(0.50)]),
-        ProgramResult(1, task, "CIP", True, [_run(True)], 2, 1, 6, [_state(0.52)]),
-        ProgramResult(0, task, "SBP", True, [_run(True, transitions=[], reason="")], 2),
+        ProgramResult(
+            0,
+            task,
+            "CIP",
+            True,
+            [_run(True)],
+            2,
+            1,
+            6,
+            [_state(0.50)],
+            rounds=clean,
+            thresholds=_thresholds(3.0),
+        ),
+        ProgramResult(
+            1,
+            task,
+            "CIP",
+            True,
+            [_run(True)],
+            2,
+            1,
+            6,
+            [_state(0.52)],
+            rounds=clean,
+            thresholds=_thresholds(6.0),
+        ),
+        ProgramResult(
+            0, task, "SBP", True, [_run(True, transitions=[], reason="")], 2, rounds=clean
+        ),
         ProgramResult(
             1,
             task,
             "SBP",
             False,
             [_run(False, transitions=[_switch()], reason="gripper anomaly")],
-            2,
+            4,
+            rounds={"rounds": [], "executions": 3, "stopped": "demonstrations"},
         ),
         ProgramResult(
             0,
             task,
             "UIP",
             False,
-            [_run(False, anomaly="wrench", path=["s1B"])],
+            [_run(False, path=["s1B"])],
             2,
             1,
-            1,
+            4,
             [_state(0.60)],
-            {"early": True, "press": 150},
+            {"presses": [_press(380, 428)]},
+            rounds=clean,
         ),
         ProgramResult(
-            1, task, "UIP", True, [_run(True)], 2, 1, 1, [_state(0.51)], {"early": False}
+            1,
+            task,
+            "UIP",
+            True,
+            [_run(True)],
+            2,
+            1,
+            4,
+            [_state(0.51)],
+            {"presses": [_press(440, 425, cue="set-down")]},
+            rounds=clean,
         ),
     ]
     config = StudyConfig(users=2, executions=1, tasks=(task,))
     return StudyResult(config=config, programs=programs, seconds=90.0)
 
 
-def test_the_report_tells_rates_distances_reasons_and_presses(result):
+def test_the_report_tells_rates_with_intervals_tests_and_the_paper(result):
     lines = report(result).splitlines()
-    assert "| contact-sorting | 100 % | 50 % | 50 % |" in lines
-    # ground truth: the mean of the successful CIP and UIP states, x = 0.51
-    assert "| contact-sorting | CIP | 2 | 1.0 cm | 1.0 cm |" in lines
-    assert "| contact-sorting | UIP | 2 | 4.5 cm | 4.5 cm |" in lines
-    assert "| contact-sorting | CIP | 2.0 | 1.0 | 5.0 |" in lines  # effort
-    reasons = lines.index("- **contact-sorting, SBP** (1 failed):")
-    assert lines[reasons + 1] == (
-        "  - 1 x occupied: entered the alternative in its phase 'before grasp', "
-        "then gripper anomaly"
+    assert (
+        "| contact-sorting | 100 % (2/2; 34-100) | 50 % (1/2; 9-91) | 50 % (1/2; 9-91) |" in lines
+    )
+    row = next(x for x in lines if x.startswith("| contact-sorting | SBP vs UIP |"))
+    assert row.endswith("| p < .001 (SBP better) |")
+    assert any("we read the marks as swapped" in x for x in lines)
+    point = next(x for x in lines if x.startswith("- **contact-sorting, SBP vs UIP**"))
+    assert "the paper: SBP better (p < .001); here: no significant difference" in point
+    assert "a departure" in point and "UIP failed 1 of 2" in point
+    assert "1 first presses came before t_sense" in point
+
+
+def test_the_report_tells_presses_switches_thresholds_and_failures(result):
+    lines = report(result).splitlines()
+    assert "| lower | 1 | 0 | 1 | -0.96 | 0 |" in lines
+    assert "| set-down | 1 | 0 | 0 | +0.30 | 1 |" in lines
+    assert any(
+        x.startswith("- First presses before t_sense: 1 of 2. The paper: 16 of 21") for x in lines
+    )
+    row = next(x for x in lines if x.startswith("| contact-sorting | 1 | 1 before grasp"))
+    assert "| 60 (50, 20, 3) | 138 (130, 40, 1) |" in row
+    assert "| CIP | 1/2 (50 %) | 0/2 (0 %) | 2/2 (100 %) | 0.80 |" in lines
+    assert (
+        "  - 1 x occupied: entered the alternative in its phase 'before grasp', then "
+        "gripper anomaly" in lines
     )
     assert (
-        "  - 1 x occupied: pressed before the robot could sense it; chose s1B, "
-        "wrench anomaly" in lines
+        "  - 1 x occupied: first press before t_sense (cue lower); chose s1B, goal missed" in lines
     )
-    assert (
-        "- **contact-sorting**: 1 of 2 pressed before the robot could sense the new "
-        "condition (0 of them succeeded); 1 after (1 succeeded)."
-    ) in lines
-    assert "Wall time 1.5 min for 18 task executions." in lines
+    assert "| contact-sorting | SBP | 3.0 | 0.0 | 0.0 | clean 1, demonstrations 1 |" in lines
+    assert "Wall time 1.5 min for 26 task executions." in lines
 
 
-def test_a_departure_from_the_paper_is_told_from_the_switches(result):
-    (line,) = [x for x in report(result).splitlines() if x.startswith("- contact-sorting, SBP")]
-    assert line.startswith("- contact-sorting, SBP: 50 %: a departure (the paper: high).")
-    assert "1 times in its phase 'before grasp'" in line
-    assert "to the entry state 42.9 cm (Mahalanobis 83)" in line
-    assert "while holding the object 13.9 cm (Mahalanobis 138)" in line
-    assert "the Mahalanobis distance favours uncertain states" in line
-    assert "degrees it turns while holding" not in line  # the alternative hardly turns
-
-
-def test_the_report_of_the_results_json_is_the_report_of_the_result(result):
+def test_the_report_of_the_results_json_is_the_report_of_the_result(result, tmp_path):
     data = json.loads(json.dumps(result.to_dict()))
     assert report(data) == report(result)
     assert StudyResult.from_dict(data).to_dict() == data
+    (tmp_path / "results.json").write_text(json.dumps(data))
+    (tmp_path / "variants" / "paper").mkdir(parents=True)
+    (tmp_path / "variants" / "paper" / "results.json").write_text(json.dumps(data))
+    text = folder_report(tmp_path)
+    assert "### paper" in text and "the paper's strict protocols" in text
     del data["programs"]
     with pytest.raises(ValueError, match="study results need 'programs'"):
         report(data)
 
 
 def test_the_shipped_report_is_the_report_of_the_shipped_results():
-    data = json.loads((DOCS / "results.json").read_text())
-    assert report(data) == (DOCS / "report.md").read_text()
+    assert folder_report(DOCS) == (DOCS / "report.md").read_text()

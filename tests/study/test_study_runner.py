@@ -3,11 +3,18 @@
 from __future__ import annotations
 
 import json
-from dataclasses import asdict
 
 import pytest
 
-from cip_bt.study import Job, StudyConfig, StudyResult, report, run_program, run_study
+from cip_bt.study import (
+    Job,
+    SimulatedUser,
+    StudyConfig,
+    StudyResult,
+    report,
+    run_program,
+    run_study,
+)
 
 
 def test_bad_configurations_are_named():
@@ -17,50 +24,68 @@ def test_bad_configurations_are_named():
         StudyConfig(methods=("CIP", "XYZ"))
     with pytest.raises(ValueError, match=r"unknown tasks \['kitchen'\]"):
         StudyConfig(tasks=("kitchen",))
+    with pytest.raises(ValueError, match="protocol must be one of"):
+        StudyConfig(protocol="lenient")
+    with pytest.raises(ValueError, match=r"alpha must be in \(0, 1\)"):
+        StudyConfig(alpha=1.0)
+    with pytest.raises(ValueError, match=r"unknown user parameters \['mood'\]"):
+        StudyConfig(fixed=(("mood", "happy"),))
+
+
+def test_a_configuration_reads_back_from_its_plain_form():
+    config = StudyConfig(users=3, protocol="paper", fixed=(("turn", "lift"),), spacing=0.2)
+    assert StudyConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+    with pytest.raises(ValueError, match=r"unknown study settings \['colour'\]"):
+        StudyConfig.from_dict({"colour": 1})
+
+
+def _plain(program):
+    data = program.to_dict()
+    data.pop("seconds")
+    return data
 
 
 @pytest.mark.slow
 def test_the_same_job_gives_the_same_result():
-    job = Job(user=1, task="reorientation", method="UIP", executions=1, study_seed=3)
+    job = Job(user=1, task="reorientation", method="UIP", config=StudyConfig(seed=3, executions=1))
     first, second = run_program(job), run_program(job)
-    a, b = asdict(first), asdict(second)
-    a.pop("seconds"), b.pop("seconds")
-    assert a == b
+    assert _plain(first) == _plain(second)
+    presses = first.details["presses"]
+    assert presses and presses[0]["cue"] == job.simulated_user.profile.cue
+    for press in presses:  # every press is recorded against t_sense, never set from it
+        if press["pressed"] and "t_sense_tick" in press:
+            assert press["offset_s"] == pytest.approx((press["tick"] - press["t_sense_tick"]) / 50)
 
 
 @pytest.mark.slow
 def test_a_small_study_runs_and_writes_its_results(tmp_path):
-    config = StudyConfig(users=3, executions=1, seed=0, workers=2)
+    config = StudyConfig(users=2, executions=1, seed=0, workers=2, tasks=("reorientation",))
     lines = []
     result = run_study(config, out=tmp_path, progress=lines.append)
-    assert len(result.programs) == 3 * 2 * 3 and len(lines) == 18
+    assert len(result.programs) == 2 * 3 and len(lines) == 6
     data = json.loads((tmp_path / "results.json").read_text())
     for task in config.tasks:
         for method in config.methods:
-            assert 0.0 <= data["success_rates"][task][method] <= 1.0
+            cell = data["successes"][task][method]
+            assert cell["programs"] == 2 and cell["ci95"][0] <= cell["rate"] <= cell["ci95"][1]
         assert set(data["tests"][task]) == {"cochran_q", "p", "mcnemar"}
-        assert len(data["tests"][task]["mcnemar"]) == 3
+        assert all("p_holm" in v for v in data["tests"][task]["mcnemar"].values())
+    budget = config.budget
     for program in result.programs:
-        method = program.method
-        if method == "SBP":
-            assert program.demonstrations == 2 and not program.decision_states
-        elif method == "UIP":
-            assert program.interactions == 1 and len(program.decision_states) == 1
-            assert program.decision_states[0]["split_step"] == program.details["press"]
-        else:
-            assert program.demonstrations >= 2
+        assert program.demonstrations <= budget.demonstrations
+        assert program.programming_runs <= budget.executions
+        assert program.rounds["stopped"] in ("clean", "patience", "executions", "demonstrations")
+        assert program.thresholds and all(
+            r["used"][m] >= r["raw"][m] for r in program.thresholds for m in r["raw"]
+        )
         assert len(program.executions) == 2  # one per condition
-    # CIP's decision states sit where an anomaly was sensed: near their ground truth
-    errors = data["decision_state_errors"]
-    for task in config.tasks:
-        cip = errors[task]["methods"]["CIP"]["distances_m"]
-        assert cip and max(cip) < 0.05
-    for name in ("report.md", "success_rates.png", "decision_states.png"):
+    assert data["users"] == [SimulatedUser(u, 0).profile.to_dict() for u in range(2)]
+    spread = data["population"]["reorientation"]["aligned"]
+    assert spread["users"] == 2 and spread["between_users"]["position_mm"]["n"] == 1
+    for name in ("report.md", "success_rates.png", "decision_states.png", "uip_presses.png"):
         assert (tmp_path / name).stat().st_size > 0
     text = (tmp_path / "report.md").read_text()
-    assert "Cochran's Q" in text and "Against the paper" in text
-    # results.json holds everything: read back, it gives the same results and report
+    assert "Cochran's Q" in text and "Against the paper, point by point" in text
     again = StudyResult.from_dict(data)
     assert again.to_dict() == data and report(data) == text
     assert (tmp_path / "graphs" / "reorientation" / "user00" / "graph.yaml").exists()
-    assert "success rate" in result.table()

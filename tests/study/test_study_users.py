@@ -1,38 +1,71 @@
-"""The simulated users: their seeds and when they press UIP's button."""
+"""The simulated users: their parameters from named distributions, their seeds."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from cip_bt.study import EARLY_FRACTION, Job, SimulatedUser
+from cip_bt.sim.manner import PATHS, TURNS, Manner
+from cip_bt.study import CUES, POPULATION, Job, SimulatedUser, StudyConfig, UserProfile
+from cip_bt.study.distributions import Choice, LogNormal, Uniform
 
 
-def test_press_steps_follow_the_papers_shares():
-    early = {}
-    for task in EARLY_FRACTION:
-        presses = [SimulatedUser(u, 0).press_step(task, 200, 600) for u in range(2000)]
-        early[task] = np.mean([e for _, e in presses])
-        steps = np.array([s for s, _ in presses])
-        flags = np.array([e for _, e in presses])
-        assert (steps[flags] < 200).all() and (steps[~flags] > 200).all()
-        assert steps[flags].min() >= 200 - 75 and steps[~flags].max() <= 200 + 20
-    assert early["reorientation"] == pytest.approx(13 / 21, abs=0.03)
-    assert early["contact-sorting"] == pytest.approx(16 / 21, abs=0.03)
+def test_every_parameter_comes_from_its_named_distribution():
+    profiles = [SimulatedUser(u, 0).profile for u in range(400)]
+    for name, distribution in POPULATION.items():
+        values = [getattr(p, name) for p in profiles]
+        if isinstance(distribution, Uniform):
+            assert distribution.low <= min(values) and max(values) <= distribution.high
+            # uniform: about a quarter in each quarter of the range
+            quarter = distribution.low + 0.25 * (distribution.high - distribution.low)
+            assert 0.17 < np.mean(np.array(values) < quarter) < 0.33, name
+        elif isinstance(distribution, LogNormal):
+            assert distribution.low <= min(values) and max(values) <= distribution.high
+            assert np.median(values) == pytest.approx(distribution.median, rel=0.08), name
+        else:
+            assert isinstance(distribution, Choice)
+            counts = {o: values.count(o) for o in distribution.options}
+            assert min(counts.values()) > 400 / len(counts) * 0.6, (name, counts)
+    assert POPULATION["turn"].options == TURNS and POPULATION["path"].options == PATHS
+    assert POPULATION["cue"].options == CUES
 
 
-def test_a_press_stays_inside_the_action():
-    user = SimulatedUser(4, 0)
-    assert 10 <= user.press_step("reorientation", 3, 400)[0] <= 390
-    assert 10 <= user.press_step("reorientation", 398, 400)[0] <= 390
+def test_a_profile_is_the_users_own_and_fixed_parameters_apply_to_all():
+    a, b = SimulatedUser(1, 3).profile, SimulatedUser(2, 3).profile
+    assert a == SimulatedUser(1, 3).profile and a != b
+    fixed = SimulatedUser(1, 3, fixed=(("turn", "lift"),)).profile
+    assert fixed.turn == "lift"
+    # each parameter has a stream of its own: fixing one changes no other
+    assert {k: v for k, v in fixed.to_dict().items() if k != "turn"} == {
+        k: v for k, v in a.to_dict().items() if k != "turn"
+    }
+    assert UserProfile.from_dict(a.to_dict()) == a
+    with pytest.raises(ValueError, match=r"unknown user parameters \['colour'\]"):
+        UserProfile.draw(0, fixed={"colour": "red"})
+    with pytest.raises(ValueError, match="a user profile needs"):
+        UserProfile.from_dict({"speed": 1.0})
+
+
+def test_the_manner_carries_the_profile_to_the_demonstrator():
+    profile = SimulatedUser(4, 0).profile
+    manner = profile.manner()
+    assert isinstance(manner, Manner) and not manner.is_default
+    assert manner.turn == profile.turn and manner.tremor == profile.tremor
+    assert manner.pauses == (0.05, profile.pause_max)
+    with pytest.raises(ValueError, match="Manner.turn must be one of"):
+        Manner(turn="spin")
 
 
 def test_seeds_differ_per_user_and_task_and_a_job_uses_its_users():
     a, b = SimulatedUser(1, 3), SimulatedUser(2, 3)
     assert a.seed != b.seed and a.seed == SimulatedUser(1, 3).seed
     assert a.session_seed("reorientation") != a.session_seed("contact-sorting")
-    job = Job(user=1, task="reorientation", method="UIP", executions=1, study_seed=3)
+    config = StudyConfig(seed=3)
+    job = Job(user=1, task="reorientation", method="UIP", config=config)
     assert job.simulated_user == a
     assert (job.user_seed, job.session_seed) == (a.seed, a.session_seed("reorientation"))
-    same = Job(user=1, task="reorientation", method="CIP", executions=1, study_seed=3)
+    same = Job(user=1, task="reorientation", method="CIP", config=config)
     assert same.session_seed == job.session_seed  # every method sees the same placements
+    first = a.press_rng("reorientation", 0).random()
+    assert first == a.press_rng("reorientation", 0).random()
+    assert first != a.press_rng("reorientation", 1).random()

@@ -18,8 +18,7 @@ def pool():
     """Two solutions: lifting a wide object, and lifting a small one (lifted 4 cm higher)."""
     wide = ActionModel.fit(list(demonstration_and_repetition(grasp_and_lift, width=WIDE_OBJECT)))
     small_trials = [
-        t.copy()
-        for t in demonstration_and_repetition(grasp_and_lift, seed=5, width=SMALL_OBJECT)
+        t.copy() for t in demonstration_and_repetition(grasp_and_lift, seed=5, width=SMALL_OBJECT)
     ]
     for trial in small_trials:
         trial[:, 2] += np.linspace(0.0, 0.04, len(trial))
@@ -57,9 +56,7 @@ def test_entry_point_weighs_by_the_full_covariance(pool):
     x[2] += 0.004
     x[13] -= 0.003
     entry = entry_point(pool, x)
-    best = min(
-        (_full(m, t, x), i, t) for i, m in enumerate(pool) for t in range(0, m.n_steps, 1)
-    )
+    best = min((_full(m, t, x), i, t) for i, m in enumerate(pool) for t in range(0, m.n_steps, 1))
     assert entry.distance == pytest.approx(best[0], rel=1e-9)
     assert (entry.solution, entry.step) == best[1:]
     # the per-modality distances are those of each modality's block at the entry
@@ -97,3 +94,41 @@ def test_pool_fault_holds_and_fails(pool):
     assert tick_until_done(node, step=robot.step).status == Status.FAILURE
     assert node.fault is not None and "OSError: bus" in node.fault.reason
     assert robot.holds == [5]
+
+
+def test_the_approach_moves_the_hand_and_leaves_the_gripper_as_it_was(pool):
+    wide, small = pool
+    robot = FakeRobot(initial=wide.mean[0]).override("g", SMALL_OBJECT, start=SMALL_FROM)
+    node = SolutionPool("pool", solutions=pool, robot=robot)
+    ticks = 0
+    while node.status != Status.FAILURE and not node.transitions:
+        node.tick_once()
+        robot.step()
+        ticks += 1
+    (switch,) = node.transitions
+    approach = robot.commands[-1]
+    entry = small.mean[switch.to_step]
+    assert approach[:7] == pytest.approx(entry[:7])  # the pose of the entry state
+    before = robot.commands[-2]
+    assert approach[13:] == pytest.approx(before[13:])  # the gripper as commanded before
+    assert set(switch.distances) == {"pose", "wrench", "gripper"}
+    assert switch.distance == pytest.approx(
+        entry_point(pool, np.array(switch.measured), exclude=[0]).distance
+    )
+
+
+def test_a_visited_solution_stays_a_candidate_unless_excluded(pool):
+    wide, _ = pool
+
+    def run(**options):
+        robot = FakeRobot(initial=wide.mean[0]).deviate("fz", -30.0, start=50)
+        node = SolutionPool("pool", solutions=pool, robot=robot, **options)
+        tick_until_done(node, step=robot.step)
+        return node
+
+    faithful = run()  # back to solution 0 after solution 1, until the switches run out
+    assert [t.to_solution for t in faithful.transitions] == [1, 0]
+    assert "after 2 switches" in faithful.reason
+    excluding = run(exclude_visited=True)
+    assert [t.to_solution for t in excluding.transitions] == [1]
+    assert "no other solution" in excluding.reason
