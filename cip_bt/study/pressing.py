@@ -20,9 +20,10 @@ in rounds (:func:`~cip_bt.study.programming.checking_rounds`), none of them moni
 
 For every press, t_sense is measured on the very placement the user watched: a
 monitored execution with the same seed, which nobody sees, gives the tick at which the
-robot could first sense the condition (the t_thresh of its anomaly). The press's
-offset to it is recorded, never used. With ``StudyConfig.press_offset`` the press is
-instead imposed at t_sense plus that offset (the uip-press sweep).
+robot could first sense the condition (the t_thresh of its anomaly) and where the hand
+was then. The press's offset to it is recorded, never used. With
+``StudyConfig.press_offset`` the press is instead imposed at t_sense plus that offset
+(the uip-press sweep).
 
 ``protocol="paper"``: the one press and nothing else (no check, no retry).
 """
@@ -68,6 +69,7 @@ class _Presser:
                 t_sense_tick=sensed.tick,
                 t_sense_action=sensed.action,
                 t_sense_modality=sensed.modality,
+                t_sense_position=list(sensed.position),
             )
         if made is not None:
             record.update(

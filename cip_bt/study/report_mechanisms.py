@@ -73,7 +73,7 @@ def _presses_of(result: StudyResult, task: str) -> list[str]:
                 len(group),
                 sum(before_close(f) for _, f in group),
                 sum(bool(f.get("early")) for _, f in group),
-                f"{median(f.get('offset_s') for _, f in group):+.2f}",
+                _signed(median(f.get("offset_s") for _, f in group)),
                 sum(p.success for p, _ in group),
             ]
         )
@@ -99,11 +99,15 @@ def _presses_of(result: StudyResult, task: str) -> list[str]:
         f"of {len(early)} succeeded; after it: {sum(p.success for p in late)} of {len(late)}."
     )
     lines.append(
-        f"- {len(retried)} users pressed again after a failed check "
-        f"({sum(p.success for p in retried)} of their programs succeeded); "
-        f"{len(programs) - len(made)} never pressed."
+        f"- Users who pressed again after a failed check: {len(retried)} "
+        f"({sum(p.success for p in retried)} of their programs succeeded); users who never "
+        f"pressed: {len(programs) - len(made)}."
     )
     return lines
+
+
+def _signed(value: float) -> str:
+    return "-" if not np.isfinite(value) else f"{value:+.2f}"
 
 
 def _early_line(task: str, made: list[tuple[ProgramResult, dict[str, Any]]]) -> list[str]:

@@ -19,8 +19,11 @@ def decision_states_section(result: StudyResult) -> list[str]:
         "",
         "## Where decision states went (Sect. 6.5.1, Fig. 15)",
         "",
-        "Ground truth: the mean end-effector position of the decision states of all "
-        "successful CIP and UIP programs of a task.",
+        "Ground truth: where the robot could first sense the condition, the median hand "
+        "position at t_sense over the UIP users' first presses (without UIP runs: the "
+        "paper's mean of the successful CIP decision states). The paper's mean of all "
+        "successful decision states would move with the UIP users who press late and "
+        "still succeed.",
         "",
     ]
     rows = []
@@ -124,4 +127,8 @@ def why(program: ProgramResult, execution: Mapping[str, Any]) -> str:
             base = f"{condition}: first press {when} t_sense (cue {press['cue']}); chose {path}"
     else:
         base = f"{condition}: chose {path}"
+        longest = execution.get("longest_over")
+        if not anomaly and longest:
+            runs = ", ".join(f"{m} {n}" for m, n in longest.items() if n)
+            base += f", no anomaly (longest runs over threshold: {runs or 'none'} steps)"
     return base + (f", {anomaly} anomaly" if anomaly else ", goal missed")

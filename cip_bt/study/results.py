@@ -165,25 +165,42 @@ class StudyResult:
     def decision_state_errors(self) -> dict[str, Any]:
         """Distances of decision states to the ground truth (Sect. 6.5.1, Fig. 15).
 
-        The ground truth of a task is the mean end-effector position of the decision
-        states of all successful CIP and UIP programs.
+        The ground truth of a task is where the robot could first sense its condition:
+        the median hand position at t_sense of the UIP users' first presses (each
+        measured on the placement the user watched). The paper takes the mean decision
+        state of the successful programs; here UIP users who press late succeed with
+        decision states anywhere after t_sense, which would pull such a mean along the
+        task. Without UIP runs it is the paper's, over the successful CIP programs.
         """
         out: dict[str, Any] = {}
         for task in self.config.tasks:
             good = [
-                ds["position"]
+                r["t_sense_position"]
                 for p in self.programs
-                if p.task == task and p.method in ("CIP", "UIP") and p.success
-                for ds in p.decision_states
+                if p.task == task and p.method == "UIP"
+                for r in p.details.get("presses", [])[:1]
+                if r.get("t_sense_position")
             ]
-            truth = np.mean(good, axis=0) if good else None
+            source = "t_sense"
+            if not good:
+                good = [
+                    ds["position"]
+                    for p in self.programs
+                    if p.task == task and p.method == "CIP" and p.success
+                    for ds in p.decision_states
+                ]
+                source = "successful CIP decision states"
+            truth = np.median(good, axis=0) if source == "t_sense" and good else None
+            if truth is None and good:
+                truth = np.mean(good, axis=0)
             per_method = {}
             for method in ("CIP", "UIP"):
                 if method in self.config.methods:
                     per_method[method] = self._distances(task, method, truth)
             out[task] = {
                 "ground_truth": truth.tolist() if truth is not None else None,
-                "from_decision_states": len(good),
+                "from": source,
+                "from_count": len(good),
                 "methods": per_method,
             }
         return out

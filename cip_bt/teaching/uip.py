@@ -72,12 +72,14 @@ class Sensed:
         action: the action the anomaly was sensed in.
         step: t_thresh, the step of that action.
         modality: the modality that fired.
+        position: the hand's measured position then (3,).
     """
 
     tick: int
     action: str
     step: int
     modality: str
+    position: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -136,7 +138,14 @@ class UipSession(CipSession):
         tree = self._require_tree()
         self.world.reset(condition, self.next_seed() if seed is None else seed)
         timeline: list[tuple[str, int] | None] = []
-        execution = execute(tree, self.world, until=lambda: timeline.append(running_action(tree)))
+        hand: list[tuple[float, ...]] = []
+
+        def record() -> bool:
+            timeline.append(running_action(tree))
+            hand.append(tuple(float(v) for v in self.world.robot.measure()[:3]))
+            return False
+
+        execution = execute(tree, self.world, until=record)
         anomaly = execution.anomaly
         if anomaly is None:
             return None
@@ -144,7 +153,8 @@ class UipSession(CipSession):
         ticks = [k for k, at in enumerate(timeline) if at == where]
         if not ticks:
             return None
-        return Sensed(ticks[0], anomaly.action, int(anomaly.t_thresh), anomaly.modality)
+        tick = ticks[0]
+        return Sensed(tick, anomaly.action, int(anomaly.t_thresh), anomaly.modality, hand[tick])
 
     def check(self, condition: str) -> Execution:
         """A programming run on ``condition`` that the user watches without pressing."""
