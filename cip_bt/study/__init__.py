@@ -1,21 +1,28 @@
 """The simulated user study of Sect. 6: CIP, SBP and UIP on Reorientation and Contact-sorting.
 
 A population of simulated users (21 by default) programs both tasks with all three
-methods (:mod:`~cip_bt.study.users`, :mod:`~cip_bt.study.programming`). Each program is
-then executed on both conditions of its task several times (5 by default) with fresh
-placements. A program succeeds when every execution reaches the task goal, judged only
-by the scene's success check (the paper's binary metric, Sect. 6.5.1).
+methods within one budget (:mod:`~cip_bt.study.config`, :mod:`~cip_bt.study.programming`).
+Each program is then executed on both conditions of its task several times (5 by
+default) with fresh placements. A program succeeds when every execution reaches the task
+goal, judged only by the scene's success check (the paper's binary metric, Sect. 6.5.1).
 
-* :mod:`~cip_bt.study.config`: what to run (:class:`StudyConfig`, the tasks and methods);
-* :mod:`~cip_bt.study.users`: the simulated users, their seeds and UIP's button press;
-* :mod:`~cip_bt.study.programming`: one program, with one method, and its evaluation;
+* :mod:`~cip_bt.study.config`: what to run (:class:`StudyConfig`, :class:`Budget`);
+* :mod:`~cip_bt.study.users`, :mod:`~cip_bt.study.distributions`: every user parameter,
+  drawn from a named distribution;
+* :mod:`~cip_bt.study.perception`: what a UIP user sees, and when they press;
+* :mod:`~cip_bt.study.budget`, :mod:`~cip_bt.study.programming`,
+  :mod:`~cip_bt.study.pressing`: each method's protocol within the common budget, and
+  the evaluation;
 * :mod:`~cip_bt.study.switches`: what SBP's switches entered (:class:`Switch`);
 * :mod:`~cip_bt.study.runner`: jobs and worker processes (:func:`run_study`);
-* :mod:`~cip_bt.study.statistics`, :mod:`~cip_bt.study.results`: the analysis;
-* :mod:`~cip_bt.study.report`, :mod:`~cip_bt.study.plots`, :mod:`~cip_bt.study.outputs`:
-  report.md, the figures, and the files a study writes.
+  :mod:`~cip_bt.study.sweeps`: one setting varied (:func:`run_sweep`);
+* :mod:`~cip_bt.study.statistics`, :mod:`~cip_bt.study.results`,
+  :mod:`~cip_bt.study.population`: the analysis;
+* :mod:`~cip_bt.study.report` (with ``report_*``), :mod:`~cip_bt.study.plots`,
+  :mod:`~cip_bt.study.outputs`: report.md, the figures, and the files a study writes.
 
-Nothing here is tuned per task or method: every outcome comes from the mechanisms.
+Nothing is set per task or method, and no constant that runs a study carries a result
+the paper observed: the paper's findings appear in the report, as the comparison.
 """
 
 from cip_bt.study.config import METHODS, PROTOCOLS, TASKS, Budget, StudyConfig

@@ -59,3 +59,47 @@ def test_a_press_before_the_robot_can_sense_makes_a_blind_decision(s1_model, pre
         chosen = {tuple(path) for _, path in outcomes.values()}
         assert len(chosen) == 1
         assert Status.FAILURE in {status for status, _ in outcomes.values()}
+
+
+def _at_tick(tick):
+    """A user who presses at one tick of the execution, whatever they see."""
+    seen = []
+
+    def presses(world):
+        seen.append(len(seen))
+        return seen[-1] >= tick
+
+    return presses
+
+
+@pytest.mark.slow
+def test_a_press_at_any_tick_splits_the_action_running_there():
+    from cip_bt.sim import make_world
+    from cip_bt.teaching import ScriptedTeacher
+    from cip_bt.teaching.uip import UipSession
+
+    with make_world("reorientation", seed=3) as world:
+        session = UipSession(world, ScriptedTeacher(seed=3), seed=3)
+        session.teach("aligned")
+        sensed = session.sense("rotated", seed=77)
+        assert sensed is not None and sensed.action == "s1" and sensed.modality == "gripper"
+        assert len(sensed.position) == 3
+        first = session.press("rotated", _at_tick(sensed.tick + 20), seed=77)
+        assert (first.action, first.tick) == ("s1", sensed.tick + 20)
+        assert first.step == first.tick  # in the first action a tick is a step
+        assert (
+            first.modality == "gripper"
+            and session.graph.nodes[first.decision].split_step == first.step
+        )
+        # later in the rotated run the robot is in the branch the decision chose: its split
+        second = session.press("rotated", _at_tick(first.tick + 100), seed=78)
+        assert second.action in ("s1B", "s2") and second.action != first.action
+        assert len(session.graph.decisions) == 2
+        assert session.graph.nodes[second.decision].split_action == second.action
+        # a user whose cue never comes does not press: the graph stays as it was
+        revision = session.graph.revision
+        assert session.press("aligned", lambda world: False) is None
+        assert session.graph.revision == revision
+        # checks and evaluations are not monitored: the scene alone judges them
+        (check,) = [session.check("aligned")]
+        assert check.anomaly is None
