@@ -37,7 +37,10 @@ def variants_section(main: StudyResult, variants: Mapping[str, StudyResult]) -> 
         lines += ["", f"### {name}", "", f"{VARIANTS.get(name, name)}.", ""]
         lines += _variant_table(main, variant)
         lines.append("")
-        lines.append(f"Wall time {variant.seconds / 60:.0f} min.")
+        lines.append(
+            f"Its own report: [variants/{name}/report.md](variants/{name}/report.md); "
+            f"wall time {variant.seconds / 60:.0f} min."
+        )
     return lines
 
 

@@ -8,7 +8,16 @@ from pathlib import Path
 import pytest
 
 from cip_bt.behaviours import Transition
-from cip_bt.study import ProgramResult, StudyConfig, StudyResult, Switch, folder_report, report
+from cip_bt.study import (
+    SWEEPS,
+    ProgramResult,
+    StudyConfig,
+    StudyResult,
+    Switch,
+    folder_report,
+    report,
+)
+from cip_bt.study.report_extras import sweep_table
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "study"
 DISTANCES = {"pose": 50.0, "wrench": 20.0, "gripper": 3.0}
@@ -184,3 +193,13 @@ def test_the_report_of_the_results_json_is_the_report_of_the_result(result, tmp_
 
 def test_the_shipped_report_is_the_report_of_the_shipped_results():
     assert folder_report(DOCS) == (DOCS / "report.md").read_text()
+    variants = sorted((DOCS / "variants").glob("*/results.json"))
+    assert {v.parent.name for v in variants} == {"paper", "floors-off", "sbp-exclude-visited"}
+    for path in variants:
+        assert report(json.loads(path.read_text())) == (path.parent / "report.md").read_text()
+    sweeps = {p.parent.name for p in (DOCS / "sweeps").glob("*/sweep.json")}
+    assert sweeps == set(SWEEPS)
+    for name in sweeps:
+        data = json.loads((DOCS / "sweeps" / name / "sweep.json").read_text())
+        table = (DOCS / "sweeps" / name / "sweep.md").read_text()
+        assert table == "\n".join(sweep_table(data)) + "\n"
