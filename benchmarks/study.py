@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import asdict
 
 from cip_bt.study import StudyConfig, executions_per_minute, jobs_for, run_jobs
 
@@ -24,7 +23,7 @@ def timed_run(jobs, workers: int):
 
 
 def strip(program) -> dict:
-    data = asdict(program)
+    data = program.to_dict()
     data.pop("seconds")
     return data
 
