@@ -59,6 +59,7 @@ def report(
     shown = {name: _study(v) for name, v in (variants or {}).items()}
     sections = (
         _header(result),
+        _protocols(result),
         _successes(result),
         _tests(result),
         _against_the_paper(result),
@@ -117,6 +118,80 @@ def _header(result: StudyResult) -> list[str]:
         "`cip_bt/behaviours/solution_pool.py`; every user's parameters are in "
         "results.json.",
     ]
+
+
+def _protocols(result: StudyResult) -> list[str]:
+    """Each method's protocol within the common budget, as this study ran it."""
+    config, budget = result.config, result.config.budget
+    paper = config.protocol == "paper"
+    lines = [
+        "",
+        "## Protocols",
+        "",
+        f"Every user has the same allowance whatever the method: {budget.demonstrations} "
+        f"demonstrations and {budget.executions} programming executions, run in rounds "
+        "(one execution per condition, the other condition first); a user stops after "
+        f"{budget.clean_rounds} clean rounds in a row (every condition visibly done: the "
+        "scene's goal reached, the robot never stopped), when their patience (the rounds "
+        f"they run at most, a user parameter{_patience(result)}) runs out, or when the "
+        "budget does.",
+        "",
+        "- **CIP**: one demonstration; monitored executions in rounds; at every anomaly the "
+        "user answers (extend, or refine where the running action would still put the "
+        "object right).",
+        "- **SBP**: one demonstration per condition up front; "
+        + (
+            "no checking (the paper's protocol)."
+            if paper
+            else "the user checks the pool "
+            "in rounds and replaces the solution of a condition that failed."
+        ),
+        "- **UIP**: one demonstration; "
+        + (
+            "one execution of the other condition during which the user presses the "
+            "button, and nothing else (the paper's protocol)."
+            if paper
+            else "executions "
+            "in rounds, none monitored: the first one of the other condition with the "
+            "finger on the button, the rest checks; after a failed check the next "
+            "execution of that condition is again one with a press, at a later cue."
+        ),
+        "",
+        "A UIP user presses at a visible event (a cue: the hand reaches the object, the "
+        "fingers close, the object is lifted, the arm heads for the target, the arm "
+        "lowers; a retry may wait for the set-down) plus a reaction time (lognormal, "
+        "median 0.45 s), never from what the robot senses. Evaluations of UIP programs "
+        "are not monitored either; CIP's and SBP's are (SBP switches at anomalies).",
+    ]
+    changed = _settings(config)
+    if changed:
+        lines += ["", "Settings that differ from the default study: " + "; ".join(changed) + "."]
+    return lines
+
+
+def _patience(result: StudyResult) -> str:
+    values = [u["patience"] for u in result.users if "patience" in u]
+    return f": {min(values)} to {max(values)} here" if values else ""
+
+
+def _settings(config: Any) -> list[str]:
+    out = []
+    if not config.threshold_floor:
+        out.append("thresholds of pure Eq. 3-4 (no floor)")
+    if config.exclude_visited:
+        out.append("SBP excludes visited solutions")
+    if config.sbp_noise_floor_scale != 1.0:
+        out.append(f"SBP's noise floor x {config.sbp_noise_floor_scale:g}")
+    if config.spacing is not None:
+        out.append(f"targets {100 * config.spacing:.0f} cm apart")
+    if config.consecutive != 30:
+        out.append(f"e = {config.consecutive}")
+    if abs(config.alpha - 1 / 3) > 1e-12:
+        out.append(f"alpha = {config.alpha:.3g}")
+    if config.press_offset is not None:
+        out.append(f"UIP presses imposed at t_sense {config.press_offset:+g} s")
+    out += [f"every user's {name} = {value}" for name, value in config.fixed]
+    return out
 
 
 def _successes(result: StudyResult) -> list[str]:
