@@ -1,0 +1,61 @@
+"""``cip-bt study``: its settings reach the study, bad ones are one line, --report rewrites."""
+
+from __future__ import annotations
+
+import json
+
+from cip_bt.cli import main
+from cip_bt.study import ProgramResult, StudyConfig, StudyResult
+
+
+def test_bad_study_settings_are_one_line(capsys, tmp_path):
+    assert main(["study", "--methods", "CIP,XYZ", "--out", str(tmp_path)]) == 2
+    assert "unknown methods ['XYZ']" in capsys.readouterr().err
+    assert main(["study", "--report", str(tmp_path)]) == 2
+    assert "no results.json to write a report from" in capsys.readouterr().err
+
+
+def test_the_settings_reach_the_study(monkeypatch, tmp_path):
+    import cip_bt.study
+
+    seen = {}
+
+    class Result:
+        def table(self):
+            return "the table"
+
+    def run_study(config, *, out, progress):
+        seen["config"] = config
+        return Result()
+
+    monkeypatch.setattr(cip_bt.study, "run_study", run_study)
+    argv = [
+        "study",
+        "--users",
+        "2",
+        "--protocol",
+        "paper",
+        "--floors",
+        "off",
+        "--exclude-visited",
+        "--methods",
+        "SBP",
+        "--tasks",
+        "contact-sorting",
+        "--out",
+        str(tmp_path),
+    ]
+    assert main(argv) == 0
+    config = seen["config"]
+    assert (config.users, config.executions, config.protocol) == (2, 5, "paper")
+    assert not config.threshold_floor and config.exclude_visited
+    assert config.methods == ("SBP",) and config.tasks == ("contact-sorting",)
+
+
+def test_report_writes_a_folders_report_again(tmp_path, capsys):
+    config = StudyConfig(users=1, executions=1, tasks=("reorientation",), methods=("CIP",))
+    program = ProgramResult(user=0, task="reorientation", method="CIP", success=True)
+    data = StudyResult(config=config, programs=[program], seconds=1.0).to_dict()
+    (tmp_path / "results.json").write_text(json.dumps(data))
+    assert main(["study", "--report", str(tmp_path)]) == 0
+    assert (tmp_path / "report.md").read_text().startswith("# Simulated user study")
