@@ -20,17 +20,19 @@ or the field, and the graph being edited is unchanged.
 from __future__ import annotations
 
 import math
-import operator
 import re
-from collections.abc import Mapping, Sequence
-from dataclasses import is_dataclass, replace
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
+from typing import Any, TypeVar
 
 import numpy as np
 
-from cip_bt.learning import ActionModel
+from cip_bt.errors import GraphError
+from cip_bt.graph_parts import Edit, GraphParts
+from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.records import plain
 from cip_bt.state import MODALITIES, STATE_DIM
+from cip_bt.validation import check_scalar
 
 NODE_KINDS = ("start", "end", "decision")
 """The kinds of nodes a task graph holds."""
@@ -41,16 +43,35 @@ ORIGINS = ("demonstration", "split", "extension", "refinement")
 EDIT_KINDS = ("create", "split", "add_action", "extend", "refine")
 """The kinds of entries of the edit log."""
 
-DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": 30, "alpha": 1.0 / 3.0}
+DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": DEFAULT_CONSECUTIVE, "alpha": 1.0 / 3.0}
 """Anomaly run length e and decision-state placement alpha (Sect. 4.3)."""
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]*$")
 _PLAIN_DEPTH = 32
-_EDIT_FIELDS = ("revision", "kind", "summary", "details", "anomaly")
 
 
-class GraphError(ValueError):
-    """An invalid task graph or an edit that would make one; nothing was changed."""
+def check_parts(parts: GraphParts) -> GraphParts:
+    """The parts as a task graph holds them, or GraphError: what the graph's constructor
+    checks, also run on a saved graph's parts before it is written.
+
+    The result has unique node ids and action names, the default parameters filled
+    in, an int revision and the edit log with plain details and anomalies.
+    """
+    nodes, actions = list(parts.nodes), list(parts.actions)
+    node_map = _unique(nodes, "node id", lambda n: n.id)
+    action_map = _unique(actions, "action name", lambda a: a.name)
+    params = check_parameters(parts.parameters)
+    revision = check_revision(parts.revision)
+    edits = check_edits(list(parts.edits), revision)
+    check_graph(node_map, action_map)
+    return GraphParts(
+        nodes=nodes,
+        actions=actions,
+        name=str(parts.name),
+        parameters=params,
+        revision=revision,
+        edits=edits,
+    )
 
 
 def check_name(name: Any, what: str) -> str:
@@ -75,25 +96,18 @@ def check_parameters(parameters: Mapping[str, Any] | None) -> dict[str, float]:
     params = dict(DEFAULT_PARAMETERS)
     params.update(parameters or {})
     for key, value in params.items():
-        if not _is_real(value) or not math.isfinite(value):
-            raise GraphError(f"parameters.{key} must be a finite number, got {value!r}")
+        _scalar(value, f"parameters.{key}", float)
     consecutive = params["consecutive"]
     if int(consecutive) != consecutive or consecutive < 1:
         raise GraphError(f"parameters.consecutive must be a positive integer, got {consecutive}")
-    if not 0.0 < float(params["alpha"]) < 1.0:
-        raise GraphError(f"parameters.alpha must be in (0, 1), got {params['alpha']}")
+    _scalar(params["alpha"], "parameters.alpha", float, min_val=0, max_val=1, open=True)
     return params
 
 
 def check_revision(revision: Any) -> int:
-    """Return ``revision`` as an int if it is a non-negative integer."""
-    try:
-        value = operator.index(revision)
-    except TypeError:
-        raise GraphError(f"revision must be an int >= 0, got {revision!r}") from None
-    if isinstance(revision, bool) or value < 0:
-        raise GraphError(f"revision must be an int >= 0, got {revision!r}")
-    return value
+    """Return ``revision`` as an int if it is a non-negative integer (TypeError if it is
+    not an int)."""
+    return int(_scalar(revision, "revision", int, min_val=0))
 
 
 def check_model(model: Any, what: str) -> ActionModel:
@@ -116,13 +130,13 @@ def check_model(model: Any, what: str) -> ActionModel:
     if not (model.noise_floor > 0).all():
         raise GraphError(f"{what} noise_floor must be > 0 in every dimension")
     trials = model.trials
-    if not isinstance(trials, list) or not trials:
-        raise GraphError(f"{what} must hold a non-empty list of trials")
+    if not isinstance(trials, (list, tuple)) or not trials:
+        raise GraphError(f"{what} must hold a non-empty sequence of trials")
     for i, trial in enumerate(trials):
         _check_array(trial, (n, STATE_DIM), f"{what} trials[{i}]")
     thresholds = model.thresholds
-    if not isinstance(thresholds, dict) or list(thresholds) != list(MODALITIES):
-        keys = list(thresholds) if isinstance(thresholds, dict) else thresholds
+    if not isinstance(thresholds, Mapping) or list(thresholds) != list(MODALITIES):
+        keys = list(thresholds) if isinstance(thresholds, Mapping) else thresholds
         raise GraphError(f"{what} thresholds must name {list(MODALITIES)} in order, got {keys}")
     for name, value in thresholds.items():
         if not (_is_real(value) and math.isfinite(value) and value > 0):
@@ -145,15 +159,13 @@ def check_compatible(model: ActionModel, reference: ActionModel, what: str, of: 
         raise GraphError(f"{what} has another noise floor than {of} (dimensions {dims} differ)")
 
 
-def check_record(value: Any, what: str, *, optional: bool = True) -> dict[str, Any] | None:
+def check_record(value: Any, what: str) -> dict[str, Any]:
     """The plain form (:func:`cip_bt.records.plain`) of a mapping that YAML can save.
 
     Raises:
         GraphError: ``value`` is not a mapping, or holds something other than None,
             bool, int, finite float, str, lists and mappings with str keys.
     """
-    if value is None and optional:
-        return None
     if not isinstance(value, Mapping):
         raise GraphError(f"{what} must be a mapping, got {type(value).__name__}")
     out = plain(dict(value))
@@ -167,16 +179,13 @@ def check_plain(value: Any, what: str) -> None:
     _check_plain(value, what, 0)
 
 
-def check_edits(edits: Sequence[Any], revision: int) -> list[Any]:
-    """The edit log with plain details and anomalies; revisions increase up to ``revision``.
-
-    ``edits`` are :class:`~cip_bt.graph.Edit` dataclasses (read by their fields).
-    """
+def check_edits(edits: Sequence[Any], revision: int) -> list[Edit]:
+    """The edit log with plain details and anomalies; revisions increase up to ``revision``."""
     out = []
     last = 0
     for i, edit in enumerate(edits):
         where = f"edits[{i}]"
-        if not is_dataclass(edit) or not all(hasattr(edit, k) for k in _EDIT_FIELDS):
+        if not isinstance(edit, Edit):
             raise GraphError(f"{where} must be an Edit, got {type(edit).__name__}")
         number = edit.revision
         if isinstance(number, bool) or not isinstance(number, (int, np.integer)):
@@ -191,8 +200,8 @@ def check_edits(edits: Sequence[Any], revision: int) -> list[Any]:
             raise GraphError(f"{where}.kind must be one of {EDIT_KINDS}, got {edit.kind!r}")
         if not isinstance(edit.summary, str):
             raise GraphError(f"{where}.summary must be a str, got {type(edit.summary).__name__}")
-        details = check_record(edit.details, f"{where}.details", optional=False)
-        anomaly = check_record(edit.anomaly, f"{where}.anomaly")
+        details = check_record(edit.details, f"{where}.details")
+        anomaly = None if edit.anomaly is None else check_record(edit.anomaly, f"{where}.anomaly")
         out.append(replace(edit, revision=last, details=details, anomaly=anomaly))
     return out
 
@@ -226,6 +235,28 @@ def check_graph(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> None:
                     f"{incoming.name!r} (the split action up to the decision state)"
                 )
     _check_acyclic_and_reachable(nodes, actions, leaving, starts[0])
+
+
+def _scalar(value: Any, name: str, kind: type, *, open: bool = False, **bounds: Any) -> Any:
+    """:func:`~cip_bt.validation.check_scalar`, a bad value being a GraphError."""
+    try:
+        return check_scalar(
+            value, name, kind, include_boundaries="neither" if open else "both", **bounds
+        )
+    except ValueError as exc:
+        raise GraphError(str(exc)) from None
+
+
+_Item = TypeVar("_Item")
+
+
+def _unique(items: Sequence[_Item], what: str, key: Callable[[_Item], str]) -> dict[str, _Item]:
+    mapping = {key(item): item for item in items}
+    keys = [key(item) for item in items]
+    if len(keys) != len(mapping):
+        dupes = sorted({k for k in keys if keys.count(k) > 1})
+        raise GraphError(f"duplicate {what}s: {dupes}")
+    return mapping
 
 
 def _check_node(node: Any) -> None:

@@ -27,6 +27,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from cip_bt.errors import RobotCheckError
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift, time_warp
@@ -43,6 +44,7 @@ from cip_bt.state import (
     check_states,
 )
 from cip_bt.task_tree import TaskTree
+from cip_bt.validation import check_scalar
 
 WIDE_OBJECT = 0.04
 """Width of the object of the first demonstration of :func:`grasp_task` [m]."""
@@ -202,10 +204,6 @@ def tick_until_done(
     return TickResult(status=root.status, ticks=len(visited), visited=visited)
 
 
-class RobotCheckError(ValueError):
-    """A robot does not behave as cip_bt's behaviours need; the message says what to fix."""
-
-
 def check_robot(robot: object) -> None:
     """Check a robot of your own before cip_bt drives it, like Gymnasium's ``check_env``.
 
@@ -290,8 +288,7 @@ def _index(dimension: int | str) -> int:
         if dimension not in DIMENSION_NAMES:
             raise ValueError(f"dimension must be one of {DIMENSION_NAMES}, got {dimension!r}")
         return DIMENSION_NAMES.index(dimension)
-    if not 0 <= int(dimension) < STATE_DIM:
-        raise ValueError(f"dimension must be in [0, {STATE_DIM}), got {dimension}")
+    check_scalar(dimension, "dimension", int, min_val=0, max_val=STATE_DIM - 1)
     return int(dimension)
 
 

@@ -33,6 +33,7 @@ from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel, AnomalyMonitor
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
 from cip_bt.state import MODALITIES, ORIENTATION, POSITION, quat_angle
+from cip_bt.validation import check_scalar
 
 _GRIPPER = MODALITIES["gripper"]
 
@@ -200,8 +201,8 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
             weakref.finalize(self, board.close)  # released if dropped without shutdown()
         self.board = board
         self.io = RobotIO(robot, node=name, board=self.board)
-        self.max_switches = int(max_switches)
-        self.exclude_visited = bool(exclude_visited)
+        self.max_switches = int(check_scalar(max_switches, "max_switches", int, min_val=0))
+        self.exclude_visited = bool(check_scalar(exclude_visited, "exclude_visited", bool))
         self.factors = [full_whitening(m) for m in self.solutions]
         self.monitors = [AnomalyMonitor(m, consecutive=consecutive) for m in self.solutions]
         self.current = 0
