@@ -282,14 +282,29 @@ def _account(result: StudyResult, task: str, method: str) -> str:
     if reasons:
         text += " (" + "; ".join(f"{n} x {r}" for r, n in reasons.most_common(3)) + ")"
     if method == "UIP":
-        firsts = [(p, first_press(p)) for p in programs]
-        early = [p for p, f in firsts if f and f.get("early")]
-        text += (
-            f"; {len(early)} first presses came before t_sense, "
-            f"{sum(p.success for p in early)} of those programs succeeded"
-        )
+        text += "; " + _uip_account(programs)
     if method == "SBP":
         found = [s for p in programs for s in switches(p)]
         holding = sum(s.entry_phase == "holding" for s in found)
         text += f"; {holding} of {len(found)} switches entered a state that holds the object"
     return text + "."
+
+
+def _uip_account(programs: list[Any]) -> str:
+    """How early UIP's first presses came, and what one press alone achieved."""
+    firsts = [(p, first_press(p)) for p in programs]
+    early = [p for p, f in firsts if f and f.get("early")]
+    text = (
+        f"{len(early)} first presses came before t_sense, "
+        f"{sum(p.success for p in early)} of those programs succeeded"
+    )
+    single = [(p, f) for p, f in firsts if f and _presses(p) == 1 and p.success]
+    text += f"; {len(single)} programs succeeded with their first press alone"
+    ahead = [-f["offset_s"] for _, f in single if f.get("early")]
+    if ahead:
+        text += f", {len(ahead)} of them pressed before t_sense, by at most {max(ahead):.2f} s"
+    return text
+
+
+def _presses(program: Any) -> int:
+    return sum(bool(r.get("pressed")) for r in program.details.get("presses", []))

@@ -53,7 +53,11 @@ def presses_section(result: StudyResult) -> list[str]:
     lines = ["", "## UIP: when users pressed the button", ""]
     lines.append(
         "Offsets are press tick minus t_sense (the tick at which a monitored execution of "
-        "the same placement, unseen, first crossed a threshold), in seconds."
+        "the same placement, unseen, first crossed a threshold), in seconds. t_sense is the "
+        "monitor's view (e steps over a threshold that the training spread widens); a "
+        "decision state compares measured values with its branches' first mean samples in "
+        "units of the sensor resolution, so a press somewhat before t_sense can still give "
+        "a decision that tells the conditions apart (the uip-press sweep measures how far)."
     )
     for task in result.config.tasks:
         lines += ["", f"### {task}", ""] + _presses_of(result, task)
