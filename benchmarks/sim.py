@@ -21,7 +21,7 @@ import numpy as np
 import pybullet as pb
 
 from cip_bt.sim import SCENES, demonstrate, demonstrate_with_plan, make_world, replay
-from cip_bt.state import HOLDING
+from cip_bt.state import CONTROL_RATE_HZ, HOLDING
 
 
 @dataclass
@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> None:
 
 def _carried_fz(measured: np.ndarray, targets: np.ndarray) -> float:
     """Mean f_z while the box is held high and the commanded motion stands still."""
-    speed = np.r_[np.inf, np.linalg.norm(np.diff(targets[:, :3], axis=0), axis=1) / 0.02]
+    speed = np.r_[np.inf, np.linalg.norm(np.diff(targets[:, :3], axis=0), axis=1) * CONTROL_RATE_HZ]
     still = (measured[:, 14] == HOLDING) & (measured[:, 2] > 0.13) & (speed < 0.005)
     return float(measured[still, 9].mean())
 
@@ -224,7 +224,7 @@ def _durations() -> None:
                 lengths, solved = [], []
                 for seed in range(3):
                     world.reset(condition, seed=seed)
-                    lengths.append(len(demonstrate(world, seed=seed)) / 50.0)
+                    lengths.append(len(demonstrate(world, seed=seed)) / CONTROL_RATE_HZ)
                     solved.append(world.success())
                 print(f"  {scene:16s} {condition:12s} " + "  ".join(f"{d:5.2f}" for d in lengths)
                       + f"   success: {all(solved)}")

@@ -24,6 +24,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.signal import butter, sosfilt, sosfilt_zi
 
+from cip_bt.state import CONTROL_RATE_HZ
+
 APPROACH_HEIGHT = 0.10
 """How high above the grasp [m] the demonstrator's approach starts, by default."""
 GRASP_DEPTH = 0.025
@@ -119,7 +121,9 @@ class Tremor:
     has the RMS ``amplitude`` in steady state; the filter starts in its steady state.
     """
 
-    def __init__(self, amplitude: float, rng: np.random.Generator, *, rate_hz: float = 50.0):
+    def __init__(
+        self, amplitude: float, rng: np.random.Generator, *, rate_hz: float = CONTROL_RATE_HZ
+    ):
         self.amplitude = float(amplitude)
         self.rng = rng
         self.sos = butter(2, TREMOR_BAND_HZ, btype="bandpass", fs=rate_hz, output="sos")

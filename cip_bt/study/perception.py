@@ -46,7 +46,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cip_bt.state import GRIPPER_WIDTH, POSITION
+from cip_bt.state import CONTROL_RATE_HZ, GRIPPER_WIDTH, POSITION
 from cip_bt.study.distributions import LogNormal
 
 if TYPE_CHECKING:
@@ -134,7 +134,7 @@ class CueDetector:
             self._rest_z = float(view.object[2])
             self._widest = view.fingers
             return
-        speed = float(np.linalg.norm(view.hand - last.hand)) * 50.0
+        speed = float(np.linalg.norm(view.hand - last.hand)) * CONTROL_RATE_HZ
         self._widest = max(self._widest, view.fingers)
         if "reach" not in times and speed < REST_SPEED:
             if np.linalg.norm(view.hand - view.object) < REACH_DISTANCE:
@@ -153,7 +153,7 @@ class CueDetector:
             if view.hand[2] < self._highest - LOWER_DEPTH:
                 times["lower"] = view.tick
         elif "lower" in times and "set-down" not in times:
-            falling = abs(float(view.object[2] - last.object[2])) * 50.0
+            falling = abs(float(view.object[2] - last.object[2])) * CONTROL_RATE_HZ
             self._still = self._still + 1 if falling < REST_SPEED / 4 else 0
             if self._still >= REST_TICKS:
                 times["set-down"] = view.tick - REST_TICKS + 1
@@ -179,7 +179,7 @@ class ButtonPress:
     cue: str
     reaction_s: float
     at_tick: int | None = None
-    rate_hz: float = 50.0
+    rate_hz: float = CONTROL_RATE_HZ
     detector: CueDetector = field(default_factory=CueDetector)
     press_tick: int | None = None
     _tick: int = 0

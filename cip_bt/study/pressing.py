@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from cip_bt.state import CONTROL_RATE_HZ
 from cip_bt.study.budget import checking_rounds, fit_options, rounds_for
 from cip_bt.study.perception import REACTION_TIME, ButtonPress, later_cue
 
@@ -60,7 +61,7 @@ class _Presser:
         reaction = REACTION_TIME.draw(rng)
         imposed = None
         if self.config.press_offset is not None and sensed is not None:
-            imposed = max(1, sensed.tick + int(round(self.config.press_offset * 50)))
+            imposed = max(1, sensed.tick + int(round(self.config.press_offset * CONTROL_RATE_HZ)))
         watcher = ButtonPress(cue=self.cue, reaction_s=reaction, at_tick=imposed)
         made = session.press(condition, watcher, seed=seed)
         record = {"condition": condition, **watcher.record(), "pressed": made is not None}
@@ -81,7 +82,7 @@ class _Presser:
                 differences=made.differences,
             )
             if sensed is not None:
-                record["offset_s"] = (made.tick - sensed.tick) / 50.0
+                record["offset_s"] = (made.tick - sensed.tick) / CONTROL_RATE_HZ
                 record["early"] = made.tick < sensed.tick
         self.records.append(record)
         return record

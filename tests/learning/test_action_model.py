@@ -47,7 +47,7 @@ def test_fit_shapes_and_mean_quaternions(lift_model, lift_trials):
 
 
 def test_cov_is_gmr_plus_noise_floor(lift_model):
-    k = round(lift_model.n_steps / 50.0)
+    k = round(lift_model.n_steps / state.CONTROL_RATE_HZ)
     mixture = fit_time_gmm(lift_model.trials, n_components=k, seed=0, std_floor=DEFAULT_NOISE_FLOOR)
     _, cov = gmr(mixture, np.arange(lift_model.n_steps))
     assert lift_model.cov == pytest.approx(cov + np.diag(DEFAULT_NOISE_FLOOR**2), rel=1e-12)
@@ -458,7 +458,7 @@ def test_the_constructor_keeps_copies_so_the_callers_arrays_stay_theirs(lift_mod
         cov=lift_model.cov,
         thresholds=lift_model.thresholds,
         trials=lift_model.trials,
-        rate_hz=50.0,
+        rate_hz=lift_model.rate_hz,
         components_per_second=1.0,
         seed=0,
         noise_floor=lift_model.noise_floor,

@@ -74,6 +74,11 @@ def test_a_small_study_runs_and_writes_its_results(tmp_path):
         for method in config.methods:
             cell = data["successes"][task][method]
             assert cell["programs"] == 2 and cell["ci95"][0] <= cell["rate"] <= cell["ci95"][1]
+            mine = [p for p in result.programs if (p.task, p.method) == (task, method)]
+            assert len(mine) == config.users
+            # a program succeeds when all its executions do; the rate counts programs
+            assert all(p.success == all(e["success"] for e in p.executions) for p in mine)
+            assert cell["successes"] == sum(p.success for p in mine)
         assert set(data["tests"][task]) == {"cochran_q", "p", "mcnemar"}
         assert all("p_holm" in v for v in data["tests"][task]["mcnemar"].values())
     budget = config.budget

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from cip_bt.cli import SWEEP_NAMES
+from cip_bt.cli.study import SWEEP_NAMES
 from cip_bt.study import SWEEPS, StudyConfig, run_sweep
 from cip_bt.study.report_extras import sweep_table
 

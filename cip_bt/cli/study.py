@@ -1,0 +1,131 @@
+"""``cip-bt study``: the simulated user study of Sect. 6, its variants and its sweeps.
+
+``cip-bt study`` runs the study (its settings: users, executions, seed, workers, the
+protocol, the threshold floor, SBP's exclusion of visited solutions, the methods and
+tasks) and writes its outputs; ``--sweep NAME`` runs one of the sweeps instead;
+``--report DIR`` writes DIR/report.md again from the results, variants and sweeps there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from cip_bt.cli.common import EXIT_OK
+from cip_bt.errors import CliError
+
+SWEEP_NAMES = ("uip-press", "sbp-floor", "sbp-spacing", "turn", "cip-e", "cip-alpha")
+"""The sweeps ``cip-bt study --sweep`` runs (cip_bt.study.sweeps.SWEEPS; named here so that
+the parser does not load the simulation)."""
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    """``cip-bt study``: run the study or a sweep, or write a report again."""
+    from cip_bt.progress import ProgressLines
+    from cip_bt.study import rewrite_report, run_study, run_sweep
+
+    if args.report is not None:
+        if not (Path(args.report) / "results.json").exists():
+            raise CliError(f"{args.report}: no results.json to write a report from")
+        print(f"== wrote {rewrite_report(Path(args.report))}")
+        return EXIT_OK
+    config = _config(args)
+    started = time.perf_counter()
+    progress = ProgressLines(print)
+    if args.sweep is not None:
+        out = Path(args.out or f"out/sweeps/{args.sweep}")
+        try:
+            run_sweep(args.sweep, base=config, out=out, progress=progress)
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+        print((out / "sweep.md").read_text(), end="")
+    else:
+        out = Path(args.out or "out/study")
+        result = run_study(config, out=out, progress=progress)
+        print(result.table())
+    print(f"== {time.perf_counter() - started:.0f} s; results in {out}")
+    return EXIT_OK
+
+
+def _config(args: argparse.Namespace):
+    """The StudyConfig of the arguments (a sweep's users and executions by default)."""
+    from cip_bt.study import StudyConfig
+    from cip_bt.study.sweeps import SWEEP_EXECUTIONS, SWEEP_USERS
+
+    sweep = args.sweep is not None
+    default_users, default_executions = (SWEEP_USERS, SWEEP_EXECUTIONS) if sweep else (21, 5)
+    settings = {
+        "users": args.users if args.users is not None else default_users,
+        "executions": args.executions if args.executions is not None else default_executions,
+        "seed": args.seed,
+        "workers": args.workers,
+        "protocol": args.protocol,
+        "threshold_floor": args.floors == "on",
+        "exclude_visited": args.exclude_visited,
+    }
+    if args.methods:
+        settings["methods"] = tuple(_names(args.methods))
+    if args.tasks:
+        settings["tasks"] = tuple(_names(args.tasks))
+    try:
+        return StudyConfig(**settings)
+    except (TypeError, ValueError) as exc:
+        raise CliError(str(exc)) from None
+
+
+def _names(text: str) -> list[str]:
+    return [name.strip() for name in text.split(",") if name.strip()]
+
+
+def add_parsers(sub) -> None:
+    """Add ``study`` to the subcommands."""
+    study = sub.add_parser(
+        "study",
+        help="the simulated user study comparing CIP, SBP and UIP",
+        description="Simulated users program both tasks with all three methods within one "
+        "budget; each program is executed on both conditions of its task. --sweep runs one "
+        "of the sweeps instead; --report writes a folder's report.md again.",
+    )
+    add = study.add_argument
+    add("--users", type=int, default=None, help="simulated users (default 21; sweeps 10)")
+    add(
+        "--executions",
+        type=int,
+        default=None,
+        help="executions per condition and program (default 5; sweeps 3)",
+    )
+    add("--seed", type=int, default=0, help="seed of the study (default 0)")
+    add("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    add("--out", default=None, help="where results go (default out/study, out/sweeps/NAME)")
+    add(
+        "--protocol",
+        choices=("equal", "paper"),
+        default="equal",
+        help="equal budgets for all methods (default), or the paper's strict protocols",
+    )
+    add(
+        "--floors",
+        choices=("on", "off"),
+        default="on",
+        help="off: thresholds of pure Eq. 3-4, without the chi-square floor",
+    )
+    add(
+        "--exclude-visited",
+        action="store_true",
+        help="SBP's pool leaves solutions it already executed out of its entry-point search",
+    )
+    add("--methods", default=None, help="comma-separated methods (default CIP,SBP,UIP)")
+    add(
+        "--tasks",
+        default=None,
+        help="comma-separated tasks (default reorientation,contact-sorting)",
+    )
+    add("--sweep", choices=SWEEP_NAMES, default=None, help="run this sweep")
+    add(
+        "--report",
+        default=None,
+        metavar="DIR",
+        help="write DIR/report.md again from its results, variants and sweeps",
+    )
+    study.set_defaults(func=cmd_study)
