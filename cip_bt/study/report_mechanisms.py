@@ -235,12 +235,30 @@ def population_section(result: StudyResult) -> list[str]:
         for k, v in result.users[0].items()
         if isinstance(v, (int, float)) and not isinstance(v, bool) and k != "patience"
     ]
-    rows = [[k, *(f"{f(result.users, k):.3g}" for f in (_min, _median, _max))] for k in numeric]
+    rows = []
+    for key in numeric:
+        scale, unit = _UNITS.get(key, (1.0, ""))
+        values = (f"{scale * f(result.users, key):.3g}" for f in (_min, _median, _max))
+        rows.append([f"{key} [{unit}]" if unit else key, *values])
     lines += table(["parameter", "min", "median", "max"], rows) + [""]
     for key in ("turn", "path", "cue", "patience"):
         counts = Counter(u[key] for u in result.users)
         lines.append(f"- {key}: " + ", ".join(f"{v} {n}" for v, n in sorted(counts.items())))
     return lines + _spread(result.population)
+
+
+_UNITS = {
+    "speed": (1.0, "x"),
+    "pause_max": (1.0, "s"),
+    "via_scale": (1.0, "x"),
+    "approach_azimuth": (180.0 / np.pi, "deg"),
+    "approach_offset": (100.0, "cm"),
+    "approach_height": (100.0, "cm"),
+    "grasp_depth": (1000.0, "mm"),
+    "grasp_along": (1.0, "of half the extent"),
+    "tremor": (1000.0, "mm RMS"),
+}
+"""How the users' table shows each parameter: the factor and the unit."""
 
 
 def _min(users, key):
