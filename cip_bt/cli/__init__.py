@@ -10,6 +10,7 @@ Subcommands::
     cip-bt trees                                         the task graphs that ship
     cip-bt export  GRAPH --btcpp FILE.xml                the tree as BehaviorTree.CPP XML
     cip-bt study   [--users N] [--executions K] ...      the simulated user study
+    cip-bt study   --sweep NAME [--users N] ...          one of the study's sweeps
     cip-bt dataset export GRAPH FILE.h5                  trials and log to HDF5
     cip-bt dataset import FILE.h5 --out DIR              a task graph from HDF5
 

@@ -16,7 +16,8 @@ changes) never make a covariance singular or a distance infinite:
   scikit-learn's ``reg_covar`` (1e-6) in the z-scored space;
 * a threshold is never below the modality's :data:`MIN_THRESHOLDS`: a modality in
   which all trials agree exactly would otherwise get epsilon = 0, and sensor noise
-  alone would fire.
+  alone would fire. Eq. 4's own value is kept beside it (``raw_thresholds``), and
+  ``threshold_floor=False`` (a rule that refine and split keep) uses it alone.
 
 The per-step whitening factors used by the monitor are computed once, at fit time
 (:mod:`cip_bt.learning.distance`). A model is immutable: its arrays are read-only and
@@ -84,6 +85,9 @@ class ActionModel:
         seed: random state of the k-means initialisation of EM.
         noise_floor: per-dimension sensor-resolution standard deviation, shape (15,).
         whitening: per-step block-diagonal whitening matrices, shape (N, 15, 15).
+        raw_thresholds: Eq. 4's value per modality before the floor (read-only).
+        threshold_floor: whether :data:`MIN_THRESHOLDS` bounds the thresholds from below
+            (kept by :meth:`refine` and :meth:`split`).
     """
 
     def __init__(
@@ -98,6 +102,8 @@ class ActionModel:
         seed: int,
         noise_floor: np.ndarray,
         whitening: np.ndarray,
+        raw_thresholds: Mapping[str, float] | None = None,
+        threshold_floor: bool = True,
     ) -> None:
         self.mean = _read_only(mean)
         self.cov = _read_only(cov)
@@ -109,6 +115,8 @@ class ActionModel:
         self.seed = seed
         self.noise_floor = _read_only(noise_floor)
         self.whitening = _read_only(whitening)
+        self._raw_given = None if raw_thresholds is None else dict(raw_thresholds)
+        self.threshold_floor = bool(threshold_floor)
         self._frozen = True
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -126,6 +134,15 @@ class ActionModel:
     def thresholds(self) -> Mapping[str, float]:
         """Anomaly threshold epsilon per modality name, read-only."""
         return MappingProxyType(self._thresholds)
+
+    @functools.cached_property
+    def raw_thresholds(self) -> Mapping[str, float]:
+        """Eq. 4's value per modality before the floor, read-only (computed from the
+        trials when the model was not given it)."""
+        raw = self._raw_given
+        if raw is None:
+            raw = thresholds(self.mean, self.whitening, self.trials, floor=False)
+        return MappingProxyType(dict(raw))
 
     @functools.cached_property
     def step_distances(self) -> StepDistances:
@@ -150,6 +167,7 @@ class ActionModel:
         components_per_second: float = 1.0,
         seed: int = 0,
         noise_floor: np.ndarray | None = None,
+        threshold_floor: bool = True,
     ) -> ActionModel:
         """Encode the trials of an action.
 
@@ -162,8 +180,11 @@ class ActionModel:
             seed: random state of the k-means initialisation of EM.
             noise_floor: per-dimension sensor-resolution std (15,); by default
                 :data:`cip_bt.learning.noise.DEFAULT_NOISE_FLOOR`.
+            threshold_floor: False sets every threshold to Eq. 4's value alone, without
+                the floor :data:`MIN_THRESHOLDS`.
 
         Raises:
+            TypeError: ``threshold_floor`` not a bool.
             ValueError: bad parameters or trials (see the argument descriptions), or
                 trials whose encoding is not finite (values so large that the mean,
                 covariances or thresholds overflow); the message names the argument.
@@ -171,11 +192,15 @@ class ActionModel:
         params = check_params(
             rate_hz=rate_hz, components_per_second=components_per_second, seed=seed
         )
+        check_scalar(threshold_floor, "threshold_floor", bool)
         floor = check_noise_floor(noise_floor)
         checked = check_trials(trials, min_steps=min_trial_steps(params["rate_hz"]))
         with fit_threads():
             aligned = align(checked, std_floor=floor)
-            return cls(**encode(aligned, noise_floor=floor, name="trials", **params))
+            encoded = encode(
+                aligned, noise_floor=floor, name="trials", threshold_floor=threshold_floor, **params
+            )
+            return cls(**encoded)
 
     def refine(self, trial: np.ndarray) -> ActionModel:
         """Return a new model that also encodes ``trial``; this model is unchanged.
@@ -201,6 +226,7 @@ class ActionModel:
                 seed=self.seed,
                 noise_floor=self.noise_floor,
                 name="trial",
+                threshold_floor=self.threshold_floor,
             )
         return ActionModel(**encoded)
 
@@ -250,8 +276,9 @@ class ActionModel:
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Every array and scalar needed to rebuild this model, for ``np.savez``.
 
-        Scalars are 0-d arrays; thresholds a vector in ``MODALITIES`` order; trials one
-        (M, N, 15) array. Loads back with ``allow_pickle=False``.
+        Scalars are 0-d arrays; thresholds (and Eq. 4's raw values) a vector in
+        ``MODALITIES`` order; the floor rule 1 or 0; trials one (M, N, 15) array. Loads
+        back with ``allow_pickle=False``.
         """
         return {
             "version": np.array(FORMAT_VERSION),
@@ -263,11 +290,17 @@ class ActionModel:
             "components_per_second": np.array(float(self.components_per_second)),
             "seed": np.array(int(self.seed)),
             "noise_floor": self.noise_floor.copy(),
+            "raw_thresholds": np.array([self.raw_thresholds[name] for name in _NAMES]),
+            "threshold_floor": np.array(int(self.threshold_floor)),
         }
 
     @classmethod
     def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> ActionModel:
         """Rebuild a model saved by :meth:`to_arrays`; unknown keys are ignored.
+
+        Arrays saved before ``raw_thresholds`` and ``threshold_floor`` existed load too:
+        the raw values are computed again from the trials (as they were at fit time),
+        and the floor rule is the one they were made with.
 
         Raises:
             ValueError: a key missing or an array of the wrong shape or values; the
@@ -282,13 +315,15 @@ class ActionModel:
         return ActionModel(
             mean=mean,
             cov=self.cov[start:stop].copy(),
-            thresholds=thresholds(mean, whitening, trials),
+            thresholds=thresholds(mean, whitening, trials, floor=self.threshold_floor),
             trials=trials,
             rate_hz=self.rate_hz,
             components_per_second=self.components_per_second,
             seed=self.seed,
             noise_floor=self.noise_floor.copy(),
             whitening=whitening,
+            raw_thresholds=thresholds(mean, whitening, trials, floor=False),
+            threshold_floor=self.threshold_floor,
         )
 
     def _arguments(self) -> dict[str, Any]:
@@ -302,6 +337,8 @@ class ActionModel:
             "seed": self.seed,
             "noise_floor": self.noise_floor,
             "whitening": self.whitening,
+            "raw_thresholds": self._raw_given,
+            "threshold_floor": self.threshold_floor,
         }
 
 

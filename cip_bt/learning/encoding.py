@@ -54,10 +54,12 @@ def encode(
     seed: int,
     noise_floor: np.ndarray,
     name: str,
+    threshold_floor: bool = True,
 ) -> dict[str, Any]:
     """GMM, GMR, regularisation and thresholds for trials already on one time axis.
 
-    ``name`` is the argument the trials came from, for the errors.
+    ``name`` is the argument the trials came from, for the errors; ``threshold_floor``
+    False sets the thresholds to Eq. 4's raw values (kept beside them either way).
 
     Returns:
         The keyword arguments of the :class:`~cip_bt.learning.ActionModel` constructor.
@@ -84,7 +86,8 @@ def encode(
         whitening = whitening_factors(cov)
     except ValueError as error:
         raise ValueError(f"{name}: the encoding is unusable: {error}") from None
-    epsilon = thresholds(mean, whitening, trials)
+    raw = thresholds(mean, whitening, trials, floor=False)
+    epsilon = thresholds(mean, whitening, trials, floor=threshold_floor)
     _check_encoding(trials, name, whitening=whitening, thresholds=np.array([*epsilon.values()]))
     return {
         "mean": mean,
@@ -96,6 +99,8 @@ def encode(
         "seed": seed,
         "noise_floor": noise_floor,
         "whitening": whitening,
+        "raw_thresholds": raw,
+        "threshold_floor": threshold_floor,
     }
 
 

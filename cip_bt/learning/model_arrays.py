@@ -2,8 +2,10 @@
 
 Layout (version :data:`FORMAT_VERSION`): 0-d arrays for ``version``, ``rate_hz``,
 ``components_per_second`` and ``seed``; ``mean`` (N, 15); ``cov`` (N, 15, 15);
-``thresholds`` (3,) in ``MODALITIES`` order; ``trials`` (M, N, 15); ``noise_floor`` (15,).
-The whitening factors are not stored: they are computed again from ``cov``.
+``thresholds`` (3,) in ``MODALITIES`` order; ``trials`` (M, N, 15); ``noise_floor`` (15,);
+``raw_thresholds`` (3,), Eq. 4's values, and ``threshold_floor`` (0-d, 1 or 0), both
+optional: arrays saved before they existed load with the raw values computed again and
+the floor on. The whitening factors are not stored: they are computed again from ``cov``.
 """
 
 from __future__ import annotations
@@ -71,8 +73,29 @@ def read_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, Any]:
         "trials": trial_list,
         "noise_floor": floor,
         "whitening": whitening,
+        **_threshold_rule(arrays),
         **params,
     }
+
+
+def _threshold_rule(arrays: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """The saved raw thresholds (None: computed again) and floor rule (on if not saved)."""
+    raw = None
+    if "raw_thresholds" in arrays:
+        values = np.asarray(arrays["raw_thresholds"])
+        if values.shape != (len(_NAMES),) or not np.isfinite(values).all() or (values < 0).any():
+            raise ValueError(
+                f"arrays['raw_thresholds'] must have shape ({len(_NAMES)},) in order {_NAMES}, "
+                f"finite and >= 0; got {values!r}"
+            )
+        raw = dict(zip(_NAMES, values.astype(np.float64).tolist(), strict=True))
+    rule = True
+    if "threshold_floor" in arrays:
+        flag = np.asarray(arrays["threshold_floor"])
+        if flag.shape != () or flag.dtype.kind not in "iu" or flag.item() not in (0, 1):
+            raise ValueError(f"arrays['threshold_floor'] must be 0 or 1, got {flag!r}")
+        rule = bool(flag.item())
+    return {"raw_thresholds": raw, "threshold_floor": rule}
 
 
 def _check_layout(got: Mapping[str, np.ndarray]) -> None:

@@ -2,8 +2,9 @@
 
 A modality is anomalous when its Mahalanobis distance exceeds its threshold epsilon
 (Eqs. 3-4: the largest distance of any training sample, never below
-:data:`MIN_THRESHOLDS`) for :data:`DEFAULT_CONSECUTIVE` steps in a row. The model
-computes the thresholds; the monitor counts the runs.
+:data:`MIN_THRESHOLDS` unless a model is made without the floor) for
+:data:`DEFAULT_CONSECUTIVE` steps in a row. The model computes the thresholds; the monitor
+counts the runs.
 """
 
 from __future__ import annotations
@@ -44,11 +45,12 @@ _NAMES = tuple(MODALITIES)
 
 
 def thresholds(
-    mean: np.ndarray, whitening: np.ndarray, trials: Sequence[np.ndarray]
+    mean: np.ndarray, whitening: np.ndarray, trials: Sequence[np.ndarray], *, floor: bool = True
 ) -> dict[str, float]:
-    """Eqs. 3-4: per modality the largest distance over all steps of all trials."""
+    """Eqs. 3-4: per modality the largest distance over all steps of all trials, never
+    below :data:`MIN_THRESHOLDS` when ``floor`` (False: Eq. 4's value alone)."""
     largest = distances(mean, whitening, np.stack(trials)).max(axis=(0, 1))
     return {
-        name: max(float(value), MIN_THRESHOLDS[name])
+        name: max(float(value), MIN_THRESHOLDS[name]) if floor else float(value)
         for name, value in zip(_NAMES, largest, strict=True)
     }

@@ -44,6 +44,8 @@ class Task:
         goal_yaw: the yaw its x edge must have there (modulo pi), or None for any.
         arriving: the object is still on its way to where it is picked up (a person
             sees that it is not there yet).
+        others: the scene's other targets, (x, y, surface height) each: places a person
+            sees but that are not this condition's goal.
     """
 
     object_id: int
@@ -51,6 +53,7 @@ class Task:
     goal: np.ndarray
     goal_yaw: float | None
     arriving: bool = False
+    others: tuple[np.ndarray, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -73,6 +73,7 @@ class CipSession:
         parameters: ``consecutive`` (e) and ``alpha`` of the graph.
         components_per_second: GMM components per second of each new action
             (:data:`SESSION_COMPONENTS_PER_SECOND` by default: why 2, not the paper's 1).
+        fit_options: further keywords for :meth:`ActionModel.fit` of each new action.
 
     Attributes:
         graph: the task graph (None until :meth:`teach`).
@@ -92,9 +93,11 @@ class CipSession:
         echo: Callable[[str], None] | None = None,
         parameters: dict[str, float] | None = None,
         components_per_second: float = SESSION_COMPONENTS_PER_SECOND,
+        fit_options: dict[str, Any] | None = None,
     ) -> None:
         self.world = world
         self.components_per_second = float(components_per_second)
+        self.fit_options = dict(fit_options or {})
         self.teacher = teacher
         self.seed = int(seed)
         self.task_name = task_name or world.scene
@@ -126,18 +129,28 @@ class CipSession:
         self.log_edit()
         return self.graph
 
-    def run(self, condition: str, *, seed: int | None = None, learn: bool = True) -> Execution:
+    def run(
+        self,
+        condition: str,
+        *,
+        seed: int | None = None,
+        learn: bool = True,
+        watch: Callable[[], object] | None = None,
+    ) -> Execution:
         """Execute the task once on ``condition``; at an anomaly, ask and learn.
 
         Args:
             condition: the scene's condition.
             seed: the scene's placement; a fresh one by default.
             learn: False executes only (an evaluation run).
+            watch: called after every tick (to record what the monitors saw); what it
+                returns is ignored.
         """
         tree = self._require_tree()
         world = self.world
         world.reset(condition, self.next_seed() if seed is None else seed)
-        execution = execute(tree, world)
+        until = None if watch is None else (lambda: bool(watch()) and False)
+        execution = execute(tree, world, until=until)
         self.executions.append(execution)
         self.log.add("run", execution.describe(), **execution.to_dict())
         if execution.anomaly is not None:
@@ -346,6 +359,7 @@ class CipSession:
             self.log,
             seed=self.seed,
             components_per_second=self.components_per_second,
+            **self.fit_options,
         )
         eps = ", ".join(f"{k} {v:.2f}" for k, v in model.thresholds.items())
         self.log.add(

@@ -50,11 +50,13 @@ def repeat_and_fit(
     *,
     seed: int,
     components_per_second: float,
+    **fit_options: Any,
 ) -> ActionModel:
     """The robot repeats ``demonstration`` from where it is; both trials are encoded.
 
     The caller puts the robot where the repetition starts (the scene restored, or the
-    robot brought back to t_alpha) and logs the encoding its own way.
+    robot brought back to t_alpha) and logs the encoding its own way. ``fit_options``
+    go to :meth:`ActionModel.fit` (a noise floor, ``threshold_floor``).
     """
     from cip_bt.sim import replay
 
@@ -65,5 +67,8 @@ def repeat_and_fit(
         n_steps=len(repetition),
     )
     return ActionModel.fit(
-        [demonstration, repetition], seed=seed, components_per_second=components_per_second
+        [demonstration, repetition],
+        seed=seed,
+        components_per_second=components_per_second,
+        **fit_options,
     )

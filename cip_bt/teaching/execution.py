@@ -171,11 +171,23 @@ def settle(world: World) -> None:
         world.step()
 
 
+def running_action(tree: TaskTree) -> tuple[str, int] | None:
+    """The action the tree's last tick ran, and the step it measured, or None.
+
+    Where one action ends and the next starts in the same tick, the next one.
+    """
+    for node in tree.decorated.iterate():
+        if isinstance(node, TrackAction) and node.status == Status.RUNNING:
+            return node.action, int(node.last_step)
+    return None
+
+
 def execute(
     tree: TaskTree,
     world: World,
     *,
     stop_at: tuple[str, int] | tuple[str, int, int] | None = None,
+    until: Callable[[], bool] | None = None,
 ) -> Execution:
     """Execute a task graph's tree in ``world``, already reset to the run's condition.
 
@@ -188,6 +200,9 @@ def execute(
             loop starts an action once per pass); the status is then RUNNING and the
             robot is held there. Otherwise the world settles after the task ends,
             before the success check.
+        until: called after every tick while the task runs (before the world steps);
+            True stops the run there as ``stop_at`` does. With ``stop_at``, either
+            stops it.
 
     The run always starts at step 0: a tree left RUNNING by its caller is stopped
     first (holding the robot). Whatever raises during the run (``world.step()``, say)
@@ -199,8 +214,14 @@ def execute(
         tree.recompile()
     trackers = [n for n in tree.decorated.iterate() if isinstance(n, TrackAction)]
     starts = {id(t): t.starts for t in trackers}
-    until = None if stop_at is None else _stop_at(tree, stop_at)
-    status, ticks = tick_in_world(tree, world, until=until)
+    stop = until
+    if stop_at is not None:
+        reached = _stop_at(tree, stop_at)
+
+        def stop() -> bool:
+            return reached() or (until is not None and until())
+
+    status, ticks = tick_in_world(tree, world, until=stop)
     if status != Status.RUNNING:
         settle(world)
     anomaly = tree.anomaly

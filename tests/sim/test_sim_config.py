@@ -56,7 +56,7 @@ def test_bundled_panda_loads_to_its_values():
         slip_width=0.004,
     )
     assert config.sensor_cutoff_frequency == 15.0
-    assert (config.time_step, config.steps_per_tick, config.solver_iterations) == (0.001, 20, 20)
+    assert (config.time_step, config.steps_per_tick, config.solver_iterations) == (0.001, 20, 10)
 
 
 def test_pybullet_numbers_the_joints_in_the_urdf_order():
@@ -172,7 +172,7 @@ def test_a_bad_number_is_named(tmp_path, old, new, message):
             "physics.steps_per_tick: expected an integer >= 1, got 2.5",
         ),
         (
-            "solver_iterations: 20",
+            "solver_iterations: 10",
             "solver_iterations: 0",
             "physics.solver_iterations: expected an integer >= 1, got 0",
         ),
