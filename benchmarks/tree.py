@@ -1,12 +1,18 @@
-"""Tick cost of a compiled task tree against a bare py_trees tree, and recompile time.
+"""Tick cost of a compiled task against bare py_trees, and the cost of an edit.
 
-Prints, measured side by side in one run:
+Prints, measured side by side in one run, each figure beside its target:
 
-* the mean cost of one tick of a compiled tree (fake robot; 5 actions, 2 decision
-  states) and of a bare py_trees tree of the same shape whose leaves only count
-  steps, and their ratio (target: at most 2x);
-* the time to compile a graph with 100 decision states (target: at most 20 ms,
-  one 50 Hz period), with ``compile_tree`` and with ``TaskTree.recompile``.
+* the mean cost of one tick of a compiled task (5 actions, 2 decision states, a fake
+  robot) as a :class:`~cip_bt.task_tree.TaskTree` under a host
+  ``py_trees.trees.BehaviourTree``, and of a bare py_trees tree of the same shape
+  under the same host: a ``PassThrough`` where the task is, a ``PassThrough`` where
+  each guard is, ``Sequence(memory)`` where each action is and ``Selector(memory)``
+  where each decision state is, with leaves that only count steps. Both are ticked
+  by ``BehaviourTree.tick()``; the ratio's target is at most 1.5x;
+* an edit (an extension at the deepest action) plus the host's next tick, the
+  recompile included, on a graph of 100 decision states (target: at most 5 ms) and
+  of 1000;
+* ``compile_tree`` (a fresh compile) of both graphs.
 
 Run: ``python benchmarks/tree.py``
 """
@@ -43,13 +49,6 @@ class CountSteps(py_trees.behaviour.Behaviour):
         return Status.SUCCESS if self.k >= self.n else Status.RUNNING
 
 
-class FirstChild(py_trees.composites.Selector):
-    """A trivial decision: always the first child (same tick path as a DecisionSelector)."""
-
-    def __init__(self, name: str, children) -> None:
-        super().__init__(name=name, memory=True, children=children)
-
-
 def five_action_graph() -> TaskGraph:
     model = ActionModel.fit(list(demonstration_and_repetition(grasp_and_lift)))
     graph = TaskGraph.from_action(model, task_name="bench")
@@ -62,7 +61,7 @@ def five_action_graph() -> TaskGraph:
 
 
 def bare_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
-    """The same shape as the compiled tree, with trivial leaves."""
+    """The compiled tree's shape, and its decorators, with trivial leaves."""
 
     def node(node_id: str):
         kind = graph.nodes[node_id].kind
@@ -70,7 +69,8 @@ def bare_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
         if kind == "end":
             return py_trees.behaviours.Success(name=node_id)
         if kind == "decision":
-            return FirstChild(node_id, [action(a) for a in leaving])
+            children = [action(a) for a in leaving]
+            return py_trees.composites.Selector(name=node_id, memory=True, children=children)
         return action(leaving[0])
 
     def action(a):
@@ -81,96 +81,115 @@ def bare_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
             name=a.name, memory=True, children=[guard, node(a.target)]
         )
 
-    return node(graph.start.id)
+    return py_trees.decorators.PassThrough(name=graph.name, child=node(graph.start.id))
 
 
-def run_ticks(root, step) -> tuple[float, int]:
+def run_ticks(host: py_trees.trees.BehaviourTree, step) -> tuple[float, int]:
     ticks = 0
-    start = time.perf_counter()
+    start = time.thread_time()
     while True:
-        root.tick_once()
+        host.tick()
         step()
         ticks += 1
-        if root.status != Status.RUNNING:
+        if host.root.status != Status.RUNNING:
             break
-    return time.perf_counter() - start, ticks
+    return time.thread_time() - start, ticks
 
 
-def robot_calls(model: ActionModel, n: int = 20_000) -> float:
-    """Seconds one measure() and one command() of the fake robot take: its part of a tick."""
-    robot = FakeRobot(initial=model.mean[0])
-    target = model.mean[1]
-    start = time.perf_counter()
-    for _ in range(n):
-        robot.measure()
-        robot.command(target)
-    return (time.perf_counter() - start) / n
-
-
-def tick_costs(graph: TaskGraph, repeats: int = 7) -> tuple[float, float, float]:
+def tick_costs(graph: TaskGraph, repeats: int = 9) -> tuple[float, float]:
+    """Median seconds per host tick: the compiled task, the bare tree (interleaved)."""
     first = graph.action(graph.outgoing("start")[0].name).model
-    compiled, bare, robot_share = [], [], []
+    compiled, bare = [], []
     for _ in range(repeats):
         robot = FakeRobot(initial=first.mean[0])
-        root = compile_tree(graph, robot, namespace="/bench")
-        seconds, ticks = run_ticks(root, robot.step)
-        assert root.status == Status.SUCCESS
+        task = TaskTree(graph, robot, namespace="/bench")
+        seconds, ticks = run_ticks(py_trees.trees.BehaviourTree(task), robot.step)
+        assert task.status == Status.SUCCESS
+        task.close()
         compiled.append(seconds / ticks)
-        plain = bare_tree(graph)
-        seconds, ticks_bare = run_ticks(plain, lambda: None)
+        seconds, ticks_bare = run_ticks(py_trees.trees.BehaviourTree(bare_tree(graph)), int)
         assert ticks_bare == ticks, (ticks_bare, ticks)
         bare.append(seconds / ticks)
-        robot_share.append(robot_calls(first))
-    return statistics.median(compiled), statistics.median(bare), statistics.median(robot_share)
+    return statistics.median(compiled), statistics.median(bare)
 
 
-def hundred_decision_graph() -> TaskGraph:
+def decision_chain(decisions: int) -> tuple[TaskGraph, ActionModel]:
+    """A graph of ``decisions`` decision states, and the model its branches use.
+
+    A long action split into a chain of up to 100 decision states, each with a short
+    branch; past 100, the branches are split in turn (up to 9 times each).
+    """
     model = ActionModel.fit(list(demonstration_and_repetition(grasp_and_lift)))
     long = ActionModel.fit(
         [grasp_and_lift(seed=1, time_scale=2.0), grasp_and_lift(seed=2, time_scale=2.1)]
     )
     graph = TaskGraph.from_action(long, task_name="wide")
-    tail = "s1"
     branch = model.split(250)[1]
-    for _ in range(100):
+    tail, branches = "s1", []
+    for _ in range(min(decisions, 100)):
         decision = graph.split(tail, 5, modality="pose")
-        graph.add_action(decision, branch)
+        branches.append(graph.add_action(decision, branch))
         tail = f"{tail}B"
-    assert len(graph.decisions) == 100
-    return graph
+    more = decisions - len(graph.decisions)
+    for k in range(more):
+        name = branches[k % len(branches)] + "B" * (k // len(branches))
+        graph.split(name, 5, modality="pose")
+        graph.add_action(f"ds{len(graph.decisions)}", branch)
+    assert len(graph.decisions) == decisions
+    return graph, branch
 
 
-def compile_times(graph: TaskGraph, repeats: int = 15) -> tuple[float, float]:
+def compile_time(graph: TaskGraph, repeats: int) -> float:
     robot = FakeRobot(initial=graph.action("s1A").model.mean[0])
-    direct = []
+    times = []
     for _ in range(repeats):
-        start = time.perf_counter()
-        compile_tree(graph, robot, namespace="/bench100")
-        direct.append(time.perf_counter() - start)
-    task = TaskTree(graph, robot)
-    swaps = []
+        start = time.thread_time()
+        compile_tree(graph, robot, namespace="/bench_compile")
+        times.append(time.thread_time() - start)
+    return statistics.median(times)
+
+
+def depth(action) -> int:
+    """How deep an action of :func:`decision_chain` lies: its name's length."""
+    return len(action.name)
+
+
+def edit_and_tick(graph: TaskGraph, branch: ActionModel, repeats: int) -> float:
+    """Median seconds of an extension at the deepest action plus the host's next tick."""
+    robot = FakeRobot(initial=graph.action("s1A").model.mean[0])
+    task = TaskTree(graph, robot, namespace="/bench_edit")
+    host = py_trees.trees.BehaviourTree(task)
+    host.tick()
+    times = []
     for _ in range(repeats):
-        start = time.perf_counter()
-        task.recompile()
-        swaps.append(time.perf_counter() - start)
-    return statistics.median(direct), statistics.median(swaps)
+        task.stop(Status.INVALID)  # an anomaly stopped the task; the user teaches
+        deepest = max((a for a in graph.actions.values() if a.n_steps > 2), key=depth).name
+        anomaly = {"action": deepest, "t_thresh": 1, "modality": "wrench"}
+        start = time.thread_time()
+        graph.extend(deepest, anomaly, branch, alpha=0.01)
+        host.tick()
+        times.append(time.thread_time() - start)
+        assert task.status == Status.RUNNING and task.compiled_revision == graph.revision
+    task.close()
+    return statistics.median(times)
 
 
 def main() -> None:
     graph = five_action_graph()
-    compiled, bare, robot = tick_costs(graph)
-    print("tick cost, 5 actions and 2 decision states (median of 7 runs):")
-    print(f"  compiled cip_bt tree (fake robot): {compiled * 1e6:8.1f} us/tick")
-    print(f"  bare py_trees tree, same shape:    {bare * 1e6:8.1f} us/tick")
-    print(f"  ratio:                             {compiled / bare:8.2f}x  (target <= 2x)")
-    print(f"  of the compiled tick, the fake robot's own calls: {robot * 1e6:.1f} us; "
-          f"without them the ratio is {(compiled - robot) / bare:.2f}x")
-    big = hundred_decision_graph()
-    direct, swap = compile_times(big)
-    nodes = len(big.actions)
-    print(f"recompile, 100 decision states and {nodes} actions (median of 15):")
-    print(f"  compile_tree:        {direct * 1e3:6.2f} ms  (target <= 20 ms)")
-    print(f"  TaskTree.recompile:  {swap * 1e3:6.2f} ms")
+    compiled, bare = tick_costs(graph)
+    print("tick under a host BehaviourTree, 5 actions and 2 decision states (median of 9):")
+    print(f"  compiled task (TaskTree, fake robot):   {compiled * 1e6:8.1f} us/tick")
+    print(f"  bare py_trees tree, same shape:         {bare * 1e6:8.1f} us/tick")
+    print(f"  ratio:                                  {compiled / bare:8.2f}x  (target <= 1.5x)")
+    for decisions, repeats in ((100, 15), (1000, 5)):
+        big, branch = decision_chain(decisions)
+        nodes = len(big.actions)
+        direct = compile_time(big, repeats)
+        edit = edit_and_tick(big, branch, repeats)
+        target = "  (target <= 5 ms)" if decisions == 100 else "  (measured, no target)"
+        print(f"{decisions} decision states, {nodes} actions (median of {repeats}):")
+        print(f"  compile_tree:                           {direct * 1e3:8.2f} ms")
+        print(f"  an edit plus the next tick:             {edit * 1e3:8.2f} ms{target}")
 
 
 if __name__ == "__main__":

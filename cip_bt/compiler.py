@@ -23,14 +23,36 @@ Shape of a compiled tree:
 
 The tree is always derived from the graph and never edited by hand: after an edit,
 compile again (:class:`~cip_bt.task_tree.TaskTree` does so by itself).
+
+Recompiling builds only what an edit changed. A :class:`CompiledTree` remembers each
+behaviour it built by what it was built from: an action's guard and tracker by the
+action's name, model (the object: models are immutable), monitoring switch and the
+graph's ``alpha`` and ``consecutive``; a decision state by its id, modalities and its
+actions' names and models; an action's sequence by its name; an end leaf and a
+``LoopBack`` by their names. :meth:`CompiledTree.recompile` walks the edited graph as
+``compile_tree`` does and takes, for each behaviour, one with the same key from the
+previous tree (stopped first, so a running tracker holds the robot), linked to its new
+children; only what has no match is built. The result has the structure, names, types
+and parameters a fresh ``compile_tree`` would give. ``RetryLoop`` is always built anew
+(it finds its ``LoopBack`` leaves in its subtree when built).
+
+Every behaviour gets its py_trees ``id`` from :func:`sequential_ids`: a per-process random
+128-bit base plus a counter, unique as ``uuid4`` ids are, at a fraction of their cost.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import itertools
+import threading
+import uuid
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import py_trees
+from py_trees.common import Status
 
 from cip_bt.behaviours import (
     ActionSequence,
@@ -73,7 +95,101 @@ def compile_tree(
     graph.validate()
     if board is None:
         board = TaskBoard(namespace or f"/cip_bt/{graph.name}")
-    return _Compiler(graph, robot, board, _switches(graph, monitoring)).node(graph.start.id)
+    return CompiledTree.of_valid(graph, robot, board=board, monitoring=monitoring).root
+
+
+class CompiledTree:
+    """The tree of a task graph, recompiled after edits by building only what changed.
+
+    See the module documentation for what is kept. The behaviours of the previous tree
+    move into the new one: after :meth:`recompile` the previous :attr:`root` must not
+    be ticked again.
+
+    Args:
+        graph: the task graph; validated first.
+        robot: what the behaviours command and measure.
+        board: the board every behaviour publishes on.
+        monitoring: as for :func:`compile_tree`.
+
+    Attributes:
+        root: the root behaviour of the latest compilation.
+        built: how many behaviours the latest compilation built (the others were kept).
+    """
+
+    def __init__(
+        self,
+        graph: TaskGraph,
+        robot: Robot,
+        *,
+        board: TaskBoard,
+        monitoring: bool | Mapping[str, bool] = True,
+    ) -> None:
+        graph.validate()
+        self.robot = robot
+        self.board = board
+        self.built = 0
+        self._kept: dict[tuple, list[py_trees.behaviour.Behaviour]] = {}
+        self.root = self._compile(graph, monitoring)
+
+    @classmethod
+    def of_valid(
+        cls,
+        graph: TaskGraph,
+        robot: Robot,
+        *,
+        board: TaskBoard,
+        monitoring: bool | Mapping[str, bool] = True,
+    ) -> CompiledTree:
+        """The compiled tree of a graph the caller has just validated."""
+        compiled = cls.__new__(cls)
+        compiled.robot = robot
+        compiled.board = board
+        compiled.built = 0
+        compiled._kept = {}
+        compiled.root = compiled._compile(graph, monitoring)
+        return compiled
+
+    def recompile(
+        self,
+        graph: TaskGraph,
+        *,
+        robot: Robot | None = None,
+        monitoring: bool | Mapping[str, bool] = True,
+    ) -> py_trees.behaviour.Behaviour:
+        """Compile ``graph`` again, keeping every behaviour whose key is unchanged.
+
+        The previous tree is stopped first if it is not INVALID (a running tracker
+        holds the robot, as when a fresh tree replaces it). With another ``robot``
+        nothing is kept: every behaviour is built for the new robot.
+
+        Returns:
+            The new root (also :attr:`root`).
+
+        Raises:
+            GraphError: the graph is invalid; the previous tree is kept as it was.
+        """
+        graph.validate()
+        if self.root.status != Status.INVALID:
+            self.root.stop(Status.INVALID)
+        spare = self._kept
+        if robot is not None and robot is not self.robot:
+            self.robot, spare = robot, {}
+        self.root = self._compile(graph, monitoring, spare=spare)
+        return self.root
+
+    def _compile(
+        self,
+        graph: TaskGraph,
+        monitoring: bool | Mapping[str, bool],
+        spare: dict[tuple, list[py_trees.behaviour.Behaviour]] | None = None,
+    ) -> py_trees.behaviour.Behaviour:
+        compiler = _Compiler(graph, self.robot, self.board, _switches(graph, monitoring), spare)
+        self._kept = {}  # a failed build keeps nothing it may have relinked
+        with sequential_ids():
+            root = compiler.node(graph.start.id)
+        self._kept = compiler.made
+        self.built = compiler.built
+        return root
 
 
 def compile_action(
@@ -109,26 +225,65 @@ def compile_action(
     )
 
 
+Behaviour = py_trees.behaviour.Behaviour
+
+
 class _Compiler:
-    """Builds the subtrees of one graph's nodes and actions."""
+    """Builds the subtrees of one graph's nodes and actions, taking unchanged behaviours
+    from ``spare`` (key -> behaviours of the previous tree)."""
 
     def __init__(
-        self, graph: TaskGraph, robot: Robot, board: TaskBoard, switches: Mapping[str, bool]
+        self,
+        graph: TaskGraph,
+        robot: Robot,
+        board: TaskBoard,
+        switches: Mapping[str, bool],
+        spare: dict[tuple, list[Behaviour]] | None,
     ) -> None:
         self.graph = graph
         self.robot = robot
         self.board = board
         self.switches = switches
+        self.spare = spare or {}
+        self.made: dict[tuple, list[Behaviour]] = {}
+        self.built = 0
+        self.alpha = graph.alpha
+        self.consecutive = graph.consecutive
         self.outgoing: dict[str, list[Action]] = {node_id: [] for node_id in graph.nodes}
+        self.backs: dict[str, list[Action]] = {node_id: [] for node_id in graph.nodes}
         for action in graph.actions.values():
             self.outgoing[action.source].append(action)
+            if action.back_edge:
+                self.backs[action.target].append(action)
 
-    def node(self, node_id: str, after: str = "") -> py_trees.behaviour.Behaviour:
+    def take(
+        self, key: tuple, build: Callable[[], Behaviour], children: Sequence[Behaviour] = ()
+    ) -> Behaviour:
+        """A kept behaviour of ``key`` linked to ``children``, or a new one from ``build``."""
+        kept = self.spare.get(key)
+        if kept:
+            node = kept.pop()
+            if node.status != Status.INVALID:
+                node.stop(Status.INVALID)
+            if children:
+                node.children = list(children)
+                for child in children:
+                    child.parent = node
+        else:
+            for child in children:  # kept ones still name their previous parent
+                child.parent = None
+            node = build()
+            self.built += 1
+        self.made.setdefault(key, []).append(node)
+        return node
+
+    def node(self, node_id: str, after: str = "") -> Behaviour:
         """The subtree from ``node_id`` on, in its loop if back edges lead there."""
         body = self.body(node_id, after)
-        backs = [a for a in self.graph.actions.values() if a.target == node_id and a.back_edge]
+        backs = self.backs[node_id]
         if not backs:
             return body
+        self.built += 1
         return RetryLoop(
             node_id,
             child=body,
@@ -137,44 +292,63 @@ class _Compiler:
             board=self.board,
         )
 
-    def body(self, node_id: str, after: str) -> py_trees.behaviour.Behaviour:
+    def body(self, node_id: str, after: str) -> Behaviour:
         """An end leaf, a decision state, or the action leaving a start or merge node."""
         node = self.graph.nodes[node_id]
         leaving = self.outgoing[node_id]
         if node.kind == "end":
             # One leaf per path into the (shared) end state, each named uniquely.
-            return py_trees.behaviours.Success(name=f"{node_id} after {after}")
+            name = f"{node_id} after {after}"
+            return self.take(("end", name), lambda: py_trees.behaviours.Success(name=name))
         if node.kind == "decision":
-            return DecisionSelector(
-                node_id,
-                modality="+".join(node.modalities),
-                robot=self.robot,
-                references=[a.model.mean[0] for a in leaving],
-                labels=[a.name for a in leaving],
-                scale=np.max([a.model.noise_floor for a in leaving], axis=0),
-                board=self.board,
-                children=[self.action(a) for a in leaving],
+            children = [self.action(a) for a in leaving]
+            modality = "+".join(node.modalities)
+            key = ("decision", node_id, modality, *((a.name, id(a.model)) for a in leaving))
+            return self.take(
+                key,
+                lambda: DecisionSelector(
+                    node_id,
+                    modality=modality,
+                    robot=self.robot,
+                    references=[a.model.mean[0] for a in leaving],
+                    labels=[a.name for a in leaving],
+                    scale=np.max([a.model.noise_floor for a in leaving], axis=0),
+                    board=self.board,
+                    children=children,
+                ),
+                children,
             )
         return self.action(leaving[0])
 
-    def action(self, action: Action) -> py_trees.behaviour.Behaviour:
+    def action(self, action: Action) -> Behaviour:
         """``ActionSequence[AnomalyGuard(TrackAction), what follows]``; what follows a
         back edge is its ``LoopBack``."""
-        guard = compile_action(
-            action,
-            self.robot,
-            board=self.board,
-            alpha=self.graph.alpha,
-            consecutive=self.graph.consecutive,
-            monitoring=self.switches[action.name],
+        monitoring = self.switches[action.name]
+        guard = self.take(
+            ("guard", action.name, id(action.model), monitoring, self.alpha, self.consecutive),
+            lambda: compile_action(
+                action,
+                self.robot,
+                board=self.board,
+                alpha=self.alpha,
+                consecutive=self.consecutive,
+                monitoring=monitoring,
+            ),
         )
         if action.back_edge:
-            follow: py_trees.behaviour.Behaviour = LoopBack(
-                f"back to {action.target}", loop=action.target, action=action.name
+            name = f"back to {action.target}"
+            follow = self.take(
+                ("back", name, action.name),
+                lambda: LoopBack(name, loop=action.target, action=action.name),
             )
         else:
             follow = self.node(action.target, after=action.name)
-        return ActionSequence(action.name, children=[guard, follow])
+        children = [guard, follow]
+        return self.take(
+            ("sequence", action.name),
+            lambda: ActionSequence(action.name, children=children),
+            children,
+        )
 
 
 def _switches(graph: TaskGraph, monitoring: bool | Mapping[str, bool]) -> dict[str, bool]:
@@ -186,3 +360,38 @@ def _switches(graph: TaskGraph, monitoring: bool | Mapping[str, bool]) -> dict[s
             f"monitoring names unknown actions {unknown}; the graph has {sorted(graph.actions)}"
         )
     return {name: bool(monitoring.get(name, True)) for name in graph.actions}
+
+
+_BASE = uuid.uuid4().int
+_COUNTER = itertools.count()
+_MASK = (1 << 128) - 1
+_IDS_LOCK = threading.RLock()
+
+
+def _next_id() -> uuid.UUID:
+    return uuid.UUID(int=(_BASE + next(_COUNTER)) & _MASK)
+
+
+_SEQUENTIAL = SimpleNamespace(uuid4=_next_id)
+
+
+@contextmanager
+def sequential_ids() -> Iterator[None]:
+    """Behaviours built inside get ``id``s from a random base plus a counter.
+
+    py_trees gives every behaviour ``uuid.uuid4()`` (an OS random read each), looking
+    ``uuid`` up in ``py_trees.behaviour``; inside this block that name stands for an
+    object whose ``uuid4`` counts up from a random base drawn once per process. The ids
+    are ``uuid.UUID`` values, never repeated within a process, and collide across
+    processes no more often than random ones. Other threads building behaviours
+    meanwhile get such ids too, which are as unique; compilations in several threads
+    take turns.
+    """
+    module: Any = py_trees.behaviour
+    with _IDS_LOCK:
+        saved = module.uuid
+        module.uuid = _SEQUENTIAL
+        try:
+            yield
+        finally:
+            module.uuid = saved

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import re
+import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any, TypeVar
@@ -120,10 +121,40 @@ def check_revision(revision: Any) -> int:
     return int(_scalar(revision, "revision", int, min_val=0))
 
 
+# Models are immutable (read-only arrays, attributes that cannot be set), so a model found
+# valid stays valid: remembered by identity while it lives, with its sample rate and
+# noise floor for check_compatible. Every edit checks the whole graph; this makes that
+# check cost the new models' arrays only.
+_VALID: dict[int, tuple[weakref.ref, tuple[float, bytes]]] = {}
+
+
+def _forget(key: int) -> Callable[[weakref.ref], None]:
+    return lambda _: _VALID.pop(key, None)
+
+
+def _valid_signature(model: ActionModel) -> tuple[float, bytes] | None:
+    known = _VALID.get(id(model))
+    if known is not None and known[0]() is model:
+        return known[1]
+    return None
+
+
 def check_model(model: Any, what: str) -> ActionModel:
-    """Raise GraphError unless ``model`` is a complete, finite model of the 15-D state."""
+    """Raise GraphError unless ``model`` is a complete, finite model of the 15-D state.
+
+    A model that passed once is not checked again (models are immutable).
+    """
     if not isinstance(model, ActionModel):
         raise GraphError(f"{what} must be an ActionModel, got {type(model).__name__}")
+    if _valid_signature(model) is None:
+        _check_model_fields(model, what)
+        key = id(model)
+        signature = (float(model.rate_hz), model.noise_floor.tobytes())
+        _VALID[key] = (weakref.ref(model, _forget(key)), signature)
+    return model
+
+
+def _check_model_fields(model: ActionModel, what: str) -> None:
     mean = model.mean
     if not isinstance(mean, np.ndarray) or mean.ndim != 2 or mean.shape[1] != STATE_DIM:
         raise GraphError(
@@ -157,11 +188,13 @@ def check_model(model: Any, what: str) -> ActionModel:
             raise GraphError(f"{what} {key} must be finite and > 0, got {value!r}")
     if isinstance(model.seed, bool) or not isinstance(model.seed, (int, np.integer)):
         raise GraphError(f"{what} seed must be an int, got {model.seed!r}")
-    return model
 
 
 def check_compatible(model: ActionModel, reference: ActionModel, what: str, of: str) -> None:
     """Raise GraphError unless ``model`` has the sample rate and noise floor of ``reference``."""
+    mine, theirs = _valid_signature(model), _valid_signature(reference)
+    if mine is not None and mine == theirs:
+        return
     if float(model.rate_hz) != float(reference.rate_hz):
         raise GraphError(f"{what} is sampled at {model.rate_hz} Hz; {of} at {reference.rate_hz} Hz")
     if not np.array_equal(model.noise_floor, reference.noise_floor):

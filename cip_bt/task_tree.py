@@ -9,7 +9,7 @@ import py_trees
 from py_trees.common import Status
 
 from cip_bt.behaviours import BoardRecords, StopOnShutdown, TaskBoard, unique_namespace
-from cip_bt.compiler import compile_tree
+from cip_bt.compiler import CompiledTree
 from cip_bt.graph import TaskGraph
 from cip_bt.robot import Robot
 
@@ -35,7 +35,9 @@ class TaskTree(BoardRecords, StopOnShutdown, py_trees.decorators.Decorator):
     being closed releases them then.
 
     The tree is compiled in the constructor rather than in ``setup()`` so that an
-    invalid graph is reported where the task is created; compiling is cheap.
+    invalid graph is reported where the task is created; compiling is cheap, and a
+    recompile builds only what the edits changed (:attr:`compiled`, a
+    :class:`~cip_bt.compiler.CompiledTree`).
 
     Args:
         graph: the task graph (the single source of truth).
@@ -63,18 +65,21 @@ class TaskTree(BoardRecords, StopOnShutdown, py_trees.decorators.Decorator):
         self.board = TaskBoard(namespace or unique_namespace(), name=f"cip_bt/{name}")
         # Cleanup if it is dropped unclosed; holds the board, never the task.
         self._release = weakref.finalize(self, self.board.close)
-        root = compile_tree(graph, robot, board=self.board, monitoring=self.monitoring)
-        super().__init__(name=name, child=root)
+        self.compiled = CompiledTree(graph, robot, board=self.board, monitoring=self.monitoring)
+        super().__init__(name=name, child=self.compiled.root)
         self.compiled_revision = graph.revision
 
     def recompile(self) -> None:
-        """Compile the graph now and replace the child (not while RUNNING)."""
+        """Compile the graph now and replace the child (not while RUNNING).
+
+        Only what the edits changed is built; the rest of the previous tree is kept
+        (see :class:`~cip_bt.compiler.CompiledTree`). A child that is not INVALID is
+        stopped first, so a running tracker holds the robot.
+        """
         if self.status == Status.RUNNING:
             raise RuntimeError(f"{self.name}: cannot recompile while the task is running")
-        root = compile_tree(self.graph, self.robot, board=self.board, monitoring=self.monitoring)
         old = self.decorated
-        if old.status != Status.INVALID:
-            old.stop(Status.INVALID)
+        root = self.compiled.recompile(self.graph, robot=self.robot, monitoring=self.monitoring)
         old.parent = None
         self.children[0] = root
         self.decorated = root
