@@ -257,9 +257,15 @@ class _Compiler:
                 self.backs[action.target].append(action)
 
     def take(
-        self, key: tuple, build: Callable[[], Behaviour], children: Sequence[Behaviour] = ()
+        self,
+        key: tuple,
+        build: Callable[[], Behaviour],
+        children: Sequence[Behaviour] = (),
+        *,
+        size: int = 1,
     ) -> Behaviour:
-        """A kept behaviour of ``key`` linked to ``children``, or a new one from ``build``."""
+        """A kept behaviour of ``key`` linked to ``children``, or a new one from ``build``
+        (``size`` behaviours: a guard comes with its tracker)."""
         kept = self.spare.get(key)
         if kept:
             node = kept.pop()
@@ -273,7 +279,7 @@ class _Compiler:
             for child in children:  # kept ones still name their previous parent
                 child.parent = None
             node = build()
-            self.built += 1
+            self.built += size
         self.made.setdefault(key, []).append(node)
         return node
 
@@ -334,6 +340,7 @@ class _Compiler:
                 consecutive=self.consecutive,
                 monitoring=monitoring,
             ),
+            size=2,
         )
         if action.back_edge:
             name = f"back to {action.target}"
