@@ -340,6 +340,7 @@ class TaskGraph(GraphQueries):
         self.edits: list[Edit] = list(parts.edits)
         self._nodes = {node.id: node for node in parts.nodes}
         self._actions = {action.name: action for action in parts.actions}
+        self._checked = (self._nodes, self._actions)  # check_parts checked them
 
     def _commit(self, change: graph_edits.Change, anomaly: dict[str, Any] | None) -> str:
         """Check the changed graph, then make it this graph's: a new revision, logged."""
@@ -347,6 +348,7 @@ class TaskGraph(GraphQueries):
         details = check_record(change.details, "details")
         self._nodes = change.nodes
         self._actions = change.actions
+        self._checked = (self._nodes, self._actions)
         self.revision += 1
         self.edits.append(
             Edit(

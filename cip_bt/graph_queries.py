@@ -34,6 +34,7 @@ class GraphQueries:
     revision: int
     _nodes: dict[str, Node]
     _actions: dict[str, Action]
+    _checked: tuple[dict[str, Node], dict[str, Action]] | None = None
 
     # -- queries --------------------------------------------------------------------
 
@@ -123,8 +124,16 @@ class GraphQueries:
         more actions into one; every action's model
         is a finite :class:`~cip_bt.learning.ActionModel` of the 15-D state, all at one
         sample rate and noise floor (see :mod:`cip_bt.graph_checks`).
+
+        The maps of nodes and actions are replaced by every edit, never changed in
+        place, and what they hold is immutable; so maps that passed (at the edit, or
+        an earlier call) are not checked again.
         """
+        checked = self._checked
+        if checked is not None and checked[0] is self._nodes and checked[1] is self._actions:
+            return
         check_graph(self._nodes, self._actions)
+        self._checked = (self._nodes, self._actions)
 
     def summary(self) -> str:
         """A short text picture: one line per path, plus the decision states, merge
