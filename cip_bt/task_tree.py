@@ -8,13 +8,19 @@ from typing import Any
 import py_trees
 from py_trees.common import Status
 
-from cip_bt.behaviours import BoardRecords, StopOnShutdown, TaskBoard, unique_namespace
+from cip_bt.behaviours import (
+    BoardRecords,
+    FlatIterate,
+    StopOnShutdown,
+    TaskBoard,
+    unique_namespace,
+)
 from cip_bt.compiler import CompiledTree
 from cip_bt.graph import TaskGraph
 from cip_bt.robot import Robot
 
 
-class TaskTree(BoardRecords, StopOnShutdown, py_trees.decorators.Decorator):
+class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.Decorator):
     """Owns the tree compiled from a task graph and keeps it in step with the graph.
 
     Put it anywhere in a host tree. Its child is the compiled task; whenever the graph's
@@ -68,6 +74,9 @@ class TaskTree(BoardRecords, StopOnShutdown, py_trees.decorators.Decorator):
         self.compiled = CompiledTree(graph, robot, board=self.board, monitoring=self.monitoring)
         super().__init__(name=name, child=self.compiled.root)
         self.compiled_revision = graph.revision
+        self._tip: py_trees.behaviour.Behaviour | None = None
+        self._tip_message = ""
+        self._tip_text = ""
 
     def recompile(self) -> None:
         """Compile the graph now and replace the child (not while RUNNING).
@@ -135,6 +144,35 @@ class TaskTree(BoardRecords, StopOnShutdown, py_trees.decorators.Decorator):
             chosen = ", ".join(f"{d.decision}->{d.chosen}" for d in self.board.trace)
             self.feedback_message = f"done ({chosen})" if chosen else "done"
         else:
-            tip = self.decorated.tip()
-            self.feedback_message = f"{tip.name}: {tip.feedback_message}" if tip else ""
+            self._follow_tip = True  # formatted when read, or when the task stops
         return status
+
+    @property
+    def feedback_message(self) -> str:  # type: ignore[override]
+        """What the task is doing: while RUNNING ``<tip>: <its feedback>`` (the running
+        tracker, say), else the reason it ended or the revision it started with."""
+        if self._follow_tip:
+            return self._running_message()
+        return self._feedback
+
+    @feedback_message.setter
+    def feedback_message(self, text: str) -> None:
+        self._follow_tip = False
+        self._feedback = text
+
+    def terminate(self, new_status: Status) -> None:
+        """Keep the running message as it was at the last tick (the tip is still there)."""
+        if self._follow_tip:
+            self.feedback_message = self._running_message()
+
+    def _running_message(self) -> str:
+        """``<tip>: <its feedback>``, formatted again only when either changed (a tick
+        mostly finds the same tracker with the same message)."""
+        tip = self.decorated.tip()
+        if tip is None:
+            return ""
+        message = tip.feedback_message
+        if tip is not self._tip or message is not self._tip_message:
+            self._tip, self._tip_message = tip, message
+            self._tip_text = f"{tip.name}: {message}"
+        return self._tip_text

@@ -294,3 +294,22 @@ def test_sequential_ids_are_unique_uuids_and_scoped():
     assert py_trees.behaviour.uuid is uuid  # restored after the block
     outside = py_trees.behaviours.Success(name="outside")
     assert outside.id.version == 4 and outside.id not in {node.id for node in made}
+
+
+def test_compiled_trees_iterate_in_py_trees_order(loop_graph, merge_graph, extended_graph):
+    from cip_bt.behaviours import post_order
+
+    def recursive(node):  # Behaviour.iterate as py_trees writes it
+        for child in node.children:
+            yield from recursive(child)
+        yield node
+
+    for graph in (loop_graph, merge_graph, extended_graph):
+        robot = FakeRobot(initial=graph.action(graph.outgoing("start")[0].name).model.mean[0])
+        with TaskTree(graph, robot) as task:
+            host = py_trees.composites.Sequence("host", memory=True, children=[task])
+            assert list(host.iterate()) == list(recursive(host))
+            assert list(task.iterate()) == post_order(task) == list(recursive(task))
+            assert list(task.iterate(direct_descendants=True)) == [task.decorated, task]
+            for node in task.iterate():
+                assert list(node.iterate()) == list(recursive(node))

@@ -9,12 +9,14 @@ from cip_bt.behaviours.robot_io import RobotFault, RobotIO
 from cip_bt.behaviours.solution_pool import SolutionPool, Transition, entry_point
 from cip_bt.behaviours.stopping import ActionSequence, StopOnShutdown
 from cip_bt.behaviours.track_action import TrackAction
+from cip_bt.behaviours.walk import FlatIterate, post_order
 
 __all__ = [
     "ActionSequence",
     "AnomalyGuard",
     "BoardRecords",
     "DecisionSelector",
+    "FlatIterate",
     "LoopBack",
     "RobotFault",
     "RetryLoop",
@@ -25,5 +27,6 @@ __all__ = [
     "TrackAction",
     "Transition",
     "entry_point",
+    "post_order",
     "unique_namespace",
 ]

@@ -67,7 +67,8 @@ class AnomalyGuard(StopOnShutdown, py_trees.decorators.Decorator):
         if not self.monitoring or step is None or measured is None:
             return tracker.status
         try:
-            found = self.monitor.update(step, measured)
+            # The tracker's RobotIO has checked the sample's shape and finiteness.
+            found = self.monitor.update_measured(step, measured)
         except Exception as exc:
             reason = f"anomaly monitor raised {type(exc).__name__}: {exc}"
             problem = tracker.halt("after the anomaly monitor failed")

@@ -11,12 +11,13 @@ from py_trees.common import Status
 from cip_bt.behaviours.board import TaskBoard
 from cip_bt.behaviours.robot_io import RobotFault, RobotIO
 from cip_bt.behaviours.stopping import StopOnShutdown
+from cip_bt.behaviours.walk import FlatIterate
 from cip_bt.records import DecisionRecord, FaultRecord
 from cip_bt.robot import Robot
 from cip_bt.state import MODALITIES, ORIENTATION, STATE_DIM, quat_align
 
 
-class DecisionSelector(StopOnShutdown, py_trees.composites.Selector):
+class DecisionSelector(StopOnShutdown, FlatIterate, py_trees.composites.Selector):
     """Pick the branch whose first mean sample is nearest on its modalities; tick only it.
 
     On entry the state is measured and, for each child, the Euclidean distance between

@@ -30,6 +30,7 @@ from py_trees.common import Status
 from cip_bt.behaviours.board import TaskBoard
 from cip_bt.behaviours.robot_io import RobotIO
 from cip_bt.behaviours.stopping import StopOnShutdown
+from cip_bt.behaviours.walk import FlatIterate
 from cip_bt.records import RetryLimitRecord, RetryRecord
 from cip_bt.robot import Robot
 
@@ -55,7 +56,7 @@ class LoopBack(py_trees.behaviour.Behaviour):
         return Status.FAILURE
 
 
-class RetryLoop(StopOnShutdown, py_trees.decorators.Decorator):
+class RetryLoop(StopOnShutdown, FlatIterate, py_trees.decorators.Decorator):
     """Run the subtree from a node again each time one of its back edges comes round.
 
     See the module documentation for the life cycle. Stopping the loop (preemption,

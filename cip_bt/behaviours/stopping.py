@@ -10,6 +10,8 @@ from __future__ import annotations
 import py_trees
 from py_trees.common import Status
 
+from cip_bt.behaviours.walk import FlatIterate
+
 
 class StopOnShutdown:
     """Mixin for py_trees behaviours: ``shutdown()`` stops the behaviour if RUNNING.
@@ -26,11 +28,12 @@ class StopOnShutdown:
             self.stop(Status.INVALID)  # type: ignore[attr-defined]
 
 
-class ActionSequence(StopOnShutdown, py_trees.composites.Sequence):
+class ActionSequence(StopOnShutdown, FlatIterate, py_trees.composites.Sequence):
     """An action of a compiled task: ``Sequence(memory)[guard, what follows]``.
 
     A py_trees ``Sequence`` that also stops on ``shutdown()``, so that a compiled tree
-    ticked without a :class:`~cip_bt.task_tree.TaskTree` restarts cleanly as well.
+    ticked without a :class:`~cip_bt.task_tree.TaskTree` restarts cleanly as well, and
+    walks its subtree in one pass (:class:`~cip_bt.behaviours.walk.FlatIterate`).
 
     Args:
         name: the action's name.

@@ -102,7 +102,19 @@ class StepDistances:
         # One sum catches any NaN or inf; the full check runs only to rule out overflow.
         if not math.isfinite(sum(values)) and not all(map(math.isfinite, values)):
             raise ValueError(f"x must be finite, got {sample}")
-        qw, qx, qy, qz = values[_Q0:_Q1]
+        return self._of(step, sample, values[_Q0:_Q1])
+
+    def at_finite(self, t: int, x: np.ndarray) -> tuple[float, float, float]:
+        """:meth:`at` for a sample already known to be a float64 array of 15 finite
+        numbers, such as a robot's sample that the behaviours' checks passed: the same
+        distances without checking that again. The step and the quaternion's norm are
+        still checked (ValueError, TypeError as for :meth:`at`)."""
+        return self._of(self._step(t), x, x[_Q0:_Q1].tolist())
+
+    def _of(
+        self, step: int, sample: np.ndarray, quaternion: list[float]
+    ) -> tuple[float, float, float]:
+        qw, qx, qy, qz = quaternion
         norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise ValueError(

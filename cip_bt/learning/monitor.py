@@ -14,6 +14,7 @@ non-None result therefore never misses the anomaly by calling once too often.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from operator import truediv
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ __all__ = ["DEFAULT_CONSECUTIVE", "Anomaly", "AnomalyMonitor"]
 
 _NAMES = tuple(MODALITIES)
 _INDICES = tuple(range(len(_NAMES)))
+_NO_RUNS = (0,) * len(_NAMES)
 
 
 @dataclass(frozen=True)
@@ -119,14 +121,25 @@ class AnomalyMonitor:
             ValueError: ``t`` not in [0, n_steps), ``x`` not shape (15,), NaN or inf in
                 ``x``, or its quaternion's norm far from 1. Nothing changes.
         """
-        distances = self._distances.at(t, x)
+        return self._judge(t, self._distances.at(t, x))
+
+    def update_measured(self, t: int, x: np.ndarray) -> Anomaly | None:
+        """:meth:`update` for a sample known to be a float64 array of 15 finite numbers
+        (what :class:`~cip_bt.behaviours.robot_io.RobotIO` passes on): the same result,
+        without checking the shape and finiteness again. ValueError for a step out of
+        range or a quaternion far from unit, as :meth:`update`."""
+        return self._judge(t, self._distances.at_finite(t, x))
+
+    def _judge(self, t: int, distances: tuple[float, float, float]) -> Anomaly | None:
         if self.anomaly is not None:
             return self.anomaly
-        ratios, runs, starts = self._ratios, self._runs, self._starts
+        self._ratios = ratios = list(map(truediv, distances, self._thresholds))
+        runs, starts = self._runs, self._starts
+        if max(ratios) <= 1.0:  # the usual step: no modality over threshold, every run ends
+            runs[:] = _NO_RUNS
+            return None
         fired = -1
-        for i, distance, threshold in zip(_INDICES, distances, self._thresholds, strict=True):
-            ratio = distance / threshold
-            ratios[i] = ratio
+        for i, ratio in zip(_INDICES, ratios, strict=True):
             if ratio <= 1.0:
                 runs[i] = 0
                 continue

@@ -78,18 +78,18 @@ def test_a_fault_of_the_tracker_fails_both(s1_model, robot, board):
 
 def test_a_fault_of_the_monitor_fails_it_and_stops_the_tracker(s1_model, robot, board):
     node = guard(s1_model, robot, board)
-    update = node.monitor.update
+    update = node.monitor.update_measured  # what the guard calls with a robot's sample
 
     def breaks_at_step_12(t, x):
         if t == 12:
             raise ArithmeticError("monitor broke")
         return update(t, x)
 
-    node.monitor.update = breaks_at_step_12
+    node.monitor.update_measured = breaks_at_step_12
     assert runs(run(node, robot, [node, node.tracker])) == [((R, R), 12), ((F, N), 1)]
     assert (board.fault.node, board.fault.call, board.fault.step) == ("guard s1", "monitor", 12)
     assert "ArithmeticError: monitor broke" in board.fault.reason and robot.holds == [12]
-    node.monitor.update = update
+    node.monitor.update_measured = update
     assert_restarts(node, robot)
 
 
