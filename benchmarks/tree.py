@@ -14,6 +14,10 @@ Prints, measured side by side in one run, each figure beside its target:
   of 1000;
 * ``compile_tree`` (a fresh compile) of both graphs.
 
+The tick is also measured without a host, by ``tick_once()`` on both roots, to show the
+behaviours' own cost apart from the host's walk of the tree. Times are CPU time of this
+thread (``time.thread_time``), so that other processes on a shared machine do not count.
+
 Run: ``python benchmarks/tree.py``
 """
 
@@ -84,30 +88,33 @@ def bare_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
     return py_trees.decorators.PassThrough(name=graph.name, child=node(graph.start.id))
 
 
-def run_ticks(host: py_trees.trees.BehaviourTree, step) -> tuple[float, int]:
+def run_ticks(root: py_trees.behaviour.Behaviour, step, *, host: bool) -> tuple[float, int]:
+    """Seconds and ticks of one run, ticked by a host ``BehaviourTree`` or by
+    ``tick_once`` on the root."""
+    tick = py_trees.trees.BehaviourTree(root).tick if host else root.tick_once
     ticks = 0
     start = time.thread_time()
     while True:
-        host.tick()
+        tick()
         step()
         ticks += 1
-        if host.root.status != Status.RUNNING:
+        if root.status != Status.RUNNING:
             break
     return time.thread_time() - start, ticks
 
 
-def tick_costs(graph: TaskGraph, repeats: int = 9) -> tuple[float, float]:
-    """Median seconds per host tick: the compiled task, the bare tree (interleaved)."""
+def tick_costs(graph: TaskGraph, *, host: bool, repeats: int = 9) -> tuple[float, float]:
+    """Median seconds per tick: the compiled task, the bare tree (interleaved)."""
     first = graph.action(graph.outgoing("start")[0].name).model
     compiled, bare = [], []
     for _ in range(repeats):
         robot = FakeRobot(initial=first.mean[0])
         task = TaskTree(graph, robot, namespace="/bench")
-        seconds, ticks = run_ticks(py_trees.trees.BehaviourTree(task), robot.step)
+        seconds, ticks = run_ticks(task, robot.step, host=host)
         assert task.status == Status.SUCCESS
         task.close()
         compiled.append(seconds / ticks)
-        seconds, ticks_bare = run_ticks(py_trees.trees.BehaviourTree(bare_tree(graph)), int)
+        seconds, ticks_bare = run_ticks(bare_tree(graph), int, host=host)
         assert ticks_bare == ticks, (ticks_bare, ticks)
         bare.append(seconds / ticks)
     return statistics.median(compiled), statistics.median(bare)
@@ -176,20 +183,26 @@ def edit_and_tick(graph: TaskGraph, branch: ActionModel, repeats: int) -> float:
 
 def main() -> None:
     graph = five_action_graph()
-    compiled, bare = tick_costs(graph)
-    print("tick under a host BehaviourTree, 5 actions and 2 decision states (median of 9):")
-    print(f"  compiled task (TaskTree, fake robot):   {compiled * 1e6:8.1f} us/tick")
-    print(f"  bare py_trees tree, same shape:         {bare * 1e6:8.1f} us/tick")
-    print(f"  ratio:                                  {compiled / bare:8.2f}x  (target <= 1.5x)")
+    compiled, bare = tick_costs(graph, host=True)
+    alone, bare_alone = tick_costs(graph, host=False)
+    print("tick, 5 actions and 2 decision states, CPU time (median of 9 runs each):")
+    print("  under a host BehaviourTree (its tick() walks the whole tree after ticking):")
+    print(f"    compiled task (TaskTree, fake robot): {compiled * 1e6:8.1f} us/tick")
+    print(f"    bare py_trees tree, same shape:       {bare * 1e6:8.1f} us/tick")
+    print(f"    ratio:                                {compiled / bare:8.2f}x  (target <= 1.5x)")
+    print("  ticked by tick_once() on the root, no host (the behaviours' own cost):")
+    print(f"    compiled task (TaskTree, fake robot): {alone * 1e6:8.1f} us/tick")
+    print(f"    bare py_trees tree, same shape:       {bare_alone * 1e6:8.1f} us/tick")
+    print(f"    ratio:                                {alone / bare_alone:8.2f}x  (no target)")
     for decisions, repeats in ((100, 15), (1000, 5)):
         big, branch = decision_chain(decisions)
         nodes = len(big.actions)
         direct = compile_time(big, repeats)
         edit = edit_and_tick(big, branch, repeats)
-        target = "  (target <= 5 ms)" if decisions == 100 else "  (measured, no target)"
-        print(f"{decisions} decision states, {nodes} actions (median of {repeats}):")
-        print(f"  compile_tree:                           {direct * 1e3:8.2f} ms")
-        print(f"  an edit plus the next tick:             {edit * 1e3:8.2f} ms{target}")
+        target = "(target <= 5 ms)" if decisions == 100 else "(no target)"
+        print(f"{decisions} decision states, {nodes} actions, CPU time (median of {repeats}):")
+        print(f"  compile_tree, a fresh compile:        {direct * 1e3:8.2f} ms  (no target)")
+        print(f"  an edit plus the host's next tick:    {edit * 1e3:8.2f} ms  {target}")
 
 
 if __name__ == "__main__":

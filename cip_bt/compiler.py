@@ -42,6 +42,7 @@ Every behaviour gets its py_trees ``id`` from :func:`sequential_ids`: a per-proc
 
 from __future__ import annotations
 
+import gc
 import itertools
 import threading
 import uuid
@@ -185,7 +186,7 @@ class CompiledTree:
     ) -> py_trees.behaviour.Behaviour:
         compiler = _Compiler(graph, self.robot, self.board, _switches(graph, monitoring), spare)
         self._kept = {}  # a failed build keeps nothing it may have relinked
-        with sequential_ids():
+        with sequential_ids(), _collector_paused():
             root = compiler.node(graph.start.id)
         self._kept = compiler.made
         self.built = compiler.built
@@ -402,3 +403,21 @@ def sequential_ids() -> Iterator[None]:
             yield
         finally:
             module.uuid = saved
+
+
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """No cyclic garbage collection while a tree is built.
+
+    Building allocates many small containers (each behaviour has its lists, logger and
+    tick generator), which makes the collector run often and, with a large tree alive,
+    walk every object: half of a compile of 1000 decision states. Nothing built here
+    is garbage yet, so pausing it loses nothing; it resumes (if it ran) afterwards.
+    """
+    running = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if running:
+            gc.enable()

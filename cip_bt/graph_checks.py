@@ -129,7 +129,10 @@ _VALID: dict[int, tuple[weakref.ref, tuple[float, bytes]]] = {}
 
 
 def _forget(key: int) -> Callable[[weakref.ref], None]:
-    return lambda _: _VALID.pop(key, None)
+    def forget(_: weakref.ref) -> None:
+        _VALID.pop(key, None)
+
+    return forget
 
 
 def _valid_signature(model: ActionModel) -> tuple[float, bytes] | None:

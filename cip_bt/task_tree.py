@@ -148,7 +148,7 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         return status
 
     @property
-    def feedback_message(self) -> str:  # type: ignore[override]
+    def feedback_message(self) -> str:
         """What the task is doing: while RUNNING ``<tip>: <its feedback>`` (the running
         tracker, say), else the reason it ended or the revision it started with."""
         if self._follow_tip:

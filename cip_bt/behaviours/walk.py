@@ -12,6 +12,7 @@ stack in time linear in the number of nodes.
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import cast
 
 import py_trees
 
@@ -47,6 +48,7 @@ class FlatIterate:
         Args:
             direct_descendants: only the children, then this node.
         """
+        node = cast(py_trees.behaviour.Behaviour, self)
         if direct_descendants:
-            return iter([*self.children, self])
-        return iter(post_order(self))  # type: ignore[arg-type]
+            return iter([*node.children, node])
+        return iter(post_order(node))
