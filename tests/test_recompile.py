@@ -313,3 +313,15 @@ def test_compiled_trees_iterate_in_py_trees_order(loop_graph, merge_graph, exten
             assert list(task.iterate(direct_descendants=True)) == [task.decorated, task]
             for node in task.iterate():
                 assert list(node.iterate()) == list(recursive(node))
+
+
+def test_a_monitoring_switch_rebuilds_only_that_guard(extended_graph):
+    robot = FakeRobot(initial=extended_graph.action("s1A").model.mean[0])
+    compiled = CompiledTree(extended_graph, robot, board=board("switch"))
+    before = {node.name: node for node in compiled.root.iterate()}
+    compiled.recompile(extended_graph, monitoring={"s2": False})
+    after = {node.name: node for node in compiled.root.iterate()}
+    assert {name for name in after if after[name] is not before[name]} == {"guard s2", "track s2"}
+    assert after["guard s2"].monitoring is False and after["guard s1B"].monitoring is True
+    fresh = compile_tree(extended_graph, robot, namespace="/switch", monitoring={"s2": False})
+    assert describe(compiled.root) == describe(fresh)
