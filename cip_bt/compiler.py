@@ -130,7 +130,7 @@ class CompiledTree:
         self.board = board
         self.built = 0
         self._kept: dict[tuple, list[py_trees.behaviour.Behaviour]] = {}
-        self.root = self._compile(graph, monitoring)
+        self.root = self._compile(graph, _switches(graph, monitoring))
 
     @classmethod
     def of_valid(
@@ -147,7 +147,7 @@ class CompiledTree:
         compiled.board = board
         compiled.built = 0
         compiled._kept = {}
-        compiled.root = compiled._compile(graph, monitoring)
+        compiled.root = compiled._compile(graph, _switches(graph, monitoring))
         return compiled
 
     def recompile(
@@ -168,23 +168,25 @@ class CompiledTree:
 
         Raises:
             GraphError: the graph is invalid; the previous tree is kept as it was.
+            ValueError: ``monitoring`` names unknown actions; the same.
         """
         graph.validate()
+        switches = _switches(graph, monitoring)
         if self.root.status != Status.INVALID:
             self.root.stop(Status.INVALID)
         spare = self._kept
         if robot is not None and robot is not self.robot:
             self.robot, spare = robot, {}
-        self.root = self._compile(graph, monitoring, spare=spare)
+        self.root = self._compile(graph, switches, spare=spare)
         return self.root
 
     def _compile(
         self,
         graph: TaskGraph,
-        monitoring: bool | Mapping[str, bool],
+        switches: Mapping[str, bool],
         spare: dict[tuple, list[py_trees.behaviour.Behaviour]] | None = None,
     ) -> py_trees.behaviour.Behaviour:
-        compiler = _Compiler(graph, self.robot, self.board, _switches(graph, monitoring), spare)
+        compiler = _Compiler(graph, self.robot, self.board, switches, spare)
         self._kept = {}  # a failed build keeps nothing it may have relinked
         with sequential_ids(), _collector_paused():
             root = compiler.node(graph.start.id)

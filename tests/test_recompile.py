@@ -325,3 +325,17 @@ def test_a_monitoring_switch_rebuilds_only_that_guard(extended_graph):
     assert after["guard s2"].monitoring is False and after["guard s1B"].monitoring is True
     fresh = compile_tree(extended_graph, robot, namespace="/switch", monitoring={"s2": False})
     assert describe(compiled.root) == describe(fresh)
+
+
+def test_a_refused_monitoring_switch_keeps_the_previous_tree_running(extended_graph):
+    robot = FakeRobot(initial=extended_graph.action("s1A").model.mean[0])
+    compiled = CompiledTree(extended_graph, robot, board=board("refused-switch"))
+    root = compiled.root
+    for _ in range(3):
+        root.tick_once()
+        robot.step()
+    with pytest.raises(ValueError, match="unknown actions"):
+        compiled.recompile(extended_graph, monitoring={"s9": False})
+    assert compiled.root is root and root.status == Status.RUNNING and robot.holds == []
+    root.stop(Status.INVALID)
+    assert robot.holds == [3]
