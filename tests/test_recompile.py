@@ -223,13 +223,18 @@ def test_a_refinement_rebuilds_the_refined_action_and_the_decisions_it_leaves(
     assert after["track s2"].model is extended_graph.action("s2").model
 
 
-def test_a_running_tree_stopped_by_recompile_holds_the_robot_once(extended_graph):
-    robot = FakeRobot(initial=extended_graph.action("s1A").model.mean[0])
-    compiled = CompiledTree(extended_graph, robot, board=board("running"))
-    root = compiled.root
-    for _ in range(12):
-        root.tick_once()
+def running(graph: TaskGraph, name: str, ticks: int):
+    """A compiled tree of ``graph`` on a fake robot, ticked ``ticks`` times."""
+    robot = FakeRobot(initial=graph.action("s1A").model.mean[0])
+    compiled = CompiledTree(graph, robot, board=board(name))
+    for _ in range(ticks):
+        compiled.root.tick_once()
         robot.step()
+    return compiled, compiled.root, robot
+
+
+def test_a_running_tree_stopped_by_recompile_holds_the_robot_once(extended_graph):
+    compiled, root, robot = running(extended_graph, "running", 12)
     tracker = next(n for n in root.iterate() if n.name == "track s1A")
     assert tracker.status == Status.RUNNING and tracker.last_step == 11
     extended_graph.add_action("ds1", extended_graph.action("s2").model)
@@ -328,12 +333,7 @@ def test_a_monitoring_switch_rebuilds_only_that_guard(extended_graph):
 
 
 def test_a_refused_monitoring_switch_keeps_the_previous_tree_running(extended_graph):
-    robot = FakeRobot(initial=extended_graph.action("s1A").model.mean[0])
-    compiled = CompiledTree(extended_graph, robot, board=board("refused-switch"))
-    root = compiled.root
-    for _ in range(3):
-        root.tick_once()
-        robot.step()
+    compiled, root, robot = running(extended_graph, "refused-switch", 3)
     with pytest.raises(ValueError, match="unknown actions"):
         compiled.recompile(extended_graph, monitoring={"s9": False})
     assert compiled.root is root and root.status == Status.RUNNING and robot.holds == []
