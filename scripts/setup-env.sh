@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Creates .venv and installs cip_bt with its dev, hdf5 and btcpp extras; installs Debian's graphviz
+# Creates .venv and installs cip_bt with its dev, hdf5, btcpp and ray extras; installs Debian's graphviz
 # when the `dot` binary is missing. Re-running is cheap: pip runs only when
 # pyproject.toml changed since the last install.
 set -euo pipefail
@@ -26,6 +26,6 @@ stamp=.venv/.cip_bt-installed
 want="$(sha256sum pyproject.toml | cut -d' ' -f1)"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "setup: installing cip_bt and its dependencies into .venv" >&2
-    .venv/bin/python -m pip install -q -e '.[dev,hdf5,btcpp]'
+    .venv/bin/python -m pip install -q -e '.[dev,hdf5,btcpp,ray]'
     echo "$want" > "$stamp"
 fi

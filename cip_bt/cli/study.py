@@ -4,11 +4,14 @@
 protocol, the threshold floor, SBP's exclusion of visited solutions, the methods and
 tasks) and writes its outputs; ``--sweep NAME`` runs one of the sweeps instead;
 ``--report DIR`` writes DIR/report.md again from the results, variants and sweeps there.
+``--backend ray [--address ADDR]`` runs the jobs on a Ray cluster instead of local worker
+processes; the results are the same.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -24,6 +27,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     """``cip-bt study``: run the study or a sweep, or write a report again."""
     from cip_bt.progress import ProgressLines
     from cip_bt.study import rewrite_report, run_study, run_sweep
+    from cip_bt.study.runner import campaign_summary
 
     if args.report is not None:
         if not (Path(args.report) / "results.json").exists():
@@ -31,21 +35,39 @@ def cmd_study(args: argparse.Namespace) -> int:
         print(f"== wrote {rewrite_report(Path(args.report))}")
         return EXIT_OK
     config = _config(args)
+    backend = _backend(args, config)
     started = time.perf_counter()
     progress = ProgressLines(print)
     if args.sweep is not None:
         out = Path(args.out or f"out/sweeps/{args.sweep}")
         try:
-            run_sweep(args.sweep, base=config, out=out, progress=progress)
+            run_sweep(args.sweep, base=config, out=out, progress=progress, backend=backend)
         except ValueError as exc:
             raise CliError(str(exc)) from None
         print((out / "sweep.md").read_text(), end="")
     else:
         out = Path(args.out or "out/study")
-        result = run_study(config, out=out, progress=progress)
+        result = run_study(config, out=out, progress=progress, backend=backend)
         print(result.table())
+    print(f"== {campaign_summary(json.loads((out / 'campaign.json').read_text()))}")
     print(f"== {time.perf_counter() - started:.0f} s; results in {out}")
     return EXIT_OK
+
+
+def _backend(args: argparse.Namespace, config):
+    """The backend of ``--backend`` and ``--address``; a missing Ray is one line."""
+    from cip_bt.study import make_backend
+
+    if args.address is not None and args.backend != "ray":
+        raise CliError("--address is for --backend ray")
+    if args.backend == "ray":
+        try:
+            import ray  # noqa: F401  (checked here, so that a missing extra is one line)
+        except ImportError:
+            raise CliError(
+                "--backend ray needs Ray: pip install 'cip-bt[ray]' (or pip install ray)"
+            ) from None
+    return make_backend(args.backend, workers=config.workers, address=args.address)
 
 
 def _config(args: argparse.Namespace):
@@ -122,6 +144,19 @@ def add_parsers(sub) -> None:
         help="comma-separated tasks (default reorientation,contact-sorting)",
     )
     add("--sweep", choices=SWEEP_NAMES, default=None, help="run this sweep")
+    add(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="where the jobs run: worker processes here (default), or a Ray cluster "
+        "(pip install 'cip-bt[ray]')",
+    )
+    add(
+        "--address",
+        default=None,
+        help="with --backend ray: the cluster to join (ray start --head prints it); "
+        "default: a local Ray instance",
+    )
     add(
         "--report",
         default=None,

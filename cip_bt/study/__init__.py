@@ -14,7 +14,9 @@ goal, judged only by the scene's success check (the paper's binary metric, Sect.
   :mod:`~cip_bt.study.pressing`: each method's protocol within the common budget, and
   the evaluation;
 * :mod:`~cip_bt.study.switches`: what SBP's switches entered (:class:`Switch`);
-* :mod:`~cip_bt.study.runner`: jobs and worker processes (:func:`run_study`);
+* :mod:`~cip_bt.study.jobs`: one job per program (:class:`Job`, :func:`run_program`);
+  :mod:`~cip_bt.study.backends`: where jobs run (worker processes, a Ray cluster);
+  :mod:`~cip_bt.study.runner`: a campaign of jobs, retries, progress (:func:`run_study`);
   :mod:`~cip_bt.study.sweeps`: one setting varied (:func:`run_sweep`);
 * :mod:`~cip_bt.study.statistics`, :mod:`~cip_bt.study.results`,
   :mod:`~cip_bt.study.population`: the analysis;
@@ -25,17 +27,18 @@ Nothing is set per task or method, and no constant that runs a study carries a r
 the paper observed: the paper's findings appear in the report, as the comparison.
 """
 
+from cip_bt.study.backends import BACKENDS, Backend, WorkerDied, make_backend
 from cip_bt.study.config import METHODS, PROTOCOLS, TASKS, Budget, StudyConfig
+from cip_bt.study.jobs import Job, jobs_for, run_program
 from cip_bt.study.outputs import rewrite_report, write_outputs
 from cip_bt.study.perception import CUES, REACTION_TIME, ButtonPress, CueDetector
 from cip_bt.study.report import folder_report, report
 from cip_bt.study.results import ProgramResult, StudyResult
 from cip_bt.study.runner import (
-    Job,
+    Campaign,
     executions_per_minute,
-    jobs_for,
+    run_campaign,
     run_jobs,
-    run_program,
     run_study,
 )
 from cip_bt.study.statistics import cochrans_q, mcnemar
@@ -44,6 +47,7 @@ from cip_bt.study.switches import Switch
 from cip_bt.study.users import POPULATION, SimulatedUser, UserProfile
 
 __all__ = [
+    "BACKENDS",
     "CUES",
     "POPULATION",
     "REACTION_TIME",
@@ -51,8 +55,10 @@ __all__ = [
     "METHODS",
     "PROTOCOLS",
     "TASKS",
+    "Backend",
     "Budget",
     "ButtonPress",
+    "Campaign",
     "CueDetector",
     "Job",
     "ProgramResult",
@@ -61,13 +67,16 @@ __all__ = [
     "StudyResult",
     "Switch",
     "UserProfile",
+    "WorkerDied",
     "cochrans_q",
     "executions_per_minute",
     "folder_report",
     "jobs_for",
+    "make_backend",
     "mcnemar",
     "report",
     "rewrite_report",
+    "run_campaign",
     "run_jobs",
     "run_program",
     "run_study",

@@ -84,6 +84,9 @@ class StudyResult:
         users: each user's parameters (:class:`~cip_bt.study.users.UserProfile` dicts).
         population: the spread of the users' demonstrations
             (:func:`~cip_bt.study.population.demonstration_spread`).
+        campaign: how the jobs ran (a :class:`~cip_bt.study.runner.Campaign`: backend,
+            workers, retried jobs); written to campaign.json, not part of results.json,
+            which is the same whatever ran the jobs.
     """
 
     config: StudyConfig
@@ -91,6 +94,7 @@ class StudyResult:
     seconds: float
     users: list[dict[str, Any]] = field(default_factory=list)
     population: dict[str, Any] = field(default_factory=dict)
+    campaign: Any = field(default=None, compare=False, repr=False)
 
     def outcomes(self, task: str) -> np.ndarray:
         """Binary success, users x methods, for ``task``."""

@@ -1,123 +1,178 @@
-"""Running the study: one Job per (user, task, method), on worker processes.
+"""Running the study: its jobs on a backend, with retries and progress; run_study.
 
-Every program runs in its own fresh world; the same study seed gives the same results,
-whatever the number of workers.
+:func:`run_campaign` hands the jobs to a :mod:`~cip_bt.study.backends` backend, the
+longest first so that the workers finish together, runs a job again when its worker
+died, and reports each finished job as a progress line. Results come back in the order
+of the jobs, whatever the order they finished in: the same study seed gives the same
+results, whatever the backend and the number of workers.
 """
 
 from __future__ import annotations
 
+import json
 import math
-import multiprocessing
-import os
 import time
+from collections import deque
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
+from cip_bt.study.backends import Backend, WorkerDied, make_backend
 from cip_bt.study.config import StudyConfig
+from cip_bt.study.jobs import Job, jobs_for, run_program, study_world
 from cip_bt.study.outputs import write_outputs
 from cip_bt.study.population import demonstration_spread
-from cip_bt.study.programming import evaluate, program
 from cip_bt.study.results import ProgramResult, StudyResult
-from cip_bt.study.users import SimulatedUser, task_key
+from cip_bt.study.users import SimulatedUser
 
-if TYPE_CHECKING:
-    from cip_bt.sim import World
+__all__ = [
+    "RETRIES",
+    "Campaign",
+    "Job",
+    "campaign_summary",
+    "executions_per_minute",
+    "jobs_for",
+    "run_campaign",
+    "run_jobs",
+    "run_program",
+    "run_study",
+    "study_world",
+]
 
-
-@dataclass(frozen=True)
-class Job:
-    """One program: a user programs a task with a method, then it is evaluated."""
-
-    user: int
-    task: str
-    method: str
-    config: StudyConfig
-    save_graph: str | None = None
-
-    @property
-    def simulated_user(self) -> SimulatedUser:
-        """The user who programs."""
-        return SimulatedUser(index=self.user, study_seed=self.config.seed, fixed=self.config.fixed)
-
-    @property
-    def user_seed(self) -> int:
-        """The user's own seed: their parameters, demonstrations and button presses."""
-        return self.simulated_user.seed
-
-    @property
-    def task_key(self) -> int:
-        """A stable number for the task, to derive seeds from."""
-        return task_key(self.task)
-
-    @property
-    def session_seed(self) -> int:
-        """The placements of a user's sessions on a task; the same for every method."""
-        return self.simulated_user.session_seed(self.task)
+RETRIES = 2
+"""How many times a job whose worker died runs again before the campaign gives up."""
 
 
-def study_world(task: str, *, seed: int, spacing: float | None = None) -> World:
-    """The world of ``task``; contact-sorting with its targets ``spacing`` apart if given."""
-    from cip_bt.sim import make_world
-    from cip_bt.sim.config import DEFAULT_ROBOT, load_robot_config
-    from cip_bt.sim.scenes import ContactSorting
-    from cip_bt.sim.world import World
+@dataclass
+class Campaign:
+    """How a set of jobs ran: their results and the facts of the run.
 
-    if spacing is None or task != ContactSorting.name:
-        return make_world(task, seed=seed)
-    scene = ContactSorting(spacing=spacing)
-    config = load_robot_config(DEFAULT_ROBOT)
-    return World(scene, condition=scene.conditions[0], seed=seed, gui=False, config=config)
+    Attributes:
+        programs: one result per job, in the order of the jobs.
+        backend: the backend's name.
+        workers: jobs that ran at once.
+        retried: one record per job run again after its worker died (job index, user,
+            task, method, attempt, reason).
+        seconds: wall time.
+    """
+
+    programs: list[ProgramResult]
+    backend: str
+    workers: int
+    retried: list[dict[str, Any]] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """campaign.json: the facts of the run, without the results."""
+        return {
+            "backend": self.backend,
+            "workers": self.workers,
+            "jobs": len(self.programs),
+            "retried": self.retried,
+            "wall_time_s": self.seconds,
+        }
+
+    def summary(self) -> str:
+        """One line: where the jobs ran, and which ran again (:func:`campaign_summary`)."""
+        return campaign_summary(self.to_dict())
+
+    def write(self, out: Path) -> None:
+        """``out``/campaign.json."""
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "campaign.json").write_text(json.dumps(self.to_dict(), indent=2) + "\n")
 
 
-def run_program(job: Job) -> ProgramResult:
-    """Program ``job.task`` with ``job.method`` as user ``job.user``, then evaluate it."""
+def campaign_summary(data: dict[str, Any]) -> str:
+    """One line from campaign.json: where the jobs ran, and which ran again."""
+    head = f"{data['jobs']} jobs on {data['backend']}, {data['workers']} at once"
+    retried = data["retried"]
+    if not retried:
+        return f"{head}; none retried"
+    again = "; ".join(
+        f"user {r['user']} {r['task']} {r['method']} ({r['reason']})" for r in retried
+    )
+    return f"{head}; {len(retried)} retried after their worker died: {again}"
+
+
+# Relative wall time of a job by (task, method), measured on the default study; only the
+# order in which jobs start depends on it, never a result.
+_COST = {
+    ("reorientation", "CIP"): 1.0,
+    ("reorientation", "SBP"): 1.0,
+    ("reorientation", "UIP"): 1.0,
+    ("contact-sorting", "CIP"): 1.0,
+    ("contact-sorting", "SBP"): 1.0,
+    ("contact-sorting", "UIP"): 1.0,
+}
+
+
+def expected_cost(job: Job) -> float:
+    """A job's expected wall time relative to others (longer ones start first)."""
+    return _COST.get((job.task, job.method), 1.0) * (job.config.executions + 4)
+
+
+def run_campaign(
+    jobs: Sequence[Job],
+    *,
+    backend: Backend | None = None,
+    progress: Callable[[str], None] | None = None,
+    retries: int = RETRIES,
+) -> Campaign:
+    """Run ``jobs`` on ``backend`` (worker processes of this machine by default).
+
+    Raises:
+        RuntimeError: a job's worker died more than ``retries`` times.
+    """
+    backend = backend if backend is not None else make_backend("local")
+    say = progress or (lambda text: None)
     started = time.perf_counter()
-    result = ProgramResult(user=job.user, task=job.task, method=job.method, success=False)
-    save_graph = Path(job.save_graph) if job.save_graph else None
-    config = job.config
-    with study_world(job.task, seed=job.session_seed, spacing=config.spacing) as world:
-        conditions = list(world.conditions)
-        try:
-            session = program(
-                job.method,
-                job.task,
-                world,
-                job.simulated_user,
-                result,
-                config,
-                save_graph=save_graph,
-            )
-        except Exception as exc:  # a failed programming step fails the program, not the study
-            result.error = f"{type(exc).__name__}: {exc}"
-            result.seconds = time.perf_counter() - started
-            return result
-        result.executions = evaluate(session, conditions, repeats=config.executions)
-    result.success = all(e["success"] for e in result.executions)
-    result.seconds = time.perf_counter() - started
-    return result
+    results: dict[int, ProgramResult] = {}
+    attempts = [0] * len(jobs)
+    retried: list[dict[str, Any]] = []
+    queue = deque(sorted(range(len(jobs)), key=lambda i: -expected_cost(jobs[i])))
+    running: dict[Any, int] = {}
+    with backend:
+        while queue or running:
+            while queue and len(running) < backend.workers:
+                index = queue.popleft()
+                attempts[index] += 1
+                running[backend.submit(jobs[index])] = index
+            for handle in backend.wait(list(running)):
+                index = running.pop(handle)
+                job = jobs[index]
+                try:
+                    result = backend.result(handle)
+                except WorkerDied as exc:
+                    if attempts[index] > retries:
+                        raise RuntimeError(
+                            f"{job.describe()}: its worker died {attempts[index]} times; "
+                            f"giving up ({exc})"
+                        ) from exc
+                    record = {"job": index, "user": job.user, "task": job.task}
+                    record |= {"method": job.method, "attempt": attempts[index], "reason": str(exc)}
+                    retried.append(record)
+                    say(f"retrying {job.describe()}: {exc}")
+                    queue.appendleft(index)
+                    continue
+                results[index] = result
+                say(_line(len(results), len(jobs), result))
+    return Campaign(
+        programs=[results[i] for i in range(len(jobs))],
+        backend=backend.name,
+        workers=backend.workers,
+        retried=retried,
+        seconds=time.perf_counter() - started,
+    )
 
 
-def jobs_for(config: StudyConfig, *, graphs: Path | None = None) -> list[Job]:
-    """Every (user, task, method) program of the study; CIP graphs are saved in ``graphs``."""
-    return [
-        Job(
-            user=u,
-            task=t,
-            method=m,
-            config=config,
-            save_graph=str(graphs / t / f"user{u:02d}") if graphs and m == "CIP" else None,
-        )
-        for u in range(config.users)
-        for t in config.tasks
-        for m in config.methods
-    ]
-
-
-def _indexed(item: tuple[int, Job]) -> tuple[int, ProgramResult]:
-    index, job = item
-    return index, run_program(job)
+def _line(done: int, total: int, result: ProgramResult) -> str:
+    outcome = "success" if result.success else "failed"
+    extra = f" ({result.error})" if result.error else ""
+    return (
+        f"[{done:3d}/{total}] user {result.user:2d} {result.task:16s} "
+        f"{result.method}: {outcome}{extra} ({result.seconds:.0f} s)"
+    )
 
 
 def run_jobs(
@@ -126,33 +181,10 @@ def run_jobs(
     workers: int | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> list[ProgramResult]:
-    """Run ``jobs`` on ``workers`` processes (one per core by default); results in the
-    order of ``jobs``."""
-    workers = workers or os.cpu_count() or 1
-    say = progress or (lambda text: None)
-    results: dict[int, ProgramResult] = {}
-
-    def report(index: int, result: ProgramResult) -> None:
-        results[index] = result
-        outcome = "success" if result.success else "failed"
-        extra = f" ({result.error})" if result.error else ""
-        say(
-            f"[{len(results):3d}/{len(jobs)}] user {result.user:2d} {result.task:16s} "
-            f"{result.method}: {outcome}{extra} ({result.seconds:.0f} s)"
-        )
-
-    if workers == 1:
-        for index, job in enumerate(jobs):
-            report(index, run_program(job))
-    else:
-        # fork where there is one: workers start at once, and scripts need no main guard;
-        # the parent holds no PyBullet connection for them to inherit.
-        methods = multiprocessing.get_all_start_methods()
-        context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        with context.Pool(processes=workers) as pool:
-            for index, result in pool.imap_unordered(_indexed, enumerate(jobs)):
-                report(index, result)
-    return [results[i] for i in range(len(jobs))]
+    """Run ``jobs`` on ``workers`` local processes (one per core by default); results in
+    the order of ``jobs``."""
+    backend = make_backend("local", workers=workers)
+    return run_campaign(jobs, backend=backend, progress=progress).programs
 
 
 def run_study(
@@ -160,24 +192,29 @@ def run_study(
     *,
     out: str | Path | None = None,
     progress: Callable[[str], None] | None = None,
+    backend: Backend | None = None,
 ) -> StudyResult:
-    """Run the study; with ``out``, write results.json, report.md, plots and graphs."""
+    """Run the study on ``backend`` (``config.workers`` local processes by default); with
+    ``out``, write results.json, campaign.json, report.md, plots and graphs."""
     started = time.perf_counter()
     graphs = Path(out) / "graphs" if out is not None else None
-    programs = run_jobs(jobs_for(config, graphs=graphs), workers=config.workers, progress=progress)
+    backend = backend if backend is not None else make_backend("local", workers=config.workers)
+    campaign = run_campaign(jobs_for(config, graphs=graphs), backend=backend, progress=progress)
     users = [
         SimulatedUser(index=u, study_seed=config.seed, fixed=config.fixed).profile.to_dict()
         for u in range(config.users)
     ]
     result = StudyResult(
         config=config,
-        programs=programs,
+        programs=campaign.programs,
         seconds=time.perf_counter() - started,
         users=users,
-        population=demonstration_spread(programs),
+        population=demonstration_spread(campaign.programs),
+        campaign=campaign,
     )
     if out is not None:
         write_outputs(result, Path(out))
+        campaign.write(Path(out))
     return result
 
 

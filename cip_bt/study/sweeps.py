@@ -30,9 +30,11 @@ from pathlib import Path
 from typing import Any
 
 from cip_bt.records import plain
+from cip_bt.study.backends import Backend, make_backend
 from cip_bt.study.config import METHODS, TASKS, StudyConfig
+from cip_bt.study.jobs import jobs_for
 from cip_bt.study.results import ProgramResult, StudyResult
-from cip_bt.study.runner import jobs_for, run_jobs
+from cip_bt.study.runner import Campaign, run_campaign
 
 SWEEP_USERS = 10
 """Users of a sweep, unless told otherwise."""
@@ -124,12 +126,14 @@ def run_sweep(
     out: str | Path | None = None,
     progress: Callable[[str], None] | None = None,
     values: tuple[Any, ...] | None = None,
+    backend: Backend | None = None,
 ) -> dict[str, Any]:
     """Run the sweep ``name`` from ``base`` (its users, executions, seed, workers).
 
-    All values run in one pool of workers; ``values`` replaces the sweep's own (for a
-    quick check). With ``out`` it writes sweep.json, sweep.png and sweep.md there.
-    Returns the sweep.json contents.
+    All values run in one campaign on ``backend`` (``base.workers`` local processes by
+    default); ``values`` replaces the sweep's own (for a quick check). With ``out`` it
+    writes sweep.json, sweep.png, sweep.md and campaign.json there. Returns the
+    sweep.json contents.
 
     Raises:
         ValueError: an unknown sweep name.
@@ -144,7 +148,9 @@ def run_sweep(
     started = time.perf_counter()
     configs = [sweep.config(base, value) for value in sweep.values]
     jobs = [job for config in configs for job in jobs_for(config)]
-    programs = run_jobs(jobs, workers=base.workers, progress=progress)
+    backend = backend if backend is not None else make_backend("local", workers=base.workers)
+    campaign = run_campaign(jobs, backend=backend, progress=progress)
+    programs = campaign.programs
     points, start = [], 0
     for value, config in zip(sweep.values, configs, strict=True):
         count = len(jobs_for(config))
@@ -164,7 +170,7 @@ def run_sweep(
         }
     )
     if out is not None:
-        write_sweep(data, Path(out))
+        write_sweep(data, Path(out), campaign)
     return data
 
 
@@ -186,8 +192,8 @@ def _point(value: Any, config: StudyConfig, programs: list[ProgramResult]) -> di
     return point
 
 
-def write_sweep(data: dict[str, Any], out: Path) -> None:
-    """sweep.json, sweep.png and sweep.md into ``out``."""
+def write_sweep(data: dict[str, Any], out: Path, campaign: Campaign | None = None) -> None:
+    """sweep.json, sweep.png and sweep.md into ``out``; campaign.json if given."""
     from cip_bt.study.plots import plot_sweep
     from cip_bt.study.report_extras import sweep_table
 
@@ -195,3 +201,5 @@ def write_sweep(data: dict[str, Any], out: Path) -> None:
     (out / "sweep.json").write_text(json.dumps(data, indent=2) + "\n")
     plot_sweep(data, out / "sweep.png")
     (out / "sweep.md").write_text("\n".join(sweep_table(data)) + "\n")
+    if campaign is not None:
+        campaign.write(out)

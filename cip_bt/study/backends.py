@@ -1,0 +1,264 @@
+"""Where a study's jobs run: here, on worker processes of this machine, or on a Ray cluster.
+
+A :class:`Backend` starts jobs, waits for some of them to finish and hands back their
+results; :func:`~cip_bt.study.runner.run_campaign` drives it (which jobs go when, retries,
+progress). Three backends:
+
+* :class:`InProcess`: one job after the other in this process (one worker);
+* :class:`LocalPool`: forked worker processes of this machine (the default);
+* :class:`RayCluster`: Ray tasks, on a local Ray instance or an existing cluster
+  (``pip install 'cip-bt[ray]'``; Ray is imported only when this backend starts).
+
+A job whose worker process dies raises :class:`WorkerDied` from :meth:`Backend.result`;
+the campaign then runs the job again. Any other error of a job propagates as it is.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
+
+from cip_bt.study.jobs import Job, run_program
+from cip_bt.study.results import ProgramResult
+
+BACKENDS = ("local", "ray")
+"""The names ``cip-bt study --backend`` takes."""
+
+Program = Callable[[Job], ProgramResult]
+"""What runs a job; :func:`~cip_bt.study.jobs.run_program` unless told otherwise."""
+
+
+class WorkerDied(RuntimeError):
+    """The process that ran a job ended before the job did (killed, crashed, node lost)."""
+
+
+class Backend(Protocol):
+    """Runs jobs somewhere; a context manager that holds its workers while open.
+
+    Attributes:
+        name: ``local`` or ``ray``.
+        workers: how many jobs run at once.
+    """
+
+    name: str
+    workers: int
+
+    def __enter__(self) -> Backend: ...
+
+    def __exit__(self, *exc: object) -> None: ...
+
+    def submit(self, job: Job) -> Any:
+        """Start ``job``; returns a handle for :meth:`wait` and :meth:`result`."""
+        ...
+
+    def wait(self, running: list[Any]) -> list[Any]:
+        """Block until at least one of the ``running`` handles is done; returns those done."""
+        ...
+
+    def result(self, handle: Any) -> ProgramResult:
+        """The result of a finished job; WorkerDied if its worker process died."""
+        ...
+
+
+class _Call:
+    """A job :class:`InProcess` runs when its result is asked for."""
+
+    def __init__(self, program: Program, job: Job) -> None:
+        self.program, self.job = program, job
+
+
+class InProcess:
+    """Runs each job in this process, one after the other (one worker)."""
+
+    name = "local"
+    workers = 1
+
+    def __init__(self, *, program: Program = run_program) -> None:
+        self.program = program
+
+    def __enter__(self) -> InProcess:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def submit(self, job: Job) -> _Call:
+        """The job, to run in :meth:`result`."""
+        return _Call(self.program, job)
+
+    def wait(self, running: list[Any]) -> list[Any]:
+        """The first job: it runs when its result is asked for."""
+        return running[:1]
+
+    def result(self, handle: _Call) -> ProgramResult:
+        """Runs the job here and now."""
+        return handle.program(handle.job)
+
+
+class LocalPool:
+    """Worker processes of this machine, forked where the platform can.
+
+    A worker that dies breaks the whole pool: every job running on it is reported as
+    :class:`WorkerDied`, and the next job starts a fresh pool.
+
+    Args:
+        workers: processes; one per core by default.
+        program: what runs a job in a worker.
+    """
+
+    name = "local"
+
+    def __init__(self, *, workers: int | None = None, program: Program = run_program) -> None:
+        self.workers = workers or os.cpu_count() or 1
+        self.program = program
+        self._pool: ProcessPoolExecutor | None = None
+
+    def __enter__(self) -> LocalPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._close()
+
+    def _close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def submit(self, job: Job) -> Future:
+        """Start ``job`` on a worker process."""
+        if self._pool is None:
+            # fork where there is one: workers start at once, and scripts need no main
+            # guard; the parent holds no PyBullet connection for them to inherit.
+            methods = multiprocessing.get_all_start_methods()
+            context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+        return self._pool.submit(self.program, job)
+
+    def wait(self, running: list[Any]) -> list[Any]:
+        """The jobs done once at least one is."""
+        done, _ = wait(running, return_when=FIRST_COMPLETED)
+        return [handle for handle in running if handle in done]
+
+    def result(self, handle: Future) -> ProgramResult:
+        """The job's result; WorkerDied (and a fresh pool next) if a worker died."""
+        try:
+            return handle.result()
+        except BrokenProcessPool as exc:
+            self._close()
+            raise WorkerDied(f"a worker process died ({exc})") from exc
+
+
+def _ray():
+    """The ray module, or an ImportError naming the extra that installs it."""
+    try:
+        import ray
+    except ImportError as exc:
+        raise ImportError(
+            "the ray backend needs Ray: pip install 'cip-bt[ray]' (or pip install ray)"
+        ) from exc
+    return ray
+
+
+def _run(program: Program, job: Job) -> ProgramResult:
+    """A Ray task: ``program`` may be any callable (Ray remotes only functions)."""
+    return program(job)
+
+
+class RayCluster:
+    """Ray tasks, one CPU each, on a Ray cluster.
+
+    Without ``address`` it joins the Ray instance this process already set up, or the
+    cluster named by ``RAY_ADDRESS``, or starts a local one (and stops it when done).
+
+    Args:
+        address: the cluster to connect to (``ray start --head`` prints it), ``auto``
+            for the one running on this machine.
+        workers: jobs at once; the cluster's CPUs by default.
+        program: what runs a job in a Ray worker.
+    """
+
+    name = "ray"
+
+    def __init__(
+        self,
+        *,
+        address: str | None = None,
+        workers: int | None = None,
+        program: Program = run_program,
+    ) -> None:
+        self.address = address
+        self.workers = workers or 0
+        self.program = program
+        self._started = False
+        self._task: Any = None
+
+    def __enter__(self) -> RayCluster:
+        ray = _ray()
+        if not ray.is_initialized():
+            if self.address is None and not os.environ.get("RAY_ADDRESS"):
+                # Ray nices its workers to 15; on a shared machine they would then run
+                # only when nothing else wants the cores (the local pool runs at 0)
+                ray.init(include_dashboard=False, _system_config={"worker_niceness": 0})
+            else:
+                ray.init(address=self.address)
+            self._started = True
+        if not self.workers:
+            self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        # no retries inside Ray: the campaign resubmits, and so knows and says which
+        self._task = ray.remote(num_cpus=1, max_retries=0)(_run)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._started:
+            _ray().shutdown()
+            self._started = False
+
+    def submit(self, job: Job) -> Any:
+        """Start ``job`` as a Ray task; its ObjectRef."""
+        return self._task.remote(self.program, job)
+
+    def wait(self, running: list[Any]) -> list[Any]:
+        """The tasks done once at least one is (``ray.wait``)."""
+        done, _ = _ray().wait(running, num_returns=1)
+        return done
+
+    def result(self, handle: Any) -> ProgramResult:
+        """The task's result; WorkerDied if its worker or node died."""
+        ray = _ray()
+        lost = (
+            ray.exceptions.WorkerCrashedError,
+            ray.exceptions.NodeDiedError,
+            ray.exceptions.LocalRayletDiedError,
+            ray.exceptions.ObjectLostError,
+        )
+        try:
+            return ray.get(handle)
+        except lost as exc:
+            raise WorkerDied(f"its Ray worker died ({type(exc).__name__})") from exc
+
+
+def make_backend(
+    name: str = "local",
+    *,
+    workers: int | None = None,
+    address: str | None = None,
+    program: Program = run_program,
+) -> Backend:
+    """The backend called ``name`` (one of :data:`BACKENDS`).
+
+    Raises:
+        ValueError: an unknown name, or an address for the local backend.
+    """
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}; valid: {', '.join(BACKENDS)}")
+    if name == "ray":
+        return RayCluster(address=address, workers=workers, program=program)
+    if address is not None:
+        raise ValueError("an address is for the ray backend; the local one runs here")
+    if (workers or os.cpu_count() or 1) == 1:
+        return InProcess(program=program)
+    return LocalPool(workers=workers, program=program)
