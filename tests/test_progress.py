@@ -57,12 +57,15 @@ def test_counted_lines_get_elapsed_and_eta():
 def test_study_progress_goes_through_the_formatter(monkeypatch, capsys, tmp_path):
     import cip_bt.study
     from cip_bt.cli import main
+    from cip_bt.study import Campaign
 
     class Result:
+        campaign = Campaign(programs=[], backend="local", workers=2)
+
         def table(self):
             return "the table"
 
-    def run_study(config, *, out, progress):
+    def run_study(config, *, out, progress, backend):
         progress(f"[  1/{config.users * 6}] user  0 reorientation    CIP: success (3 s)")
         return Result()
 

@@ -45,11 +45,12 @@ def cmd_study(args: argparse.Namespace) -> int:
         except ValueError as exc:
             raise CliError(str(exc)) from None
         print((out / "sweep.md").read_text(), end="")
+        print(f"== {campaign_summary(json.loads((out / 'campaign.json').read_text()))}")
     else:
         out = Path(args.out or "out/study")
         result = run_study(config, out=out, progress=progress, backend=backend)
         print(result.table())
-    print(f"== {campaign_summary(json.loads((out / 'campaign.json').read_text()))}")
+        print(f"== {result.campaign.summary()}")
     print(f"== {time.perf_counter() - started:.0f} s; results in {out}")
     return EXIT_OK
 

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from cip_bt.cli import main
-from cip_bt.study import ProgramResult, StudyConfig, StudyResult
+from cip_bt.study import Campaign, ProgramResult, StudyConfig, StudyResult
 
 
 def test_bad_study_settings_are_one_line(capsys, tmp_path):
@@ -15,17 +17,19 @@ def test_bad_study_settings_are_one_line(capsys, tmp_path):
     assert "no results.json to write a report from" in capsys.readouterr().err
 
 
-def test_the_settings_reach_the_study(monkeypatch, tmp_path):
+def test_the_settings_reach_the_study(monkeypatch, tmp_path, capsys):
     import cip_bt.study
 
     seen = {}
 
     class Result:
+        campaign = Campaign(programs=[], backend="local", workers=2)
+
         def table(self):
             return "the table"
 
-    def run_study(config, *, out, progress):
-        seen["config"] = config
+    def run_study(config, *, out, progress, backend):
+        seen["config"], seen["backend"] = config, backend
         return Result()
 
     monkeypatch.setattr(cip_bt.study, "run_study", run_study)
@@ -50,6 +54,23 @@ def test_the_settings_reach_the_study(monkeypatch, tmp_path):
     assert (config.users, config.executions, config.protocol) == (2, 5, "paper")
     assert not config.threshold_floor and config.exclude_visited
     assert config.methods == ("SBP",) and config.tasks == ("contact-sorting",)
+    assert seen["backend"].name == "local"
+    assert "== 0 jobs on local, 2 at once; none retried" in capsys.readouterr().out
+    pytest.importorskip("ray")
+    assert main([*argv, "--backend", "ray", "--address", "10.1.2.3:6379", "--workers", "2"]) == 0
+    backend = seen["backend"]
+    assert (backend.name, backend.address, backend.workers) == ("ray", "10.1.2.3:6379", 2)
+
+
+def test_bad_backend_choices_are_one_line(monkeypatch, capsys, tmp_path):
+    import sys
+
+    out = ["--out", str(tmp_path)]
+    assert main(["study", "--address", "10.1.2.3:6379", *out]) == 2
+    assert "--address is for --backend ray" in capsys.readouterr().err
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if the extra were not installed
+    assert main(["study", "--backend", "ray", *out]) == 2
+    assert "pip install 'cip-bt[ray]'" in capsys.readouterr().err
 
 
 def test_report_writes_a_folders_report_again(tmp_path, capsys):
