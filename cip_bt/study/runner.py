@@ -95,21 +95,16 @@ def campaign_summary(data: dict[str, Any]) -> str:
     return f"{head}; {len(retried)} retried after their worker died: {again}"
 
 
-# Relative wall time of a job by (task, method), measured on the default study; only the
-# order in which jobs start depends on it, never a result.
-_COST = {
-    ("reorientation", "CIP"): 1.0,
-    ("reorientation", "SBP"): 1.0,
-    ("reorientation", "UIP"): 1.0,
-    ("contact-sorting", "CIP"): 1.0,
-    ("contact-sorting", "SBP"): 1.0,
-    ("contact-sorting", "UIP"): 1.0,
-}
+# Relative wall time of a job: on the default study, UIP jobs on contact-sorting (a
+# check and a press again at a later cue) take about 1.3 times the others, which are
+# within 10 % of each other. Only the order in which jobs start depends on it.
+_COST = {("contact-sorting", "UIP"): 1.3}
 
 
 def expected_cost(job: Job) -> float:
-    """A job's expected wall time relative to others (longer ones start first)."""
-    return _COST.get((job.task, job.method), 1.0) * (job.config.executions + 4)
+    """A job's expected wall time relative to others (longer ones start first): about
+    eight programming executions and demonstrations, then the evaluation's."""
+    return _COST.get((job.task, job.method), 1.0) * (8 + 2 * job.config.executions)
 
 
 def run_campaign(

@@ -74,6 +74,21 @@ def test_results_come_in_job_order_with_one_progress_line_each():
     )
 
 
+def test_the_longest_jobs_start_first_and_results_still_come_in_job_order():
+    config = StudyConfig(users=2, executions=1, methods=("CIP", "UIP"))
+    jobs = jobs_for(config)
+    started: list[tuple] = []
+
+    def program(job):
+        started.append((job.user, job.task, job.method))
+        return _quick(job)
+
+    campaign = run_campaign(jobs, backend=InProcess(program=program))
+    slow = [(u, "contact-sorting", "UIP") for u in range(2)]
+    assert started[:2] == slow and sorted(started) == sorted(_key(p) for p in campaign.programs)
+    assert [_key(p) for p in campaign.programs] == [(j.user, j.task, j.method) for j in jobs]
+
+
 def test_a_job_whose_worker_died_runs_again_and_the_campaign_says_so():
     jobs = jobs_for(CONFIG)
     backend = _FlakyBackend({1: 1})
