@@ -80,3 +80,26 @@ def test_report_writes_a_folders_report_again(tmp_path, capsys):
     (tmp_path / "results.json").write_text(json.dumps(data))
     assert main(["study", "--report", str(tmp_path)]) == 0
     assert (tmp_path / "report.md").read_text().startswith("# Simulated user study")
+
+
+def test_a_sweep_runs_on_the_chosen_backend_and_says_how(monkeypatch, capsys, tmp_path):
+    import cip_bt.study
+
+    seen = {}
+
+    def run_sweep(name, *, base, out, progress, backend):
+        seen["name"], seen["backend"] = name, backend
+        (out / "sweep.md").parent.mkdir(parents=True, exist_ok=True)
+        (out / "sweep.md").write_text("the sweep table\n")
+        retried = [{"job": 0, "user": 0, "task": "reorientation", "method": "CIP"}]
+        retried[0] |= {"attempt": 1, "reason": "its Ray worker died (WorkerCrashedError)"}
+        Campaign(programs=[], backend=backend.name, workers=2, retried=retried).write(out)
+
+    monkeypatch.setattr(cip_bt.study, "run_sweep", run_sweep)
+    pytest.importorskip("ray")
+    argv = ["study", "--sweep", "cip-e", "--backend", "ray", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    assert seen["name"] == "cip-e" and seen["backend"].name == "ray"
+    out = capsys.readouterr().out
+    assert "the sweep table" in out
+    assert "1 retried after their worker died: user 0 reorientation CIP" in out
