@@ -120,13 +120,18 @@ class LocalPool:
     def __enter__(self) -> LocalPool:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self._close()
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        self._close(stop=exc_type is not None)
 
-    def _close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+    def _close(self, *, stop: bool = False) -> None:
+        """Shut the pool down; ``stop`` ends running jobs at once (an error, Ctrl-C)."""
+        if self._pool is None:
+            return
+        if stop:  # as multiprocessing.Pool's exit did: nobody waits for their results
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = None
 
     def submit(self, job: Job) -> Future:
         """Start ``job`` on a worker process."""

@@ -210,3 +210,27 @@ def test_ray_runs_again_a_job_whose_worker_died_and_the_results_are_the_same(
     (record,) = campaign["retried"]
     assert record["user"] == 0 and "WorkerCrashedError" in record["reason"]
     assert any(line.startswith("retrying user  0 reorientation") for line in lines)
+
+
+def _fails(job: Job, *, pid_file: str) -> ProgramResult:
+    """User 1 sleeps long; user 0 fails once user 1's worker is busy."""
+    import time
+
+    if job.user == 1:
+        with open(pid_file, "w") as stream:
+            stream.write(str(os.getpid()))
+        time.sleep(5)  # held the campaign, were the pool waited for
+        open(pid_file + ".done", "w").close()
+    while not os.path.exists(pid_file):
+        time.sleep(0.05)
+    raise ValueError(f"no program for {job.describe()}")
+
+
+def test_an_error_in_a_job_reaches_the_caller_and_ends_the_other_workers(tmp_path):
+    jobs = jobs_for(StudyConfig(users=2, executions=1, tasks=("reorientation",), methods=("CIP",)))
+    program = functools.partial(_fails, pid_file=str(tmp_path / "pid"))
+    with pytest.raises(ValueError, match="no program for user  0 reorientation"):
+        run_campaign(jobs, backend=LocalPool(workers=2, program=program))
+    with pytest.raises(ProcessLookupError):  # the sleeping worker was ended, not waited for
+        os.kill(int((tmp_path / "pid").read_text()), 0)
+    assert not (tmp_path / "pid.done").exists()
