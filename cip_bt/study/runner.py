@@ -95,10 +95,17 @@ def campaign_summary(data: dict[str, Any]) -> str:
     return f"{head}; {len(retried)} retried after their worker died: {again}"
 
 
-# Relative wall time of a job: on the default study, UIP jobs on contact-sorting (a
-# check and a press again at a later cue) take about 1.3 times the others, which are
-# within 10 % of each other. Only the order in which jobs start depends on it.
-_COST = {("contact-sorting", "UIP"): 1.3}
+# Relative wall time of a job by task and method, from the per-program seconds of the
+# default study (docs/study/results.json): CIP asks and is answered, so it runs longer.
+# Only the order in which jobs start depends on it, never a result.
+_COST = {
+    ("contact-sorting", "CIP"): 1.35,
+    ("reorientation", "CIP"): 1.2,
+    ("contact-sorting", "SBP"): 0.9,
+    ("reorientation", "SBP"): 0.85,
+    ("contact-sorting", "UIP"): 0.9,
+    ("reorientation", "UIP"): 0.75,
+}
 
 
 def expected_cost(job: Job) -> float:

@@ -75,7 +75,7 @@ def test_results_come_in_job_order_with_one_progress_line_each():
 
 
 def test_the_longest_jobs_start_first_and_results_still_come_in_job_order():
-    config = StudyConfig(users=2, executions=1, methods=("CIP", "UIP"))
+    config = StudyConfig(users=2, executions=1, methods=("SBP", "CIP"))
     jobs = jobs_for(config)
     started: list[tuple] = []
 
@@ -84,7 +84,7 @@ def test_the_longest_jobs_start_first_and_results_still_come_in_job_order():
         return _quick(job)
 
     campaign = run_campaign(jobs, backend=InProcess(program=program))
-    slow = [(u, "contact-sorting", "UIP") for u in range(2)]
+    slow = [(u, "contact-sorting", "CIP") for u in range(2)]
     assert started[:2] == slow and sorted(started) == sorted(_key(p) for p in campaign.programs)
     assert [_key(p) for p in campaign.programs] == [(j.user, j.task, j.method) for j in jobs]
 
