@@ -51,6 +51,9 @@ from cip_bt.learning.thresholds import (
     DEFAULT_CONSECUTIVE,
     MIN_THRESHOLD_PROBABILITY,
     MIN_THRESHOLDS,
+    THRESHOLD_RULES,
+    check_rule,
+    rule_thresholds,
     thresholds,
 )
 from cip_bt.state import CONTROL_RATE_HZ, MODALITIES
@@ -87,7 +90,10 @@ class ActionModel:
         whitening: per-step block-diagonal whitening matrices, shape (N, 15, 15).
         raw_thresholds: Eq. 4's value per modality before the floor (read-only).
         threshold_floor: whether :data:`MIN_THRESHOLDS` bounds the thresholds from below
-            (kept by :meth:`refine` and :meth:`split`).
+            (every rule but ``eq4``).
+        threshold_rule: the name of the rule that made the thresholds (one of
+            :data:`~cip_bt.learning.thresholds.THRESHOLD_RULES`; kept by :meth:`refine`
+            and :meth:`split`).
     """
 
     def __init__(
@@ -104,6 +110,7 @@ class ActionModel:
         whitening: np.ndarray,
         raw_thresholds: Mapping[str, float] | None = None,
         threshold_floor: bool = True,
+        threshold_rule: str | None = None,
     ) -> None:
         self.mean = _read_only(mean)
         self.cov = _read_only(cov)
@@ -116,7 +123,9 @@ class ActionModel:
         self.noise_floor = _read_only(noise_floor)
         self.whitening = _read_only(whitening)
         self._raw_given = None if raw_thresholds is None else dict(raw_thresholds)
-        self.threshold_floor = bool(threshold_floor)
+        rule = resolve_rule(threshold_floor, threshold_rule)
+        self.threshold_rule = rule
+        self.threshold_floor = rule != "eq4"
         self._frozen = True
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -168,6 +177,7 @@ class ActionModel:
         seed: int = 0,
         noise_floor: np.ndarray | None = None,
         threshold_floor: bool = True,
+        threshold_rule: str | None = None,
     ) -> ActionModel:
         """Encode the trials of an action.
 
@@ -181,10 +191,13 @@ class ActionModel:
             noise_floor: per-dimension sensor-resolution std (15,); by default
                 :data:`cip_bt.learning.noise.DEFAULT_NOISE_FLOOR`.
             threshold_floor: False sets every threshold to Eq. 4's value alone, without
-                the floor :data:`MIN_THRESHOLDS`.
+                the floor :data:`MIN_THRESHOLDS` (the rule ``eq4``).
+            threshold_rule: the rule that makes the thresholds, by name (see
+                :mod:`cip_bt.learning.thresholds`); None: ``eq4-floor``, or ``eq4``
+                with ``threshold_floor=False``.
 
         Raises:
-            TypeError: ``threshold_floor`` not a bool.
+            TypeError: ``threshold_floor`` not a bool, ``threshold_rule`` not a str.
             ValueError: bad parameters or trials (see the argument descriptions), or
                 trials whose encoding is not finite (values so large that the mean,
                 covariances or thresholds overflow); the message names the argument.
@@ -193,12 +206,13 @@ class ActionModel:
             rate_hz=rate_hz, components_per_second=components_per_second, seed=seed
         )
         check_scalar(threshold_floor, "threshold_floor", bool)
+        rule = resolve_rule(threshold_floor, threshold_rule)
         floor = check_noise_floor(noise_floor)
         checked = check_trials(trials, min_steps=min_trial_steps(params["rate_hz"]))
         with fit_threads():
             aligned = align(checked, std_floor=floor)
             encoded = encode(
-                aligned, noise_floor=floor, name="trials", threshold_floor=threshold_floor, **params
+                aligned, noise_floor=floor, name="trials", threshold_rule=rule, **params
             )
             return cls(**encoded)
 
@@ -226,7 +240,7 @@ class ActionModel:
                 seed=self.seed,
                 noise_floor=self.noise_floor,
                 name="trial",
-                threshold_floor=self.threshold_floor,
+                threshold_rule=self.threshold_rule,
             )
         return ActionModel(**encoded)
 
@@ -277,7 +291,8 @@ class ActionModel:
         """Every array and scalar needed to rebuild this model, for ``np.savez``.
 
         Scalars are 0-d arrays; thresholds (and Eq. 4's raw values) a vector in
-        ``MODALITIES`` order; the floor rule 1 or 0; trials one (M, N, 15) array. Loads
+        ``MODALITIES`` order; the floor 1 or 0, the threshold rule its index in
+        ``THRESHOLD_RULES``; trials one (M, N, 15) array. Loads
         back with ``allow_pickle=False``.
         """
         return {
@@ -292,6 +307,7 @@ class ActionModel:
             "noise_floor": self.noise_floor.copy(),
             "raw_thresholds": np.array([self.raw_thresholds[name] for name in _NAMES]),
             "threshold_floor": np.array(int(self.threshold_floor)),
+            "threshold_rule": np.array(THRESHOLD_RULES.index(self.threshold_rule)),
         }
 
     @classmethod
@@ -315,7 +331,7 @@ class ActionModel:
         return ActionModel(
             mean=mean,
             cov=self.cov[start:stop].copy(),
-            thresholds=thresholds(mean, whitening, trials, floor=self.threshold_floor),
+            thresholds=rule_thresholds(self.threshold_rule, mean, whitening, trials),
             trials=trials,
             rate_hz=self.rate_hz,
             components_per_second=self.components_per_second,
@@ -323,7 +339,7 @@ class ActionModel:
             noise_floor=self.noise_floor.copy(),
             whitening=whitening,
             raw_thresholds=thresholds(mean, whitening, trials, floor=False),
-            threshold_floor=self.threshold_floor,
+            threshold_rule=self.threshold_rule,
         )
 
     def _arguments(self) -> dict[str, Any]:
@@ -339,6 +355,7 @@ class ActionModel:
             "whitening": self.whitening,
             "raw_thresholds": self._raw_given,
             "threshold_floor": self.threshold_floor,
+            "threshold_rule": self.threshold_rule,
         }
 
 
@@ -351,6 +368,24 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     copy = np.array(array, copy=True)
     copy.setflags(write=False)
     return copy
+
+
+def resolve_rule(threshold_floor: bool, threshold_rule: str | None) -> str:
+    """The threshold rule of a model: ``threshold_rule``, or the floor's (``eq4-floor``,
+    ``eq4`` without it).
+
+    Raises:
+        TypeError: ``threshold_rule`` not a str.
+        ValueError: an unknown rule, or a rule other than ``eq4`` without the floor.
+    """
+    if threshold_rule is None:
+        return "eq4-floor" if threshold_floor else "eq4"
+    rule = check_rule(threshold_rule)
+    if not threshold_floor and rule != "eq4":
+        raise ValueError(
+            f"threshold_floor=False is the rule 'eq4'; it contradicts threshold_rule={rule!r}"
+        )
+    return rule
 
 
 def min_trial_steps(rate_hz: float) -> int:

@@ -23,7 +23,7 @@ from threadpoolctl import ThreadpoolController
 
 from cip_bt.learning.distance import whitening_factors
 from cip_bt.learning.gmm import fit_time_gmm, gmr, n_components_for
-from cip_bt.learning.thresholds import thresholds
+from cip_bt.learning.thresholds import DEFAULT_THRESHOLD_RULE, rule_thresholds, thresholds
 from cip_bt.state import ORIENTATION, quat_continuous
 from cip_bt.validation import check_scalar
 
@@ -54,12 +54,13 @@ def encode(
     seed: int,
     noise_floor: np.ndarray,
     name: str,
-    threshold_floor: bool = True,
+    threshold_rule: str = DEFAULT_THRESHOLD_RULE,
 ) -> dict[str, Any]:
     """GMM, GMR, regularisation and thresholds for trials already on one time axis.
 
-    ``name`` is the argument the trials came from, for the errors; ``threshold_floor``
-    False sets the thresholds to Eq. 4's raw values (kept beside them either way).
+    ``name`` is the argument the trials came from, for the errors; ``threshold_rule``
+    names the rule that makes the thresholds (Eq. 4's raw values are kept beside them
+    either way).
 
     Returns:
         The keyword arguments of the :class:`~cip_bt.learning.ActionModel` constructor.
@@ -87,7 +88,7 @@ def encode(
     except ValueError as error:
         raise ValueError(f"{name}: the encoding is unusable: {error}") from None
     raw = thresholds(mean, whitening, trials, floor=False)
-    epsilon = thresholds(mean, whitening, trials, floor=threshold_floor)
+    epsilon = rule_thresholds(threshold_rule, mean, whitening, trials)
     _check_encoding(trials, name, whitening=whitening, thresholds=np.array([*epsilon.values()]))
     return {
         "mean": mean,
@@ -100,7 +101,7 @@ def encode(
         "noise_floor": noise_floor,
         "whitening": whitening,
         "raw_thresholds": raw,
-        "threshold_floor": threshold_floor,
+        "threshold_rule": threshold_rule,
     }
 
 

@@ -3,9 +3,11 @@
 Layout (version :data:`FORMAT_VERSION`): 0-d arrays for ``version``, ``rate_hz``,
 ``components_per_second`` and ``seed``; ``mean`` (N, 15); ``cov`` (N, 15, 15);
 ``thresholds`` (3,) in ``MODALITIES`` order; ``trials`` (M, N, 15); ``noise_floor`` (15,);
-``raw_thresholds`` (3,), Eq. 4's values, and ``threshold_floor`` (0-d, 1 or 0), both
-optional: arrays saved before they existed load with the raw values computed again and
-the floor on. The whitening factors are not stored: they are computed again from ``cov``.
+``raw_thresholds`` (3,), Eq. 4's values, ``threshold_floor`` (0-d, 1 or 0) and
+``threshold_rule`` (0-d, the rule's index in ``THRESHOLD_RULES``), all optional: arrays
+saved before they existed load with the raw values computed again and the rule their
+floor names (``eq4-floor`` on, ``eq4`` off; the floor on if not saved). The whitening
+factors are not stored: they are computed again from ``cov``.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 from cip_bt.learning.distance import whitening_factors
 from cip_bt.learning.encoding import check_params
 from cip_bt.learning.noise import check_noise_floor
+from cip_bt.learning.thresholds import THRESHOLD_RULES
 from cip_bt.state import MODALITIES, STATE_DIM, check_states
 
 __all__ = ["FORMAT_VERSION", "read_arrays"]
@@ -95,7 +98,25 @@ def _threshold_rule(arrays: Mapping[str, np.ndarray]) -> dict[str, Any]:
         if flag.shape != () or flag.dtype.kind not in "iu" or flag.item() not in (0, 1):
             raise ValueError(f"arrays['threshold_floor'] must be 0 or 1, got {flag!r}")
         rule = bool(flag.item())
-    return {"raw_thresholds": raw, "threshold_floor": rule}
+    return {"raw_thresholds": raw, "threshold_floor": rule, "threshold_rule": _rule(arrays, rule)}
+
+
+def _rule(arrays: Mapping[str, np.ndarray], floor: bool) -> str | None:
+    """The saved rule's name (None when not saved: the floor's rule)."""
+    if "threshold_rule" not in arrays:
+        return None
+    code = np.asarray(arrays["threshold_rule"])
+    known = range(len(THRESHOLD_RULES))
+    if code.shape != () or code.dtype.kind not in "iu" or code.item() not in known:
+        raise ValueError(
+            f"arrays['threshold_rule'] must be an index into {THRESHOLD_RULES}, got {code!r}"
+        )
+    rule = THRESHOLD_RULES[int(code.item())]
+    if (rule != "eq4") != floor:
+        raise ValueError(
+            f"arrays['threshold_rule'] {rule!r} contradicts arrays['threshold_floor'] {int(floor)}"
+        )
+    return rule
 
 
 def _check_layout(got: Mapping[str, np.ndarray]) -> None:

@@ -1,16 +1,31 @@
 """What makes an anomaly (Sect. 4.2): thresholds per modality and the run length e.
 
-A modality is anomalous when its Mahalanobis distance exceeds its threshold epsilon
-(Eqs. 3-4: the largest distance of any training sample, never below
-:data:`MIN_THRESHOLDS` unless a model is made without the floor) for
-:data:`DEFAULT_CONSECUTIVE` steps in a row. The model computes the thresholds; the monitor
-counts the runs.
+A modality is anomalous when its Mahalanobis distance exceeds its threshold epsilon for
+:data:`DEFAULT_CONSECUTIVE` steps in a row. A *threshold rule* turns an action's
+training trials into the thresholds; the rules are named (:data:`THRESHOLD_RULES`):
+
+``eq4``
+    The paper's Eqs. 3-4 alone: the largest distance of any training sample.
+``eq4-floor`` (the default, :data:`DEFAULT_THRESHOLD_RULE`)
+    Eq. 4, never below :data:`MIN_THRESHOLDS` (a chi-square quantile per modality).
+``predictive``
+    Eq. 4 with the floor, inflated for few trials by ``sqrt((n + 1) / (n - 1))``: the
+    trials pulled the mean towards themselves, so a training sample's residual has the
+    variance ``(1 - 1/n) sigma^2`` and a new sample's ``(1 + 1/n) sigma^2`` (the
+    Student-t predictive argument; one trial is treated as two). The inflation
+    vanishes as trials accumulate.
+``chi2-action``
+    Eq. 4 with a floor that is the chi-square quantile of the per-step predictive
+    distribution at a chance :data:`ACTION_FALSE_ALARM` per action, Bonferroni-split
+    over its N steps: ``sqrt(chi2.ppf(1 - alpha / N, k))``.
+
+The model computes the thresholds; the monitor counts the runs.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from scipy.stats import chi2
@@ -18,7 +33,17 @@ from scipy.stats import chi2
 from cip_bt.learning.distance import distances
 from cip_bt.state import MODALITIES
 
-__all__ = ["DEFAULT_CONSECUTIVE", "MIN_THRESHOLDS", "MIN_THRESHOLD_PROBABILITY", "thresholds"]
+__all__ = [
+    "ACTION_FALSE_ALARM",
+    "DEFAULT_CONSECUTIVE",
+    "DEFAULT_THRESHOLD_RULE",
+    "MIN_THRESHOLDS",
+    "MIN_THRESHOLD_PROBABILITY",
+    "THRESHOLD_RULES",
+    "check_rule",
+    "rule_thresholds",
+    "thresholds",
+]
 
 DEFAULT_CONSECUTIVE = 30
 """Steps in a row over threshold that make an anomaly (the paper's e)."""
@@ -26,6 +51,10 @@ DEFAULT_CONSECUTIVE = 30
 MIN_THRESHOLD_PROBABILITY = 1e-3
 """The chance per step that a sample of the learned distribution itself exceeds the least
 threshold of its modality."""
+
+ACTION_FALSE_ALARM = 1e-2
+"""The ``chi2-action`` rule's chance that one sample of a whole action, drawn from the
+learned distribution, exceeds the threshold somewhere."""
 
 MIN_THRESHOLDS: dict[str, float] = {
     name: float(math.sqrt(chi2.ppf(1.0 - MIN_THRESHOLD_PROBABILITY, part.stop - part.start)))
@@ -41,7 +70,74 @@ trials that maximum can fall below what the model's own spread produces, and sen
 noise alone would then fire. The floor grows with the number of dimensions because a
 seven-dimensional pose deviates further than a two-dimensional gripper by chance."""
 
+DEFAULT_THRESHOLD_RULE = "eq4-floor"
+"""The rule models are fitted with unless told otherwise."""
+
 _NAMES = tuple(MODALITIES)
+_DIMS = tuple(part.stop - part.start for part in MODALITIES.values())
+
+
+def _largest(mean: np.ndarray, whitening: np.ndarray, trials: Sequence[np.ndarray]) -> np.ndarray:
+    """Eq. 4 per modality: the largest distance over all steps of all trials, (3,)."""
+    return distances(mean, whitening, np.stack(trials)).max(axis=(0, 1))
+
+
+def _eq4(largest: np.ndarray, n_trials: int, n_steps: int) -> np.ndarray:
+    return largest
+
+
+def _eq4_floor(largest: np.ndarray, n_trials: int, n_steps: int) -> np.ndarray:
+    return np.maximum(largest, [MIN_THRESHOLDS[name] for name in _NAMES])
+
+
+def _predictive(largest: np.ndarray, n_trials: int, n_steps: int) -> np.ndarray:
+    n = max(n_trials, 2)
+    return _eq4_floor(largest, n_trials, n_steps) * math.sqrt((n + 1) / (n - 1))
+
+
+def _chi2_action(largest: np.ndarray, n_trials: int, n_steps: int) -> np.ndarray:
+    level = 1.0 - ACTION_FALSE_ALARM / max(n_steps, 1)
+    floor = [math.sqrt(chi2.ppf(level, k)) for k in _DIMS]
+    return np.maximum(largest, floor)
+
+
+_RULES: dict[str, Callable[[np.ndarray, int, int], np.ndarray]] = {
+    "eq4": _eq4,
+    "eq4-floor": _eq4_floor,
+    "predictive": _predictive,
+    "chi2-action": _chi2_action,
+}
+
+THRESHOLD_RULES: tuple[str, ...] = tuple(_RULES)
+"""The rule names; their order is their code in saved arrays (new rules go at the end)."""
+
+
+def check_rule(rule: object, name: str = "threshold_rule") -> str:
+    """``rule`` if it names a threshold rule.
+
+    Raises:
+        TypeError: not a str.
+        ValueError: not one of :data:`THRESHOLD_RULES` (the message lists them).
+    """
+    if not isinstance(rule, str):
+        raise TypeError(f"{name} must be a str, got {type(rule).__name__}")
+    if rule not in _RULES:
+        raise ValueError(f"{name} must be one of {', '.join(THRESHOLD_RULES)}; got {rule!r}")
+    return rule
+
+
+def rule_thresholds(
+    rule: str, mean: np.ndarray, whitening: np.ndarray, trials: Sequence[np.ndarray]
+) -> dict[str, float]:
+    """The thresholds ``rule`` makes of an action's training ``trials`` (each (N, 15) on
+    the time axis of ``mean``), per modality name.
+
+    Raises:
+        TypeError, ValueError: ``rule`` is not a rule's name.
+    """
+    make = _RULES[check_rule(rule, "rule")]
+    values = make(_largest(mean, whitening, trials), len(trials), len(mean))
+    return {name: float(value) for name, value in zip(_NAMES, values, strict=True)}
 
 
 def thresholds(
@@ -49,8 +145,4 @@ def thresholds(
 ) -> dict[str, float]:
     """Eqs. 3-4: per modality the largest distance over all steps of all trials, never
     below :data:`MIN_THRESHOLDS` when ``floor`` (False: Eq. 4's value alone)."""
-    largest = distances(mean, whitening, np.stack(trials)).max(axis=(0, 1))
-    return {
-        name: max(float(value), MIN_THRESHOLDS[name]) if floor else float(value)
-        for name, value in zip(_NAMES, largest, strict=True)
-    }
+    return rule_thresholds("eq4-floor" if floor else "eq4", mean, whitening, trials)

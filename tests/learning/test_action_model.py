@@ -530,7 +530,8 @@ def test_raw_thresholds_and_the_rule_are_saved_and_old_arrays_still_load(lift_tr
     again = ActionModel.from_arrays(arrays)
     assert again.threshold_floor is False and again.raw_thresholds == bare.raw_thresholds
     # arrays saved before these keys existed: raw values computed again, the floor on
-    old = {k: v for k, v in arrays.items() if k not in ("raw_thresholds", "threshold_floor")}
+    new_keys = ("raw_thresholds", "threshold_floor", "threshold_rule")
+    old = {k: v for k, v in arrays.items() if k not in new_keys}
     loaded = ActionModel.from_arrays(old)
     assert loaded.threshold_floor is True
     assert loaded.raw_thresholds == pytest.approx(bare.raw_thresholds, rel=1e-12)
