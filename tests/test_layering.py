@@ -14,7 +14,14 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "cip_bt"
-FORBIDDEN = ("cip_bt.study", "cip_bt.demo", "cip_bt.teaching", "cip_bt.sim", "cip_bt.cli")
+FORBIDDEN = (
+    "cip_bt.study",
+    "cip_bt.demo",
+    "cip_bt.evaluation",
+    "cip_bt.teaching",
+    "cip_bt.sim",
+    "cip_bt.cli",
+)
 """What the library must not import."""
 
 
@@ -150,7 +157,7 @@ def test_the_top_level_names_come_from_the_library_only():
     assert not wrong, f"cip_bt exports names of {wrong}"
 
 
-@pytest.mark.parametrize("package", ["cip_bt.study", "cip_bt.demo"])
+@pytest.mark.parametrize("package", ["cip_bt.study", "cip_bt.demo", "cip_bt.evaluation"])
 def test_the_experiments_have_no_import_circle(package):
     members = [m for m in MODULES if _within(m, (package,))]
     assert len(members) > 1

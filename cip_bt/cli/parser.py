@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cip_bt.cli import dataset, export, study, tasks
+from cip_bt.cli import dataset, evaluate, export, study, tasks
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -23,4 +23,5 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_parsers(sub)
     dataset.add_parsers(sub)
     export.add_parsers(sub)
+    evaluate.add_parsers(sub)
     return parser

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from operator import itemgetter
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -45,6 +46,16 @@ HEMISPHERE = np.array([0.0, 1.0, 0.0, 0.0])
 # groups use the bits up to 32).
 _ALL_FILTERS = -1
 _ROBOT_FILTER = 64
+
+class Injected(Protocol):
+    """A fault acting on the robot while it runs (see :mod:`cip_bt.sim.faults`)."""
+
+    def before_step(self) -> None:
+        """Act before one physics step (push the hand, say)."""
+
+    def alter_sample(self, sample: np.ndarray, time: float) -> None:
+        """Change the measured 15-D sample in place (a sensor's bias, say)."""
+
 
 # Position and velocity of a joint in what pybullet.getJointStates returns per joint.
 _position = itemgetter(0)
@@ -91,6 +102,7 @@ class SimRobot:
         sensor: the wrist force-torque sensor.
         exact_control: evaluate the full control law at every step instead of its
             per-tick expansion (about 2.5 times slower; for checks and benchmarks).
+        injected: a fault acting on the robot, or None; a reset removes it.
     """
 
     def __init__(self, *, client: int, config: RobotConfig) -> None:
@@ -125,6 +137,7 @@ class SimRobot:
         self._reaction: tuple[float, ...] = (0.0,) * 6
         self._time_steps = 0
         self.exact_control = False
+        self.injected: Injected | None = None
         self._stepped = False
         self.body = -1
         self.load()
@@ -216,6 +229,7 @@ class SimRobot:
         self.gripper_rule.reset()
         self.controller.posture = joints.copy()
         self.controller.set_gravity_only(False)
+        self.injected = None
         self._time_steps = 0
         self._read_state()
         # Joint reactions are those of the last step before the reset until the next.
@@ -266,6 +280,7 @@ class SimRobot:
         get_states, set_motors = pb.getJointStates, pb.setJointMotorControlArray
         simulate, torque_mode = pb.stepSimulation, pb.TORQUE_CONTROL
         exact, step_torque = self.exact_control, controller.step_torque
+        injected = self.injected
         if not exact:
             controller.begin_tick(
                 self._q, self._v, position_d=position_d, rotation_d=rotation_d,
@@ -288,6 +303,8 @@ class SimRobot:
             else:
                 tau = step_torque(k, qv)
             set_motors(body, arm, torque_mode, forces=tau, physicsClientId=client)
+            if injected is not None:
+                injected.before_step()
             simulate(physicsClientId=client)
         self.sensor.update(raws)
         self._time_steps += self.config.steps_per_tick
@@ -295,6 +312,8 @@ class SimRobot:
         self._check()
         position, rotation = controller.forward(self._q)
         self._form_sample(position=position, rotation=rotation)
+        if injected is not None:
+            injected.alter_sample(self._sample, self.time)
 
     def _exact_step(
         self,
