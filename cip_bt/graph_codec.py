@@ -62,7 +62,7 @@ class Encoded:
 
 
 def encode_graph(graph: GraphParts) -> Encoded:
-    """The schema 3 files of ``graph`` (assumed checked: see ``check_parts``)."""
+    """The schema 4 files of ``graph`` (assumed checked: see ``check_parts``)."""
     models = write_arrays(graph_arrays(graph))
     digest = hashlib.sha256(models).hexdigest()
     return Encoded(document_text(graph, models), f"models-{digest[:16]}.npz", models)
@@ -220,6 +220,10 @@ def _agree(entry: Mapping[str, Any], model: ActionModel, label: str) -> None:
     """The action's summary fields in graph.yaml must be those of its model."""
     where = entry["where"]
     for key, value in model_summary(model).items():
+        if key not in entry:
+            # schemas before 4 do not name the rule: it is the one the arrays were made
+            # with, and the next save writes it
+            continue
         if entry[key] != value:
             raise GraphFileError(
                 f"{label}: {where}.{key}: {entry[key]} disagrees with the model's {value} "

@@ -6,7 +6,7 @@
 :func:`read_graph`, which speak a graph's parts (:class:`~cip_bt.graph_parts.GraphParts`)
 and so sit below the graph.
 
-Layout (schema 3, see :mod:`cip_bt.graph_schema` for the fields): ``graph.yaml`` is the
+Layout (schema 4, see :mod:`cip_bt.graph_schema` for the fields): ``graph.yaml`` is the
 manifest: the structure, the edit log, the name ``models-<hash>.npz`` of its arrays file
 and that file's SHA-256, and a SHA-256 of its own content.
 
@@ -23,9 +23,9 @@ and against loads that would read a half-removed old version; loads share the lo
 Before it writes anything, a save encodes the graph, loads the bytes back with the
 loader's checks and compares: a graph that saves, loads, and loads equal.
 
-Schema 1 and 2 folders (``graph.yaml`` with ``schema_version: 1`` and ``models.npz``,
-or ``schema_version: 2``, as written by earlier versions) load unchanged; the migration
-is a save: ``TaskGraph.load(folder).save(folder)`` rewrites a folder as schema 3 (and
+Schema 1 to 3 folders (``graph.yaml`` with ``schema_version: 1`` and ``models.npz``,
+or ``schema_version: 2`` or ``3``, as written by earlier versions) load unchanged; the migration
+is a save: ``TaskGraph.load(folder).save(folder)`` rewrites a folder as schema 4 (and
 removes a schema 1 folder's ``models.npz``).
 
 Loading raises :class:`GraphFileError` naming the file and the field for anything that
@@ -97,8 +97,8 @@ def write_graph(graph: GraphParts, folder: str | Path) -> Path:
 
 
 def read_graph(folder: str | Path) -> GraphParts:
-    """The checked parts of a graph written by :func:`write_graph` (schema 3, or schema 1
-    or 2 of old folders).
+    """The checked parts of a graph written by :func:`write_graph` (schema 4, or schemas 1
+    to 3 of old folders).
 
     Raises:
         GraphFileError: a missing folder or file; bytes that are not UTF-8 YAML; an

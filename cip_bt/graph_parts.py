@@ -173,12 +173,14 @@ class Action:
 
 def model_summary(model: ActionModel) -> dict[str, Any]:
     """What a saved graph tells of a model besides its arrays, as plain values: the
-    number of steps and trials, the duration [s] and the thresholds."""
+    number of steps and trials, the duration [s], the thresholds and the rule that made
+    them."""
     return {
         "n_steps": int(model.n_steps),
         "n_trials": len(model.trials),
         "duration_s": round(model.n_steps / model.rate_hz, 3),
         "thresholds": {k: float(v) for k, v in model.thresholds.items()},
+        "threshold_rule": model.threshold_rule,
     }
 
 

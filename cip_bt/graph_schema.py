@@ -4,7 +4,10 @@ Reading is faithful: a document is read into exactly the fields it holds or rais
 :class:`GraphFileError` naming the file and the field; nothing is coerced, defaulted or
 ignored. :mod:`cip_bt.graph_codec` writes documents and arrays and builds graphs.
 
-Schema 3 (written and read). ``graph.yaml`` holds, in this order: ``schema_version``;
+Schema 4 (written and read) is schema 3 with each action's ``threshold_rule``, the
+name of the rule that made its thresholds (one of
+:data:`~cip_bt.learning.thresholds.THRESHOLD_RULES`), which must agree with the
+arrays. Schema 3 (read; migrated). ``graph.yaml`` holds, in this order: ``schema_version``;
 ``sha256``, the SHA-256 of the document's canonical content (sorted-key compact JSON of
 every other field); the task's ``name``, ``revision`` and ``parameters``
 (``consecutive``, ``alpha``); ``models_file`` (``models-<first 16 hex digits of its
@@ -28,7 +31,9 @@ Schemas 1 and 2 (read; migrated). Schema 2 is schema 3 without merge nodes,
 whose decision states had one modality each, every action leading on. Schema 1 is
 schema 2 without ``sha256`` and ``models_file``; its arrays file is always
 ``models.npz``, and it is read with the same checks (it has no content checksum).
-Both read into the graph they describe, unchanged, and the next save writes schema 3.
+Schemas 1 to 3 read into the graph they describe, unchanged (their actions' rule is
+the one their arrays were made with: ``eq4-floor``, or ``eq4`` without the floor), and
+the next save writes schema 4; a ``threshold_rule`` in them is refused.
 """
 
 from __future__ import annotations
@@ -54,10 +59,11 @@ from cip_bt.graph_checks import (
     check_plain,
 )
 from cip_bt.graph_parts import Edit, Node
+from cip_bt.learning.thresholds import THRESHOLD_RULES
 from cip_bt.state import MODALITIES
 
-SCHEMA_VERSION = 3
-"""The version of the graph.yaml layout this code writes (it reads 1, 2 and 3)."""
+SCHEMA_VERSION = 4
+"""The version of the graph.yaml layout this code writes (it reads 1 to 4)."""
 
 MODELS_FILE_V1 = "models.npz"
 """The arrays file of a schema 1 folder."""
@@ -72,7 +78,7 @@ _TOP = {
     2: ("schema_version", "sha256", "name", "revision", "parameters", "models_file")
     + ("models_sha256", "nodes", "actions", "edits"),
 }
-_TOP[3] = _TOP[2]
+_TOP[3] = _TOP[4] = _TOP[2]
 _NODE = ("id", "kind")
 _SPLIT = ("split_action", "split_step", "position")
 _DECISION = ("modality", *_SPLIT)
@@ -81,6 +87,7 @@ _ACTION = ("name", "source", "target", "origin", "n_steps", "n_trials", "duratio
     "thresholds",
 )
 _NEW_IN_3 = "modalities, merge nodes and retries are new in schema 3"
+_NEW_IN_4 = "threshold_rule is new in schema 4"
 _EDIT = ("revision", "kind", "summary", "details", "anomaly")
 
 
@@ -290,8 +297,15 @@ class _Reader:
         return names
 
     def action(self, item: Any, where: str, known: set[str], version: int) -> dict[str, Any]:
-        self.mapping(item, where, (*_ACTION, "retries"), optional=("retries",))
+        rule = ("threshold_rule",) if version >= 4 else ()
+        if "threshold_rule" in item and version < 4:
+            raise self.fail(f"{where}.threshold_rule", f"in schema {version} ({_NEW_IN_4})")
+        self.mapping(item, where, (*_ACTION, *rule, "retries"), optional=("retries",))
         entry: dict[str, Any] = {"where": where, "name": self.name(item["name"], f"{where}.name")}
+        if rule:
+            entry["threshold_rule"] = self.choice(
+                item["threshold_rule"], f"{where}.threshold_rule", THRESHOLD_RULES, "rule"
+            )
         if "retries" in item:
             if version < 3:
                 raise self.fail(f"{where}.retries", f"in schema {version} ({_NEW_IN_3})")

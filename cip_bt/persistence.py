@@ -43,7 +43,7 @@ def save_graph(graph: TaskGraph, folder: str | Path) -> Path:
 
 
 def load_graph(folder: str | Path) -> TaskGraph:
-    """Read a graph written by :func:`save_graph` (schema 3, or schema 1 or 2 of old folders).
+    """Read a graph written by :func:`save_graph` (schema 4, or schemas 1 to 3 of old folders).
 
     Raises:
         GraphFileError: anything that is not a graph this code would have saved; see

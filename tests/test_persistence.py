@@ -97,7 +97,7 @@ def test_round_trip_keeps_arrays_structure_and_decisions(extended_graph, tmp_pat
 def test_the_folder_holds_the_manifest_and_the_arrays_file_it_names(extended_graph, tmp_path):
     save_graph(extended_graph, tmp_path)
     doc = document(tmp_path)
-    assert doc["schema_version"] == SCHEMA_VERSION == 3
+    assert doc["schema_version"] == SCHEMA_VERSION == 4
     models = (tmp_path / doc["models_file"]).read_bytes()
     assert doc["models_sha256"] == hashlib.sha256(models).hexdigest()
     assert doc["models_file"] == f"models-{doc['models_sha256'][:16]}.npz"
@@ -412,7 +412,9 @@ def test_schema_1_folders_load_and_migrate_by_a_save(box_sorting_v1):
     assert content(old) == content(shipped)
     old.save(box_sorting_v1)  # the migration
     doc = document(box_sorting_v1)
-    assert doc["schema_version"] == 3
+    assert doc["schema_version"] == 4
+    # marked with the rule the shipped arrays were made with: Eq. 4 and the floors
+    assert {a["threshold_rule"] for a in doc["actions"]} == {"eq4-floor"}
     assert sorted(p.name for p in box_sorting_v1.iterdir()) == ["graph.yaml", doc["models_file"]]
     migrated = load_graph(box_sorting_v1)
     assert content(migrated) == content(shipped)
@@ -441,3 +443,41 @@ def test_saved_files_get_the_permissions_of_any_new_file(extended_graph, tmp_pat
     (tmp_path / "plain.txt").write_text("x")
     mode = (tmp_path / "plain.txt").stat().st_mode & 0o777
     assert {p.stat().st_mode & 0o777 for p in saved_files(tmp_path / "g")} == {mode}
+
+
+def _as_schema_3(doc: dict) -> None:
+    doc["schema_version"] = 3
+    for action in doc["actions"]:
+        del action["threshold_rule"]
+
+
+def test_each_action_records_the_rule_that_made_its_thresholds(extended_graph, tmp_path):
+    graph = extended_graph
+    save_graph(graph, tmp_path)
+    rules = {a["name"]: a["threshold_rule"] for a in document(tmp_path)["actions"]}
+    assert rules == {name: "eq4-floor" for name in graph.actions}
+    # a rule that disagrees with the arrays is refused, as any learned value is
+    corrupt(tmp_path, lambda d: d["actions"][0].update(threshold_rule="eq4"))
+    with pytest.raises(GraphFileError, match=r"actions\[0\]\.threshold_rule: eq4 disagrees"):
+        load_graph(tmp_path)
+    corrupt(tmp_path, lambda d: d["actions"][0].update(threshold_rule="largest"))
+    with pytest.raises(GraphFileError, match=r"actions\[0\]\.threshold_rule: unknown rule"):
+        load_graph(tmp_path)
+    corrupt(tmp_path, lambda d: d["actions"][0].pop("threshold_rule"))
+    with pytest.raises(GraphFileError, match=r"actions\[0\]\.threshold_rule: missing"):
+        load_graph(tmp_path)
+
+
+def test_schema_3_folders_are_marked_with_their_rule_by_a_save(extended_graph, tmp_path):
+    save_graph(extended_graph, tmp_path)
+    corrupt(tmp_path, _as_schema_3)
+    old = load_graph(tmp_path)
+    assert {a.model.threshold_rule for a in old.actions.values()} == {"eq4-floor"}
+    old.save(tmp_path)  # the migration
+    doc = document(tmp_path)
+    assert doc["schema_version"] == 4
+    assert {a["threshold_rule"] for a in doc["actions"]} == {"eq4-floor"}
+    # schema 3 never names a rule
+    corrupt(tmp_path, lambda d: (_as_schema_3(d), d["actions"][0].update(threshold_rule="eq4")))
+    with pytest.raises(GraphFileError, match=r"threshold_rule: in schema 3"):
+        load_graph(tmp_path)

@@ -52,7 +52,7 @@ def test_merges_loops_and_modalities_round_trip_exactly(shaped, merge_graph, tmp
         save_graph(loaded, folder)
         assert (folder / "graph.yaml").read_bytes() == text
     doc = document(tmp_path / "0")
-    assert doc["schema_version"] == SCHEMA_VERSION == 3
+    assert doc["schema_version"] == SCHEMA_VERSION == 4
     nodes = {n["id"]: n for n in doc["nodes"]}
     assert nodes["ds1"]["modality"] == "gripper"
     assert nodes["ds1"]["modalities"] == ["gripper", "wrench"]
@@ -133,7 +133,8 @@ def test_schema_2_folders_load_run_unchanged_and_migrate_by_a_save(tmp_path):
     shutil.copytree(SCHEMA_2, folder)
     load_graph(folder).save(folder)  # the migration
     doc = document(folder)
-    assert doc["schema_version"] == 3
+    assert doc["schema_version"] == 4
+    assert {a["threshold_rule"] for a in doc["actions"]} == {"eq4-floor"}
     assert sorted(p.name for p in folder.iterdir()) == ["graph.yaml", doc["models_file"]]
     migrated = load_graph(folder)
     assert content(migrated) == content(old)

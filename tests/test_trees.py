@@ -28,8 +28,11 @@ def test_shipped_graph_loads_and_saves_with_the_current_schema(folder, tmp_path)
     save_graph(graph, tmp_path)
     again = yaml.safe_load((tmp_path / "graph.yaml").read_text())
     assert again["schema_version"] == SCHEMA_VERSION
-    for key in ("nodes", "actions", "parameters", "revision", "edits"):
+    for key in ("nodes", "parameters", "revision", "edits"):
         assert again[key] == document[key], key
+    # the migration marks each action with the rule its arrays were made with
+    migrated = [{**a, "threshold_rule": "eq4-floor"} for a in document["actions"]]
+    assert again["actions"] == (migrated if document["schema_version"] < 4 else document["actions"])
     assert content(TaskGraph.load(tmp_path)) == content(graph)
 
 
