@@ -92,6 +92,7 @@ def summarise(outcomes: Iterable[dict[str, Any]]) -> dict[str, Any]:
     if "detected" not in rows[0]:
         out["false_alarm_rate"] = alarms / n
         out["false_alarms_per_minute"] = alarms / minutes if minutes else None
+        out["by_modality"] = {m: sum(r["modality"] == m for r in rows) / n for m in NAMES}
         return out
     injected = [r for r in rows if r["injected"]]
     detected = [r for r in injected if r["detected"]]

@@ -63,15 +63,27 @@ def _detection_table(table: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _by_modality(summary: dict[str, Any]) -> str:
+    shares = summary.get("by_modality") or {}
+    return ", ".join(f"{m} {_pct(v)}" for m, v in shares.items())
+
+
+def _shares(summary: dict[str, Any]) -> str:
+    shares = summary.get("by_modality") or {}
+    return ", ".join(_pct(v) for v in shares.values()) or "-"
+
+
 def _alarm_lines(table: dict[str, Any]) -> list[str]:
     nominal, held = table["nominal"], table["held_out"]
     return [
         f"- nominal executions: {nominal['runs']} runs, false alarms in "
         f"{_pct(nominal.get('false_alarm_rate'))} of runs, "
-        f"{_num(nominal.get('false_alarms_per_minute'))} per minute",
+        f"{_num(nominal.get('false_alarms_per_minute'))} per minute "
+        f"(by modality: {_by_modality(nominal)})",
         f"- held-out demonstrations of other users: {held.get('runs', 0)} demonstrations, "
         f"false alarms in {_pct(held.get('false_alarm_rate'))}, "
-        f"{_num(held.get('false_alarms_per_minute'))} per minute",
+        f"{_num(held.get('false_alarms_per_minute'))} per minute "
+        f"(by modality: {_by_modality(held)})",
     ]
 
 
@@ -86,8 +98,8 @@ def _auc_lines(table: dict[str, Any]) -> list[str]:
 def _rules_lines(result: dict[str, Any], variant: str, e: int) -> list[str]:
     rules = result["config"]["rules"]
     lines = [
-        "| rule | nominal false alarms | per minute | held-out false alarms | detected above "
-        "smallest | detected, all | AUC (any) | goal |",
+        "| rule | nominal false alarms | per minute | held-out false alarms (pose, wrench, "
+        "gripper) | detected above smallest | detected, all | AUC (any) | goal |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for rule in rules:
@@ -101,7 +113,7 @@ def _rules_lines(result: dict[str, Any], variant: str, e: int) -> list[str]:
         lines.append(
             f"| {rule} | {_pct(t['nominal'].get('false_alarm_rate'))} | "
             f"{_num(t['nominal'].get('false_alarms_per_minute'))} | "
-            f"{_pct(t['held_out'].get('false_alarm_rate'))} | "
+            f"{_pct(t['held_out'].get('false_alarm_rate'))} ({_shares(t['held_out'])}) | "
             f"{_pct(t['faults_above_smallest'].get('detection_rate'))} | "
             f"{_pct(found / injected if injected else None)} | "
             f"{_num(sum(aucs) / len(aucs) if aucs else None)} | "

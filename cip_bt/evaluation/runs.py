@@ -171,9 +171,10 @@ def _execute(world: Any, graph: TaskGraph, spec: RunSpec, record: Record) -> Non
             execution = execute(tree, world, until=until)
             record.success = bool(execution.success)
         finally:
+            # a run the simulation ended early still counts up to where it got
             _fill(record, actions, steps, states)
-    if fault is not None and fault.at_reset:
-        record.onset_tick = effect_tick(graph, record)
+            if fault is not None and fault.at_reset:
+                record.onset_tick = effect_tick(graph, record)
 
 
 def _fill(record: Record, actions: list[str], steps: list[int], states: list) -> None:

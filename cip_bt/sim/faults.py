@@ -51,8 +51,9 @@ __all__ = [
     "FaultSpec",
 ]
 
-PUSH_DURATION = 0.5
-"""How long a push lasts [s]."""
+PUSH_DURATION = 1.0
+"""How long a push lasts [s]: longer than e = 30 steps (0.6 s), or the monitor could not
+see it whatever the threshold."""
 
 OBSTACLE_LEAD = 0.5
 """How far ahead on the path an obstacle appears [s of the planned motion]."""
