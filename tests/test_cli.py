@@ -26,7 +26,11 @@ BOX_SORTING = shipped_tree("box-sorting")
 def cli(*args: str, stdin: str | None = None, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "cip_bt.cli", *args],
-        capture_output=True, text=True, input=stdin, cwd=cwd, timeout=600,
+        capture_output=True,
+        text=True,
+        input=stdin,
+        cwd=cwd,
+        timeout=600,
     )
 
 
@@ -64,7 +68,9 @@ def test_a_folder_wins_over_a_shipped_name(tmp_path, monkeypatch, capsys):
     assert "box-sorting/graph.yaml" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("command", ["demo", "teach", "run", "render", "trees", "study"])
+@pytest.mark.parametrize(
+    "command", ["demo", "teach", "run", "render", "trees", "study", "evaluate"]
+)
 def test_every_subcommand_has_help(command, capsys):
     with pytest.raises(SystemExit) as done:
         build_parser().parse_args([command, "--help"])
@@ -75,13 +81,19 @@ def test_every_subcommand_has_help(command, capsys):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["run", "no/such/graph", "--scene", "box-sorting", "--condition", "wide-light"],
-         "no graph folder at no/such/graph, and no shipped task graph of that name "
-         "(shipped: box-sorting, contact-sorting, reorientation)"),
-        (["run", str(BOX_SORTING), "--scene", "kitchen", "--condition", "wide-light"],
-         "unknown scene 'kitchen'; valid scenes: box-sorting, reorientation, contact-sorting"),
-        (["run", str(BOX_SORTING), "--scene", "box-sorting", "--condition", "round"],
-         "unknown condition 'round' for scene box-sorting; valid conditions: wide-light"),
+        (
+            ["run", "no/such/graph", "--scene", "box-sorting", "--condition", "wide-light"],
+            "no graph folder at no/such/graph, and no shipped task graph of that name "
+            "(shipped: box-sorting, contact-sorting, reorientation)",
+        ),
+        (
+            ["run", str(BOX_SORTING), "--scene", "kitchen", "--condition", "wide-light"],
+            "unknown scene 'kitchen'; valid scenes: box-sorting, reorientation, contact-sorting",
+        ),
+        (
+            ["run", str(BOX_SORTING), "--scene", "box-sorting", "--condition", "round"],
+            "unknown condition 'round' for scene box-sorting; valid conditions: wide-light",
+        ),
         (["render", "no/such/graph"], "no graph folder at no/such/graph"),
         (["teach", "--scene", "kitchen"], "unknown scene 'kitchen'"),
     ],
@@ -180,8 +192,15 @@ def test_render_writes_the_pictures(tmp_path, capsys):
 )
 def test_run_executes_the_shipped_box_sorting_graph(tmp_path, graph, condition, branch):
     done = cli(
-        "run", graph, "--scene", "box-sorting", "--condition", condition,
-        "--robot", str(DEFAULT_ROBOT), cwd=tmp_path,
+        "run",
+        graph,
+        "--scene",
+        "box-sorting",
+        "--condition",
+        condition,
+        "--robot",
+        str(DEFAULT_ROBOT),
+        cwd=tmp_path,
     )
     assert done.returncode == EXIT_OK, done.stderr
     assert f"ds1 -> {branch}" in done.stdout and "goal reached" in done.stdout

@@ -10,7 +10,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "cip_bt"
-NOT_LIBRARY = {"cli", "demo", "sim", "study", "teaching"}
+NOT_LIBRARY = {"cli", "demo", "evaluation", "sim", "study", "teaching"}
 """The command line and the experiments: checked by their own tests, not by mypy."""
 
 

@@ -1,0 +1,61 @@
+"""A small evaluation end to end, and the command's error paths."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from cip_bt.cli import EXIT_ERROR, main
+from cip_bt.evaluation import DEFAULT_DETECTOR, EvaluationConfig, run_evaluation
+from cip_bt.evaluation.evaluate import detectors
+
+
+@pytest.mark.slow
+def test_a_small_evaluation_writes_its_figures_for_every_detector(tmp_path):
+    config = EvaluationConfig(
+        trees=("reorientation",),
+        runs=1,
+        nominal=2,
+        held_out=1,
+        refinements=1,
+        kinds=("push", "ft-drift"),
+        workers=1,
+    )
+    result = run_evaluation(config, out=tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "curve_e.png",
+        "curve_trials.png",
+        "evaluation.json",
+        "report.md",
+        "roc.png",
+    ]
+    saved = json.loads((tmp_path / "evaluation.json").read_text())
+    assert saved["runs"] == result["runs"]
+    counts = result["runs"]["reorientation"]
+    assert (counts["nominal"], counts["calibration"], counts["held_out"]) == (2, 2, 1)
+    assert counts["faulted"] == 2 * 3  # two kinds at three magnitudes, once each
+    assert set(result["detectors"]) == {d.key for d in detectors(config)}
+    table = result["detectors"][DEFAULT_DETECTOR.key]
+    assert table["nominal"]["runs"] == 2 and table["nominal"]["false_alarm_rate"] == 0.0
+    drift = table["faults"]["ft-drift"]["levels"]
+    assert drift["10.0"]["detection_rate"] == 1.0 and drift["10.0"]["attribution"] == 1.0
+    faulted = result["runs_of_default"]["faulted"]
+    assert all(row["injected"] for row in faulted)
+    report = (tmp_path / "report.md").read_text()
+    assert "| ft-drift | 10 N/s | 1 | 100 % |" in report
+    assert "| predictive |" in report and "| fixed-raw |" in report
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--tree", "no/such/graph"], "--tree no/such/graph: no graph folder there"),
+        (["--runs", "-1"], "runs must be >= 0, got -1"),
+        (["--nominal", "0"], "nominal must be >= 1"),
+    ],
+)
+def test_bad_arguments_are_named(args, message, capsys, tmp_path):
+    assert main(["evaluate", *args, "--out", str(tmp_path)]) == EXIT_ERROR
+    assert message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # nothing written
