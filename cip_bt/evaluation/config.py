@@ -60,6 +60,10 @@ class EvaluationConfig:
         unknown = sorted(set(self.kinds) - set(FAULT_KINDS))
         if unknown:
             raise ValueError(f"kinds: unknown {unknown}; kinds are {', '.join(FAULT_KINDS)}")
+        known = (*THRESHOLD_RULES, BASELINE)
+        strange = sorted(set(self.rules) - set(known))
+        if strange:
+            raise ValueError(f"rules: unknown {strange}; rules are {', '.join(known)}")
         if DEFAULT_THRESHOLD_RULE not in self.rules or DEFAULT_CONSECUTIVE not in self.consecutive:
             raise ValueError(
                 f"rules must hold {DEFAULT_THRESHOLD_RULE!r} and consecutive "

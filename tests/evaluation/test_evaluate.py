@@ -59,3 +59,14 @@ def test_bad_arguments_are_named(args, message, capsys, tmp_path):
     assert main(["evaluate", *args, "--out", str(tmp_path)]) == EXIT_ERROR
     assert message in capsys.readouterr().err
     assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_a_config_names_what_it_cannot_run():
+    with pytest.raises(ValueError, match=r"kinds: unknown \['quake'\]"):
+        EvaluationConfig(kinds=("quake",))
+    with pytest.raises(ValueError, match=r"rules: unknown \['largest'\]"):
+        EvaluationConfig(rules=("eq4-floor", "largest"))
+    with pytest.raises(ValueError, match="rules must hold 'eq4-floor'"):
+        EvaluationConfig(rules=("eq4",))
+    with pytest.raises(ValueError, match="trees must name at least one graph"):
+        EvaluationConfig(trees=())
