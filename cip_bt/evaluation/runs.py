@@ -173,8 +173,11 @@ def _execute(world: Any, graph: TaskGraph, spec: RunSpec, record: Record) -> Non
         finally:
             # a run the simulation ended early still counts up to where it got
             _fill(record, actions, steps, states)
-            if fault is not None and fault.at_reset:
-                record.onset_tick = effect_tick(graph, record)
+            if fault is not None:
+                # the world is kept for the next run: nothing of this fault may stay
+                fault.clear(world)
+                if fault.at_reset:
+                    record.onset_tick = effect_tick(graph, record)
 
 
 def _fill(record: Record, actions: list[str], steps: list[int], states: list) -> None:

@@ -142,6 +142,11 @@ class Fault:
         """Act before one physics step (the robot calls it while the fault is injected)."""
         return
 
+    def clear(self, world: World) -> None:
+        """Remove what the fault added to the world (call after the run): a reset renews
+        the scene's objects, not the bodies a fault made."""
+        world.robot.injected = None
+
     def alter_sample(self, sample: np.ndarray, time: float) -> None:
         """Change the measured sample in place (the robot calls it after each tick)."""
         return
@@ -199,13 +204,19 @@ class _Obstacle(Fault):
         ahead = round(OBSTACLE_LEAD * (1.0 / world.period))
         where = np.asarray(upcoming)[min(ahead, len(upcoming) - 1)]
         edge = self.spec.magnitude
-        self.body = box(
+        self.body: int | None = box(
             world.client,
             size=(edge, edge, edge),
             position=tuple(map(float, where)),
             mass=0.0,
             color=(0.8, 0.1, 0.1, 1.0),
         )
+
+    def clear(self, world: World) -> None:
+        super().clear(world)
+        if getattr(self, "body", None) is not None:
+            pb.removeBody(self.body, physicsClientId=world.client)
+            self.body = None
 
 
 class _Mass(Fault):

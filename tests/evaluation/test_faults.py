@@ -74,3 +74,13 @@ def test_fault_specs_are_checked():
         FaultSpec("quake", 1.0, 0)
     with pytest.raises(ValueError, match="magnitude must be finite and > 0"):
         FaultSpec("push", -1.0, 0)
+
+
+@pytest.mark.slow
+def test_a_fault_leaves_nothing_behind_for_the_next_run(pilots):
+    # the world is kept from run to run: an obstacle must go with its run
+    where = onset_steps(load_tree("box-sorting"), pilots["box-sorting"], "obstacle")
+    fault = FaultSpec("obstacle", 0.06, seed=2)
+    run(RunSpec("box-sorting", "wide-light", seed=3, fault=fault, onset=where[0]))
+    again = run(RunSpec("box-sorting", "wide-light", seed=3))
+    np.testing.assert_array_equal(again.states, pilots["box-sorting"].states)
