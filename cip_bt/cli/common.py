@@ -118,3 +118,37 @@ def graph_help() -> str:
         "a folder with graph.yaml and models.npz, or the name of a shipped task graph "
         f"when no such folder exists ({names})"
     )
+
+
+def add_backend_options(add) -> None:
+    """``--backend`` and ``--address``: where a campaign's jobs run."""
+    add(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="where the jobs run: worker processes here (default), or a Ray cluster "
+        "(pip install 'cip-bt[ray]')",
+    )
+    add(
+        "--address",
+        default=None,
+        help="with --backend ray: the cluster to join (ray start --head prints it); "
+        "default: a local Ray instance",
+    )
+
+
+def backend_of(args, *, workers: int | None, program=None):
+    """The backend of ``--backend`` and ``--address``; a missing Ray is one line."""
+    from cip_bt.study import make_backend
+
+    if args.address is not None and args.backend != "ray":
+        raise CliError("--address is for --backend ray")
+    if args.backend == "ray":
+        try:
+            import ray  # noqa: F401  (checked here, so that a missing extra is one line)
+        except ImportError:
+            raise CliError(
+                "--backend ray needs Ray: pip install 'cip-bt[ray]' (or pip install ray)"
+            ) from None
+    extra = {} if program is None else {"program": program}
+    return make_backend(args.backend, workers=workers, address=args.address, **extra)

@@ -11,7 +11,7 @@ import argparse
 import time
 from pathlib import Path
 
-from cip_bt.cli.common import EXIT_OK
+from cip_bt.cli.common import EXIT_OK, add_backend_options, backend_of
 from cip_bt.errors import CliError
 
 
@@ -35,10 +35,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         config = EvaluationConfig(**settings)
     except (TypeError, ValueError) as exc:
         raise CliError(str(exc)) from None
+    from cip_bt.evaluation.runs import run
+
+    backend = backend_of(args, workers=config.workers, program=run)
     out = Path(args.out)
     started = time.perf_counter()
     try:
-        run_evaluation(config, out=out, progress=ProgressLines(print))
+        run_evaluation(config, out=out, progress=ProgressLines(print), backend=backend)
     except ValueError as exc:
         raise CliError(str(exc)) from None
     print((out / "report.md").read_text(), end="")
@@ -84,5 +87,6 @@ def add_parsers(sub) -> None:
     )
     add("--seed", type=int, default=0, help="seed of placements, onsets and users (default 0)")
     add("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    add_backend_options(add)
     add("--out", default="out/evaluation", help="where results go (default out/evaluation)")
     evaluate.set_defaults(func=cmd_evaluate)

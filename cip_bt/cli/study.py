@@ -15,7 +15,7 @@ import json
 import time
 from pathlib import Path
 
-from cip_bt.cli.common import EXIT_OK
+from cip_bt.cli.common import EXIT_OK, add_backend_options, backend_of
 from cip_bt.errors import CliError
 
 SWEEP_NAMES = ("uip-press", "sbp-floor", "sbp-spacing", "turn", "cip-e", "cip-alpha")
@@ -35,7 +35,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         print(f"== wrote {rewrite_report(Path(args.report))}")
         return EXIT_OK
     config = _config(args)
-    backend = _backend(args, config)
+    backend = backend_of(args, workers=config.workers)
     started = time.perf_counter()
     progress = ProgressLines(print)
     if args.sweep is not None:
@@ -53,22 +53,6 @@ def cmd_study(args: argparse.Namespace) -> int:
         print(f"== {result.campaign.summary()}")
     print(f"== {time.perf_counter() - started:.0f} s; results in {out}")
     return EXIT_OK
-
-
-def _backend(args: argparse.Namespace, config):
-    """The backend of ``--backend`` and ``--address``; a missing Ray is one line."""
-    from cip_bt.study import make_backend
-
-    if args.address is not None and args.backend != "ray":
-        raise CliError("--address is for --backend ray")
-    if args.backend == "ray":
-        try:
-            import ray  # noqa: F401  (checked here, so that a missing extra is one line)
-        except ImportError:
-            raise CliError(
-                "--backend ray needs Ray: pip install 'cip-bt[ray]' (or pip install ray)"
-            ) from None
-    return make_backend(args.backend, workers=config.workers, address=args.address)
 
 
 def _config(args: argparse.Namespace):
@@ -145,19 +129,7 @@ def add_parsers(sub) -> None:
         help="comma-separated tasks (default reorientation,contact-sorting)",
     )
     add("--sweep", choices=SWEEP_NAMES, default=None, help="run this sweep")
-    add(
-        "--backend",
-        choices=("local", "ray"),
-        default="local",
-        help="where the jobs run: worker processes here (default), or a Ray cluster "
-        "(pip install 'cip-bt[ray]')",
-    )
-    add(
-        "--address",
-        default=None,
-        help="with --backend ray: the cluster to join (ray start --head prints it); "
-        "default: a local Ray instance",
-    )
+    add_backend_options(add)
     add(
         "--report",
         default=None,

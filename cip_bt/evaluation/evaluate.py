@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,6 +26,9 @@ from cip_bt.evaluation.runs import Record, RunSpec, load_tree, run_many
 from cip_bt.evaluation.variants import BASELINE, Detector, refined_variants, thresholds_of
 from cip_bt.learning.thresholds import DEFAULT_CONSECUTIVE, DEFAULT_THRESHOLD_RULE
 from cip_bt.sim.scenes import SCENES
+
+if TYPE_CHECKING:
+    from cip_bt.study.backends import Backend
 
 __all__ = ["DEFAULT_DETECTOR", "detectors", "record_runs", "run_evaluation"]
 
@@ -52,7 +55,10 @@ def detectors(config: EvaluationConfig) -> list[Detector]:
 
 
 def record_runs(
-    config: EvaluationConfig, *, progress: Callable[[str], None]
+    config: EvaluationConfig,
+    *,
+    progress: Callable[[str], None],
+    backend: Backend | None = None,
 ) -> dict[str, dict[str, list[Record]]]:
     """Per tree the recorded runs by purpose: nominal, faulted, held_out, calibration."""
     plans: dict[str, dict[str, list[RunSpec]]] = {}
@@ -73,7 +79,7 @@ def record_runs(
         }
     first = [spec for plan in plans.values() for spec in plan["nominal"] + plan["calibration"]]
     progress(f"recording {len(first)} nominal executions")
-    done = iter(run_many(first, workers=config.workers, progress=progress))
+    done = iter(run_many(first, workers=config.workers, backend=backend, progress=progress))
     recorded = {
         tree: {purpose: [next(done) for _ in specs] for purpose, specs in plan.items()}
         for tree, plan in plans.items()
@@ -89,7 +95,7 @@ def record_runs(
         plan["held_out"] = held_out_specs(tree, paths, users=config.held_out, seed=config.seed)
         second += plan["faulted"] + plan["held_out"]
     progress(f"recording {len(second)} faulted executions and held-out demonstrations")
-    done = iter(run_many(second, workers=config.workers, progress=progress))
+    done = iter(run_many(second, workers=config.workers, backend=backend, progress=progress))
     for tree, plan in plans.items():
         for purpose in ("faulted", "held_out"):
             recorded[tree][purpose] = [next(done) for _ in plan[purpose]]
@@ -192,12 +198,18 @@ def run_evaluation(
     *,
     out: str | Path | None = None,
     progress: Callable[[str], None] | None = None,
+    backend: Backend | None = None,
 ) -> dict[str, Any]:
     """Record the runs, measure every detector; with ``out``, write evaluation.json,
-    report.md and the figures. Returns what evaluation.json holds."""
+    report.md and the figures. Returns what evaluation.json holds.
+
+    The runs are recorded on ``backend`` (one of :mod:`cip_bt.study.backends`, whose
+    program must be :func:`~cip_bt.evaluation.runs.run`); processes of this machine by
+    default. The backend changes no figure.
+    """
     say = progress or (lambda text: None)
     started = time.perf_counter()
-    recorded = record_runs(config, progress=say)
+    recorded = record_runs(config, progress=say, backend=backend)
     recorded_s = time.perf_counter() - started
     say("measuring the detectors on the recorded runs")
     outcomes = measure(config, recorded)

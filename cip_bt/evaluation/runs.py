@@ -15,10 +15,9 @@ other) so that it can be measured against each action's model.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,6 +31,7 @@ from cip_bt.sim import make_world
 from cip_bt.sim.demonstrator import demonstrate
 from cip_bt.sim.faults import FaultSpec
 from cip_bt.state import GRASP_STATUS, HELD_ABOVE
+from cip_bt.study.backends import Backend, WorkerDied, make_backend, run_all
 from cip_bt.study.users import SimulatedUser
 from cip_bt.task_tree import TaskTree
 from cip_bt.teaching.execution import execute, running_action
@@ -210,35 +210,40 @@ def demonstration(world: Any, graph: TaskGraph, spec: RunSpec, record: Record) -
     record.states = warped
 
 
+RETRIES = 2
+"""How many times a run whose worker died is recorded again before the evaluation stops."""
+
+
 def run_many(
     specs: Sequence[RunSpec],
     *,
     workers: int | None = None,
+    backend: Backend | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> list[Record]:
-    """Record ``specs`` on ``workers`` processes (one per core by default), in order."""
-    workers = workers or os.cpu_count() or 1
+    """Record ``specs`` on ``backend`` (processes of this machine, ``workers`` of them,
+    one per core by default), in order; a run whose worker died is recorded again."""
     say = progress or (lambda text: None)
-    done: dict[int, Record] = {}
     every = max(1, len(specs) // 10)
+    finished = 0
 
-    def keep(items: Iterable[tuple[int, Record]]) -> None:
-        for index, record in items:
-            done[index] = record
-            if len(done) % every == 0 or len(done) == len(specs):
-                say(f"[{len(done):4d}/{len(specs)}] runs recorded")
+    def done(index: int, record: Record) -> None:
+        nonlocal finished
+        finished += 1
+        if finished % every == 0 or finished == len(specs):
+            say(f"[{finished:4d}/{len(specs)}] runs recorded")
 
-    if workers == 1 or len(specs) <= 1:
-        keep((i, run(spec)) for i, spec in enumerate(specs))
-    else:
-        # fork where there is one: the parent holds no PyBullet connection to inherit
-        methods = multiprocessing.get_all_start_methods()
-        context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        with context.Pool(processes=workers) as pool:
-            keep(pool.imap_unordered(_indexed, enumerate(specs), chunksize=2))
-    return [done[i] for i in range(len(specs))]
+    def retry(index: int, attempt: int, exc: WorkerDied) -> None:
+        say(f"recording run {index} again (attempt {attempt + 1}): {exc}")
+
+    if backend is None:
+        backend = make_backend("local", workers=workers, program=run)
+    return run_all(
+        specs, backend=backend, retries=RETRIES, describe=_describe, on_done=done,
+        on_retry=retry,
+    )
 
 
-def _indexed(item: tuple[int, RunSpec]) -> tuple[int, Record]:
-    index, spec = item
-    return index, run(spec)
+def _describe(spec: RunSpec) -> str:
+    what = "a held-out demonstration" if spec.user is not None else "a run"
+    return f"{what} of {spec.tree} ({spec.condition}, seed {spec.seed})"

@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Protocol
@@ -267,3 +268,51 @@ def make_backend(
     if (workers or os.cpu_count() or 1) == 1:
         return InProcess(program=program)
     return LocalPool(workers=workers, program=program)
+
+
+def run_all(
+    items: Sequence[Any],
+    *,
+    backend: Backend,
+    retries: int,
+    order: Sequence[int] | None = None,
+    describe: Callable[[Any], str] = str,
+    on_done: Callable[[int, Any], None] | None = None,
+    on_retry: Callable[[int, int, WorkerDied], None] | None = None,
+) -> list[Any]:
+    """Run every item on ``backend``; the results in the order of ``items``.
+
+    Items start in ``order`` (their own by default). An item whose worker died runs
+    again, first in line, up to ``retries`` times; ``on_retry(index, attempt, error)``
+    hears of each, ``on_done(index, result)`` of each finished item.
+
+    Raises:
+        RuntimeError: an item's worker died more than ``retries`` times.
+    """
+    results: dict[int, Any] = {}
+    attempts = [0] * len(items)
+    queue = deque(range(len(items)) if order is None else order)
+    running: dict[Any, int] = {}
+    with backend:
+        while queue or running:
+            while queue and len(running) < backend.workers:
+                index = queue.popleft()
+                attempts[index] += 1
+                running[backend.submit(items[index])] = index
+            for handle in backend.wait(list(running)):
+                index = running.pop(handle)
+                try:
+                    results[index] = backend.result(handle)
+                except WorkerDied as exc:
+                    if attempts[index] > retries:
+                        raise RuntimeError(
+                            f"{describe(items[index])}: its worker died {attempts[index]} "
+                            f"times; giving up ({exc})"
+                        ) from exc
+                    if on_retry is not None:
+                        on_retry(index, attempts[index], exc)
+                    queue.appendleft(index)
+                    continue
+                if on_done is not None:
+                    on_done(index, results[index])
+    return [results[i] for i in range(len(items))]

@@ -12,13 +12,12 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cip_bt.study.backends import Backend, WorkerDied, make_backend
+from cip_bt.study.backends import Backend, WorkerDied, make_backend, run_all
 from cip_bt.study.config import StudyConfig
 from cip_bt.study.jobs import Job, jobs_for, run_program, study_world
 from cip_bt.study.outputs import write_outputs
@@ -129,38 +128,27 @@ def run_campaign(
     backend = backend if backend is not None else make_backend("local")
     say = progress or (lambda text: None)
     started = time.perf_counter()
-    results: dict[int, ProgramResult] = {}
-    attempts = [0] * len(jobs)
     retried: list[dict[str, Any]] = []
-    queue = deque(sorted(range(len(jobs)), key=lambda i: -expected_cost(jobs[i])))
-    running: dict[Any, int] = {}
-    with backend:
-        while queue or running:
-            while queue and len(running) < backend.workers:
-                index = queue.popleft()
-                attempts[index] += 1
-                running[backend.submit(jobs[index])] = index
-            for handle in backend.wait(list(running)):
-                index = running.pop(handle)
-                job = jobs[index]
-                try:
-                    result = backend.result(handle)
-                except WorkerDied as exc:
-                    if attempts[index] > retries:
-                        raise RuntimeError(
-                            f"{job.describe()}: its worker died {attempts[index]} times; "
-                            f"giving up ({exc})"
-                        ) from exc
-                    record = {"job": index, "user": job.user, "task": job.task}
-                    record |= {"method": job.method, "attempt": attempts[index], "reason": str(exc)}
-                    retried.append(record)
-                    say(f"retrying {job.describe()}: {exc}")
-                    queue.appendleft(index)
-                    continue
-                results[index] = result
-                say(_line(len(results), len(jobs), result))
+    finished = 0
+
+    def done(index: int, result: ProgramResult) -> None:
+        nonlocal finished
+        finished += 1
+        say(_line(finished, len(jobs), result))
+
+    def retry(index: int, attempt: int, exc: WorkerDied) -> None:
+        job = jobs[index]
+        record = {"job": index, "user": job.user, "task": job.task}
+        retried.append(record | {"method": job.method, "attempt": attempt, "reason": str(exc)})
+        say(f"retrying {job.describe()}: {exc}")
+
+    order = sorted(range(len(jobs)), key=lambda i: -expected_cost(jobs[i]))
+    programs = run_all(
+        jobs, backend=backend, retries=retries, order=order,
+        describe=Job.describe, on_done=done, on_retry=retry,
+    )
     return Campaign(
-        programs=[results[i] for i in range(len(jobs))],
+        programs=programs,
         backend=backend.name,
         workers=backend.workers,
         retried=retried,

@@ -70,3 +70,45 @@ def test_a_config_names_what_it_cannot_run():
         EvaluationConfig(rules=("eq4",))
     with pytest.raises(ValueError, match="trees must name at least one graph"):
         EvaluationConfig(trees=())
+
+
+def _figures(result: dict) -> dict:
+    return {key: value for key, value in result.items() if key != "seconds"}
+
+
+@pytest.mark.slow
+def test_ray_records_the_same_evaluation_as_local_processes(tmp_path):
+    pytest.importorskip("ray")
+    from cip_bt.evaluation.runs import run
+    from cip_bt.study.backends import make_backend
+
+    config = EvaluationConfig(
+        trees=("reorientation",), runs=1, nominal=2, held_out=1, refinements=1,
+        kinds=("push",), workers=2,
+    )
+    local = run_evaluation(config, backend=make_backend("local", workers=2, program=run))
+    lines: list[str] = []
+    on_ray = run_evaluation(
+        config, backend=make_backend("ray", workers=2, program=run), progress=lines.append
+    )
+    assert json.dumps(_figures(on_ray), sort_keys=True) == json.dumps(
+        _figures(local), sort_keys=True
+    )
+    assert any("runs recorded" in line for line in lines)
+
+
+def test_evaluate_takes_the_study_backends(monkeypatch, tmp_path):
+    import cip_bt.evaluation as evaluation
+
+    seen = {}
+
+    def fake(config, *, out, progress, backend):
+        seen["backend"] = backend
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "report.md").write_text("report\n")
+        return {}
+
+    monkeypatch.setattr(evaluation, "run_evaluation", fake)
+    assert main(["evaluate", "--workers", "1", "--out", str(tmp_path)]) == 0
+    assert seen["backend"].name == "local" and seen["backend"].workers == 1
+    assert main(["evaluate", "--address", "x:1", "--out", str(tmp_path)]) == EXIT_ERROR
