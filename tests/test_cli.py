@@ -113,9 +113,13 @@ def test_a_broken_graph_file_is_one_line(tmp_path, capsys):
     assert "schema_version 7 is not known" in err and err.count("\n") == 1
 
 
+# a schema 1 folder (graph.yaml with models_sha256, models.npz), as the first saves wrote
+SCHEMA1 = Path(__file__).parent / "data" / "schema1-box-sorting"
+
+
 def _copy_graph(tmp_path) -> Path:
     folder = tmp_path / "graph"
-    shutil.copytree(BOX_SORTING, folder)
+    shutil.copytree(SCHEMA1, folder)
     return folder
 
 
@@ -144,7 +148,8 @@ def test_a_graph_yaml_that_is_not_utf8_is_named(tmp_path, capsys):
 
 def test_a_models_npz_from_another_save_is_named(tmp_path, capsys):
     folder = _copy_graph(tmp_path)
-    shutil.copy(shipped_tree("reorientation") / "models.npz", folder / "models.npz")
+    other = next((SCHEMA1.parent / "schema2-reach").glob("models-*.npz"))
+    shutil.copy(other, folder / "models.npz")
     err = _one_line_error(["render", str(folder)], capsys)
     assert f"{folder / 'models.npz'}: " in err
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 import yaml
 from persistence_faults import content
@@ -20,8 +22,8 @@ def test_box_sorting_ships():
 @pytest.mark.parametrize("folder", SHIPPED, ids=lambda p: p.name)
 def test_shipped_graph_loads_and_saves_with_the_current_schema(folder, tmp_path):
     document = yaml.safe_load((folder / "graph.yaml").read_text())
-    # Shipped folders are schema 1 (graph.yaml and models.npz); they load by migration.
-    assert document["schema_version"] in (1, SCHEMA_VERSION)
+    # older shipped folders load by migration; saving writes the current schema
+    assert document["schema_version"] <= SCHEMA_VERSION
     graph = TaskGraph.load(folder)
     assert graph.name == folder.name and graph.decisions
     # saving it again writes the same structure: the files are in step with the code
@@ -45,6 +47,32 @@ def test_shipped_graph_solves_every_condition(folder):
 
     graph = TaskGraph.load(folder)
     with make_world(folder.name, seed=123) as world:
+        for condition in world.conditions:
+            world.reset(condition, 123)
+            run = execute(TaskTree(graph, world.robot), world)
+            assert run.success and run.anomaly is None, run.describe()
+
+
+SCHEMA1 = Path(__file__).parent / "data" / "schema1-box-sorting"
+
+
+def test_a_schema_1_folder_as_first_shipped_loads_by_migration(tmp_path):
+    document = yaml.safe_load((SCHEMA1 / "graph.yaml").read_text())
+    assert document["schema_version"] == 1
+    graph = TaskGraph.load(SCHEMA1)
+    assert sorted(graph.actions) == ["s1A", "s1B", "s2"] and [n.id for n in graph.decisions] == ["ds1"]
+    save_graph(graph, tmp_path)
+    assert content(TaskGraph.load(tmp_path)) == content(graph)
+
+
+@pytest.mark.slow
+def test_a_schema_1_folder_still_sorts_every_box():
+    from cip_bt.sim import make_world
+    from cip_bt.task_tree import TaskTree
+    from cip_bt.teaching import execute
+
+    graph = TaskGraph.load(SCHEMA1)
+    with make_world("box-sorting", seed=123) as world:
         for condition in world.conditions:
             world.reset(condition, 123)
             run = execute(TaskTree(graph, world.robot), world)

@@ -1,10 +1,12 @@
-schema_version: 1
+schema_version: 4
+sha256: d40939ddd44cd9f4e859f89640f8ec1f209498b6d5a71787bc23ac13b3ea8f48
 name: contact-sorting
 revision: 2
 parameters:
   consecutive: 30.0
   alpha: 0.3333333333333333
-models_sha256: 20a6f626a5f4cdcd65984d23cc65d13564c951f5d05fad7f64462bdc117cf694
+models_file: models-e15a9689fc4dc62a.npz
+models_sha256: e15a9689fc4dc62af6737a5c6e3436dddd5c8851fad823967c2bdef9a7f64de4
 nodes:
 - id: start
   kind: start
@@ -14,58 +16,61 @@ nodes:
   kind: decision
   modality: wrench
   split_action: s1
-  split_step: 389
+  split_step: 486
   position:
-  - 0.42024374454423297
-  - 0.20201655749730765
-  - 0.022961730304593125
+  - 0.41885626046898894
+  - 0.2018235191567847
+  - 0.016028164029115347
 actions:
 - name: s1A
   source: start
   target: ds1
   origin: split
-  n_steps: 389
+  n_steps: 486
   n_trials: 2
-  duration_s: 7.78
+  duration_s: 9.72
   thresholds:
     pose: 4.931722452435544
-    wrench: 4.738960274662083
+    wrench: 4.973501576595873
     gripper: 3.7169221888498383
+  threshold_rule: eq4-floor
 - name: s1B
   source: ds1
   target: end
   origin: split
-  n_steps: 194
+  n_steps: 174
   n_trials: 2
-  duration_s: 3.88
+  duration_s: 3.48
   thresholds:
     pose: 4.931722452435544
     wrench: 4.738960274662083
     gripper: 3.7169221888498383
+  threshold_rule: eq4-floor
 - name: s2
   source: ds1
   target: end
   origin: extension
-  n_steps: 358
+  n_steps: 668
   n_trials: 2
-  duration_s: 7.16
+  duration_s: 13.36
   thresholds:
     pose: 4.931722452435544
-    wrench: 4.738960274662083
-    gripper: 3.7169221888498383
+    wrench: 5.870160059725282
+    gripper: 3.9440944543570895
+  threshold_rule: eq4-floor
 edits:
 - revision: 1
   kind: create
-  summary: created s1 (583 steps) from a demonstration
+  summary: created s1 (660 steps) from a demonstration
   details:
     action: s1
   anomaly: null
 - revision: 2
   kind: extend
-  summary: 'extended at s1 step 389: s1A -> ds1 (wrench) -> s1B | s2'
+  summary: 'extended at s1 step 486: s1A -> ds1 (wrench) -> s1B | s2'
   details:
     split: s1
-    t: 389
+    t: 486
     head: s1A
     tail: s1B
     decision: ds1
@@ -74,12 +79,12 @@ edits:
     alpha: 0.3333333333333333
   anomaly:
     action: s1
-    t_thresh: 379
-    t_anomaly: 408
-    t_alpha: 389
+    t_thresh: 476
+    t_anomaly: 505
+    t_alpha: 486
     modality: wrench
     ratios:
-      pose: 0.722
-      wrench: 4.0774
-      gripper: 0.0501
-    n_measurements: 409
+      pose: 0.4067
+      wrench: 2.835
+      gripper: 0.2944
+    n_measurements: 506
