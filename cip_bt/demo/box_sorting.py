@@ -33,6 +33,7 @@ from cip_bt.demo.plans import PLANS, DemoPlan
 from cip_bt.demo.plots import plot_action, plot_execution
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
+from cip_bt.persistence import saved_files
 from cip_bt.records import plain
 from cip_bt.render import render_task_graph, render_tree
 from cip_bt.state import DIMENSION_NAMES, held_steps
@@ -197,7 +198,7 @@ def write_outputs(result: DemoResult, out: Path) -> dict[str, list[str]]:
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, list[str]] = {}
     result.graph.save(out / "graph")
-    files["graph"] = [str(out / "graph" / n) for n in ("graph.yaml", "models.npz")]
+    files["graph"] = [str(path) for path in saved_files(out / "graph")]
     pictures = render_task_graph(result.graph, out / "task_graph")
     first = result.graph.action(result.graph.outgoing(result.graph.start.id)[0].name)
     tree = TaskTree(result.graph, FakeRobot(initial=first.model.mean[0]), namespace="/render")

@@ -159,14 +159,21 @@ def _protocols(result: StudyResult) -> list[str]:
         "",
         "A UIP user presses at a visible event (a cue: the hand reaches the object, the "
         "fingers close, the object is lifted, the arm heads for the target, the arm "
-        "lowers; a retry may wait for the set-down) plus a reaction time (lognormal, "
-        "median 0.45 s), never from what the robot senses. Evaluations of UIP programs "
+        f"lowers; a retry may wait for the set-down) plus a reaction time ({_reaction()}), "
+        "never from what the robot senses. Evaluations of UIP programs "
         "are not monitored either; CIP's and SBP's are (SBP switches at anomalies).",
     ]
     changed = _settings(config)
     if changed:
         lines += ["", "Settings that differ from the default study: " + "; ".join(changed) + "."]
     return lines
+
+
+def _reaction() -> str:
+    """The reaction-time distribution, as perception.py draws it."""
+    from cip_bt.study.perception import REACTION_TIME
+
+    return f"{REACTION_TIME.describe()} s"
 
 
 def _patience(result: StudyResult) -> str:

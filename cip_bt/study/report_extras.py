@@ -11,7 +11,7 @@ from typing import Any
 
 from cip_bt.study.report_text import fmt_p, median, rate_cell, table
 from cip_bt.study.results import StudyResult
-from cip_bt.study.statistics import mcnemar
+from cip_bt.study.statistics import holm, mcnemar
 
 VARIANTS = {
     "paper": "the paper's strict protocols: SBP without checking, UIP with one press and "
@@ -34,7 +34,7 @@ def variants_section(main: StudyResult, variants: Mapping[str, StudyResult]) -> 
         "the same user's in the variant."
     )
     for name, variant in variants.items():
-        lines += ["", f"### {name}", "", f"{VARIANTS.get(name, name)}.", ""]
+        lines += ["", f"### {name}", "", f"{VARIANTS.get(name, name)}.{_ran(main, variant)}", ""]
         lines += _variant_table(main, variant)
         lines.append("")
         lines.append(
@@ -44,9 +44,21 @@ def variants_section(main: StudyResult, variants: Mapping[str, StudyResult]) -> 
     return lines
 
 
+def _ran(main: StudyResult, variant: StudyResult) -> str:
+    """Which methods a variant ran, when not all of the default's."""
+    left = [m for m in main.config.methods if m not in variant.config.methods]
+    if not left:
+        return ""
+    return (
+        f" It ran {', '.join(variant.config.methods)} only: the change leaves "
+        f"{', '.join(left)} as in the default."
+    )
+
+
 def _variant_table(main: StudyResult, variant: StudyResult) -> list[str]:
+    """Rates of the default and the variant, McNemar p raw and Holm-adjusted over the rows."""
     ours, theirs = main.successes(), variant.successes()
-    rows = []
+    rows, ps = [], []
     for task in variant.config.tasks:
         for method in variant.config.methods:
             if task not in ours or method not in ours[task]:
@@ -54,6 +66,7 @@ def _variant_table(main: StudyResult, variant: StudyResult) -> list[str]:
             a = _outcomes(main, task, method)
             b = _outcomes(variant, task, method)
             only_a, only_b, p = mcnemar(a, b)
+            ps.append(p)
             rows.append(
                 [
                     task,
@@ -64,8 +77,10 @@ def _variant_table(main: StudyResult, variant: StudyResult) -> list[str]:
                     fmt_p(p),
                 ]
             )
+    for row, adjusted in zip(rows, holm(ps), strict=True):
+        row.append(fmt_p(adjusted))
     head = ["task", "method", "default", "variant", "only default / only variant", "p"]
-    return table(head, rows)
+    return table([*head, "p (Holm)"], rows)
 
 
 def _outcomes(result: StudyResult, task: str, method: str) -> list[bool]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -189,6 +190,51 @@ def test_the_report_of_the_results_json_is_the_report_of_the_result(result, tmp_
     del data["programs"]
     with pytest.raises(ValueError, match="study results need 'programs'"):
         report(data)
+
+
+def test_a_variant_of_some_methods_is_paired_with_the_default_and_holm_adjusted(result):
+    methods = ("SBP", "UIP")
+    programs = [
+        replace(p, success=True) if p.method == "SBP" else p
+        for p in result.programs
+        if p.method in methods
+    ]
+    variant = StudyResult(
+        config=replace(result.config, methods=methods, protocol="paper"),
+        programs=programs,
+        seconds=60.0,
+    )
+    lines = report(result, variants={"paper": variant}).splitlines()
+    assert any(
+        x.endswith("It ran SBP, UIP only: the change leaves CIP as in the default.") for x in lines
+    )
+    head = next(x for x in lines if x.startswith("| task | method | default | variant |"))
+    assert head.endswith("| p (Holm) |")
+    # SBP: user 1 succeeds only in the variant (McNemar p 1.0); UIP unchanged
+    assert (
+        "| contact-sorting | SBP | 50 % (1/2; 9-91) | 100 % (2/2; 34-100) | 0 / 1 | 1.000 | 1.000 |"
+        in lines
+    )
+    assert (
+        "| contact-sorting | UIP | 50 % (1/2; 9-91) | 50 % (1/2; 9-91) | 0 / 0 | 1.000 | 1.000 |"
+        in lines
+    )
+    variant_rows = lines[lines.index("### paper") :]
+    assert not any(x.startswith("| contact-sorting | CIP |") for x in variant_rows)
+
+
+def test_the_protocols_name_the_reaction_time_perception_draws():
+    from cip_bt.study.perception import REACTION_TIME
+
+    config = StudyConfig(users=1, executions=1, tasks=("contact-sorting",))
+    text = report(StudyResult(config=config, programs=_one_user_programs(), seconds=1.0))
+    assert f"a reaction time ({REACTION_TIME.describe()} s)" in text
+
+
+def _one_user_programs() -> list[ProgramResult]:
+    return [
+        ProgramResult(0, "contact-sorting", m, True, [_run(True)], 1) for m in ("CIP", "SBP", "UIP")
+    ]
 
 
 def test_the_shipped_report_is_the_report_of_the_shipped_results():

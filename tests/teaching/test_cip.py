@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -80,7 +82,11 @@ def test_saved_graph_reloads_and_decides_the_same(demo):
 
 
 def test_outputs_are_written(demo):
-    _, out = demo
+    result, out = demo
+    listed = [Path(f) for files in result.files.values() for f in files]
+    assert all(path.is_file() for path in listed)
+    graph = sorted(Path(f).name for f in result.files["graph"])
+    assert graph[0] == "graph.yaml" and re.fullmatch(r"models-[0-9a-f]+\.npz", graph[1])
     summary = json.loads((out / "summary.json").read_text())
     assert summary["all_succeeded"] is True
     assert set(summary["final_evaluation"]) == set(CONDITIONS)
