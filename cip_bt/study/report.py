@@ -36,14 +36,17 @@ from cip_bt.study.report_outcomes import (
 )
 from cip_bt.study.report_text import fmt_p, rate_cell, table
 from cip_bt.study.results import StudyResult
+from cip_bt.study.statistics import fewest_discordant
 
 PAPER_MCNEMAR = {
-    "reorientation": {"CIP vs SBP": ("p < .05", "CIP"), "CIP vs UIP": ("p < .001", "CIP")},
-    "contact-sorting": {"CIP vs UIP": ("p < .001", "CIP"), "SBP vs UIP": ("p < .001", "SBP")},
+    "reorientation": {"CIP vs SBP": (0.05, "CIP"), "CIP vs UIP": (0.001, "CIP")},
+    "contact-sorting": {"CIP vs UIP": (0.001, "CIP"), "SBP vs UIP": (0.001, "SBP")},
 }
-"""The paper's significant McNemar post hocs (Sect. 6.5.1): per task and pair, the
-p-value it reports and the better method; a pair not listed was not reported
+"""The paper's significant McNemar post hocs (Sect. 6.5.1): per task and pair, the bound
+its p-value lies below and the better method; a pair not listed was not reported
 significant. For comparison only."""
+PAPER_PARTICIPANTS = 21
+"""The participants of the paper's study (Sect. 6.3), each of whom used every method."""
 SIGNIFICANCE = 0.05
 """A Holm-adjusted p below this counts as a significant difference."""
 
@@ -234,7 +237,9 @@ def _tests(result: StudyResult) -> list[str]:
                     counts,
                     fmt_p(values["p"]),
                     fmt_p(values["p_holm"]),
-                    f"{paper[0]} ({paper[1]} better)" if paper else "not reported significant",
+                    f"{_paper_p(paper[0])} ({paper[1]} better)"
+                    if paper
+                    else "not reported significant",
                 ]
             )
     head = ["task", "McNemar", "only first / only second", "p", "p (Holm)", "the paper"]
@@ -252,9 +257,33 @@ def _h11_note() -> list[str]:
     ]
 
 
+def _paper_p(bound: float) -> str:
+    return "p < " + f"{bound:g}".replace("0.", ".", 1)
+
+
+def _implied(bound: float) -> str:
+    """What a significant McNemar difference at ``bound`` says about the paper's rates."""
+    count = fewest_discordant(bound)
+    return (
+        f"{_paper_p(bound)} needs at least {count} of its {PAPER_PARTICIPANTS} participants "
+        f"successful with the better method only, so rates at least "
+        f"{100 * count / PAPER_PARTICIPANTS:.0f} points apart"
+    )
+
+
 def _against_the_paper(result: StudyResult) -> list[str]:
     """Each pairwise finding of the paper beside ours; departures told from figures."""
-    lines = ["", "## Against the paper, point by point", ""]
+    bounds = sorted({b for pairs in PAPER_MCNEMAR.values() for b, _ in pairs.values()})
+    lines = [
+        "",
+        "## Against the paper, point by point",
+        "",
+        "What the paper's significant differences imply for its rates (under the exact "
+        "McNemar test used here, which puts every discordant pair on one side at best): "
+        + "; ".join(_implied(b) for b in reversed(bounds))
+        + ". A pair not reported significant fell short of that, by its count or its split.",
+        "",
+    ]
     tests = result.tests()
     for task in result.config.tasks:
         for pair, values in tests[task]["mcnemar"].items():
@@ -269,11 +298,13 @@ def _point(result: StudyResult, task: str, pair: str, values: Mapping[str, Any])
     if values["p_holm"] < SIGNIFICANCE:
         ours = a if only_a > only_b else b
     paper = PAPER_MCNEMAR.get(task, {}).get(pair)
-    said = f"{paper[1]} better ({paper[0]})" if paper else "no significant difference"
+    said = f"{paper[1]} better ({_paper_p(paper[0])})" if paper else "no significant difference"
     found = f"{ours} better" if ours else "no significant difference"
+    rates = result.success_rates()[task]
     line = (
         f"- **{task}, {pair}**: the paper: {said}; here: {found} "
-        f"({only_a} / {only_b}, Holm p {fmt_p(values['p_holm'])})"
+        f"({only_a} / {only_b}, Holm p {fmt_p(values['p_holm'])}; "
+        f"{100 * rates[a]:.0f} % vs {100 * rates[b]:.0f} %)"
     )
     if (paper[1] if paper else None) == ours:
         return line + ": as the paper."

@@ -39,6 +39,21 @@ def mcnemar(a: np.ndarray, b: np.ndarray) -> tuple[int, int, float]:
     return only_a, only_b, p
 
 
+def fewest_discordant(alpha: float) -> int:
+    """The fewest discordant pairs, all one way, at which exact McNemar gives p < ``alpha``.
+
+    With them all one way, p = 2 / 2^d; any split with pairs the other way needs more,
+    and a larger difference in successes. So a significant difference at ``alpha`` among
+    n paired users means rates at least this many users, over n, apart.
+    """
+    if not 0.0 < alpha < 1.0:
+        raise ValueError(f"alpha must be in (0, 1), got {alpha}")
+    count = 1
+    while 2.0 * 0.5**count >= alpha:
+        count += 1
+    return count
+
+
 def wilson(successes: int, n: int, *, z: float = 1.959963984540054) -> tuple[float, float]:
     """The Wilson score interval of a binomial proportion (95 % by default).
 

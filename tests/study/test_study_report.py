@@ -155,6 +155,11 @@ def test_the_report_tells_rates_with_intervals_tests_and_the_paper(result):
     assert "the paper: SBP better (p < .001); here: no significant difference" in point
     assert "a departure" in point and "UIP failed 1 of 2" in point
     assert "1 first presses came before t_sense" in point
+    assert "(1 / 1, Holm p 1.000; 50 % vs 50 %)" in point
+    implied = next(x for x in lines if x.startswith("What the paper's significant differences"))
+    assert "p < .05 needs at least 6 of its 21 participants" in implied
+    assert "p < .001 needs at least 11 of its 21 participants" in implied
+    assert "rates at least 52 points apart" in implied
 
 
 def test_the_report_tells_presses_switches_thresholds_and_failures(result):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cip_bt.study import cochrans_q, mcnemar
-from cip_bt.study.statistics import holm, wilson
+from cip_bt.study.statistics import fewest_discordant, holm, wilson
 
 
 def test_cochrans_q_matches_the_formula():
@@ -37,3 +37,12 @@ def test_wilson_intervals_match_the_score_formula_and_stay_inside_zero_and_one()
     assert wilson(21, 21)[1] == 1.0 and 0.8 < wilson(21, 21)[0] < 0.9
     with pytest.raises(ValueError, match="successes must be in"):
         wilson(22, 21)
+
+
+def test_fewest_discordant_pairs_are_the_first_count_the_exact_test_rejects():
+    for alpha, count in ((0.05, 6), (0.001, 11)):
+        assert fewest_discordant(alpha) == count
+        assert mcnemar(np.ones(count), np.zeros(count))[2] < alpha
+        assert mcnemar(np.ones(count - 1), np.zeros(count - 1))[2] >= alpha
+    with pytest.raises(ValueError, match="alpha must be in"):
+        fewest_discordant(1.5)
