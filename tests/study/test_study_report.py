@@ -244,13 +244,20 @@ def _one_user_programs() -> list[ProgramResult]:
 
 def test_the_shipped_report_is_the_report_of_the_shipped_results():
     assert folder_report(DOCS) == (DOCS / "report.md").read_text()
+    data = json.loads((DOCS / "results.json").read_text())
+    shipped = StudyConfig.from_dict(dict(data["config"]))
+    assert replace(shipped, workers=None) == StudyConfig()  # the default study
+    for path in sorted((DOCS / "variants").glob("*/results.json")):
+        assert report(json.loads(path.read_text())) == (path.parent / "report.md").read_text()
+    for path in sorted((DOCS / "sweeps").glob("*/sweep.json")):
+        data = json.loads(path.read_text())
+        assert (path.parent / "sweep.md").read_text() == "\n".join(sweep_table(data)) + "\n"
+
+
+def test_every_variant_and_sweep_is_shipped():
     variants = sorted((DOCS / "variants").glob("*/results.json"))
     assert {v.parent.name for v in variants} == {"paper", "floors-off", "sbp-exclude-visited"}
-    for path in variants:
-        assert report(json.loads(path.read_text())) == (path.parent / "report.md").read_text()
     sweeps = {p.parent.name for p in (DOCS / "sweeps").glob("*/sweep.json")}
     assert sweeps == set(SWEEPS)
     for name in sweeps:
-        data = json.loads((DOCS / "sweeps" / name / "sweep.json").read_text())
-        table = (DOCS / "sweeps" / name / "sweep.md").read_text()
-        assert table == "\n".join(sweep_table(data)) + "\n"
+        assert (DOCS / "sweeps" / name / "sweep.png").stat().st_size > 0
