@@ -98,9 +98,12 @@ def _presses_of(result: StudyResult, task: str) -> list[str]:
         for p in programs
         if sum(r.get("pressed", False) for r in p.details.get("presses", [])) > 1
     ]
+    unsensed = [p for p, f in made if "early" not in f]
     lines.append(
         f"- Programs whose first press came before t_sense: {sum(p.success for p in early)} "
-        f"of {len(early)} succeeded; after it: {sum(p.success for p in late)} of {len(late)}."
+        f"of {len(early)} succeeded; after it: {sum(p.success for p in late)} of {len(late)}; "
+        f"without a t_sense (the unseen monitored execution of that placement sensed "
+        f"nothing): {sum(p.success for p in unsensed)} of {len(unsensed)}."
     )
     lines.append(
         f"- Users who pressed again after a failed check: {len(retried)} "

@@ -123,8 +123,7 @@ def why(program: ProgramResult, execution: Mapping[str, Any]) -> str:
         if press is None:
             base = f"{condition}: no press; chose {path}"
         else:
-            when = "before" if press.get("early") else "after"
-            base = f"{condition}: first press {when} t_sense (cue {press['cue']}); chose {path}"
+            base = f"{condition}: first press {_when(press)} (cue {press['cue']}); chose {path}"
     else:
         base = f"{condition}: chose {path}"
         longest = execution.get("longest_over")
@@ -132,3 +131,10 @@ def why(program: ProgramResult, execution: Mapping[str, Any]) -> str:
             runs = ", ".join(f"{m} {n}" for m, n in longest.items() if n)
             base += f", no anomaly (longest runs over threshold: {runs or 'none'} steps)"
     return base + (f", {anomaly} anomaly" if anomaly else ", goal missed")
+
+
+def _when(press: Mapping[str, Any]) -> str:
+    """A press against t_sense, or that the unseen monitored execution sensed nothing."""
+    if "early" not in press:
+        return "without a t_sense (its monitored execution sensed nothing)"
+    return "before t_sense" if press["early"] else "after t_sense"

@@ -228,6 +228,29 @@ def test_a_variant_of_some_methods_is_paired_with_the_default_and_holm_adjusted(
     assert not any(x.startswith("| contact-sorting | CIP |") for x in variant_rows)
 
 
+def test_a_press_without_t_sense_is_told_as_such(result):
+    press = _press(380, 428)
+    for key in ("t_sense_tick", "offset_s", "early"):
+        del press[key]
+    programs = [
+        replace(p, details={"presses": [press]}) if (p.method, p.user) == ("UIP", 0) else p
+        for p in result.programs
+    ]
+    lines = report(replace(result, programs=programs)).splitlines()
+    assert (
+        "  - 1 x occupied: first press without a t_sense (its monitored execution sensed "
+        "nothing) (cue lower); chose s1B, goal missed" in lines
+    )
+    assert any(
+        x.startswith(
+            "- Programs whose first press came before t_sense: 0 of 0 succeeded; "
+            "after it: 1 of 1; without a t_sense"
+        )
+        and x.endswith("sensed nothing): 0 of 1.")
+        for x in lines
+    )
+
+
 def test_the_protocols_name_the_reaction_time_perception_draws():
     from cip_bt.study.perception import REACTION_TIME
 
