@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -154,6 +155,11 @@ def test_the_report_tells_rates_with_intervals_tests_and_the_paper(result):
     assert "the paper: SBP better (p < .001); here: no significant difference" in point
     assert "a departure" in point and "UIP failed 1 of 2" in point
     assert "1 first presses came before t_sense" in point
+    assert "(1 / 1, Holm p 1.000; 50 % vs 50 %)" in point
+    implied = next(x for x in lines if x.startswith("What the paper's significant differences"))
+    assert "p < .05 needs at least 6 of its 21 participants" in implied
+    assert "p < .001 needs at least 11 of its 21 participants" in implied
+    assert "rates at least 52 points apart" in implied
 
 
 def test_the_report_tells_presses_switches_thresholds_and_failures(result):
@@ -191,15 +197,90 @@ def test_the_report_of_the_results_json_is_the_report_of_the_result(result, tmp_
         report(data)
 
 
+def test_a_variant_of_some_methods_is_paired_with_the_default_and_holm_adjusted(result):
+    methods = ("SBP", "UIP")
+    programs = [
+        replace(p, success=True) if p.method == "SBP" else p
+        for p in result.programs
+        if p.method in methods
+    ]
+    variant = StudyResult(
+        config=replace(result.config, methods=methods, protocol="paper"),
+        programs=programs,
+        seconds=60.0,
+    )
+    lines = report(result, variants={"paper": variant}).splitlines()
+    assert any(
+        x.endswith("It ran SBP, UIP only: the change leaves CIP as in the default.") for x in lines
+    )
+    head = next(x for x in lines if x.startswith("| task | method | default | variant |"))
+    assert head.endswith("| p (Holm) |")
+    # SBP: user 1 succeeds only in the variant (McNemar p 1.0); UIP unchanged
+    assert (
+        "| contact-sorting | SBP | 50 % (1/2; 9-91) | 100 % (2/2; 34-100) | 0 / 1 | 1.000 | 1.000 |"
+        in lines
+    )
+    assert (
+        "| contact-sorting | UIP | 50 % (1/2; 9-91) | 50 % (1/2; 9-91) | 0 / 0 | 1.000 | 1.000 |"
+        in lines
+    )
+    variant_rows = lines[lines.index("### paper") :]
+    assert not any(x.startswith("| contact-sorting | CIP |") for x in variant_rows)
+
+
+def test_a_press_without_t_sense_is_told_as_such(result):
+    press = _press(380, 428)
+    for key in ("t_sense_tick", "offset_s", "early"):
+        del press[key]
+    programs = [
+        replace(p, details={"presses": [press]}) if (p.method, p.user) == ("UIP", 0) else p
+        for p in result.programs
+    ]
+    lines = report(replace(result, programs=programs)).splitlines()
+    assert (
+        "  - 1 x occupied: first press without a t_sense (its monitored execution sensed "
+        "nothing) (cue lower); chose s1B, goal missed" in lines
+    )
+    assert any(
+        x.startswith(
+            "- Programs whose first press came before t_sense: 0 of 0 succeeded; "
+            "after it: 1 of 1; without a t_sense"
+        )
+        and x.endswith("sensed nothing): 0 of 1.")
+        for x in lines
+    )
+
+
+def test_the_protocols_name_the_reaction_time_perception_draws():
+    from cip_bt.study.perception import REACTION_TIME
+
+    config = StudyConfig(users=1, executions=1, tasks=("contact-sorting",))
+    text = report(StudyResult(config=config, programs=_one_user_programs(), seconds=1.0))
+    assert f"a reaction time ({REACTION_TIME.describe()} s)" in text
+
+
+def _one_user_programs() -> list[ProgramResult]:
+    return [
+        ProgramResult(0, "contact-sorting", m, True, [_run(True)], 1) for m in ("CIP", "SBP", "UIP")
+    ]
+
+
 def test_the_shipped_report_is_the_report_of_the_shipped_results():
     assert folder_report(DOCS) == (DOCS / "report.md").read_text()
+    data = json.loads((DOCS / "results.json").read_text())
+    shipped = StudyConfig.from_dict(dict(data["config"]))
+    assert replace(shipped, workers=None) == StudyConfig()  # the default study
+    for path in sorted((DOCS / "variants").glob("*/results.json")):
+        assert report(json.loads(path.read_text())) == (path.parent / "report.md").read_text()
+    for path in sorted((DOCS / "sweeps").glob("*/sweep.json")):
+        data = json.loads(path.read_text())
+        assert (path.parent / "sweep.md").read_text() == "\n".join(sweep_table(data)) + "\n"
+
+
+def test_every_variant_and_sweep_is_shipped():
     variants = sorted((DOCS / "variants").glob("*/results.json"))
     assert {v.parent.name for v in variants} == {"paper", "floors-off", "sbp-exclude-visited"}
-    for path in variants:
-        assert report(json.loads(path.read_text())) == (path.parent / "report.md").read_text()
     sweeps = {p.parent.name for p in (DOCS / "sweeps").glob("*/sweep.json")}
     assert sweeps == set(SWEEPS)
     for name in sweeps:
-        data = json.loads((DOCS / "sweeps" / name / "sweep.json").read_text())
-        table = (DOCS / "sweeps" / name / "sweep.md").read_text()
-        assert table == "\n".join(sweep_table(data)) + "\n"
+        assert (DOCS / "sweeps" / name / "sweep.png").stat().st_size > 0
