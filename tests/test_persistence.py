@@ -14,7 +14,6 @@ import pytest
 import yaml
 from persistence_faults import content
 
-from cip_bt.data import TREES_DIR
 from cip_bt.graph import Edit, GraphError, TaskGraph
 from cip_bt.graph_codec import write_arrays
 from cip_bt.graph_schema import document_sha256
@@ -29,7 +28,8 @@ from cip_bt.persistence import (
 from cip_bt.task_tree import TaskTree
 from cip_bt.testing import grasp_robot, tick_until_done
 
-TREES = TREES_DIR
+# box-sorting as first shipped: schema 1, graph.yaml + models.npz
+SCHEMA1 = Path(__file__).parent / "data" / "schema1-box-sorting"
 
 
 def decisions(graph: TaskGraph, condition: str):
@@ -401,13 +401,13 @@ def test_stale_temporaries_are_removed_by_the_next_load_and_save(extended_graph,
 @pytest.fixture()
 def box_sorting_v1(tmp_path) -> Path:
     folder = tmp_path / "box-sorting"
-    shutil.copytree(TREES / "box-sorting", folder)
+    shutil.copytree(SCHEMA1, folder)
     assert document(folder)["schema_version"] == 1
     return folder
 
 
 def test_schema_1_folders_load_and_migrate_by_a_save(box_sorting_v1):
-    shipped = load_graph(TREES / "box-sorting")
+    shipped = load_graph(SCHEMA1)
     old = load_graph(box_sorting_v1)
     assert content(old) == content(shipped)
     old.save(box_sorting_v1)  # the migration
@@ -435,7 +435,7 @@ def test_saved_files_names_the_manifest_and_its_arrays_file(extended_graph, tmp_
     files = saved_files(tmp_path)
     assert [p.name for p in files] == ["graph.yaml", document(tmp_path)["models_file"]]
     assert all(p.is_file() for p in files)
-    assert [p.name for p in saved_files(TREES / "box-sorting")] == ["graph.yaml", "models.npz"]
+    assert [p.name for p in saved_files(SCHEMA1)] == ["graph.yaml", "models.npz"]
 
 
 def test_saved_files_get_the_permissions_of_any_new_file(extended_graph, tmp_path):
