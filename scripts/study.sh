@@ -13,8 +13,12 @@ study --floors off --out "$out/variants/floors-off" "$@"
 # the paper's protocols change only SBP's and UIP's; exclude-visited only SBP's
 study --protocol paper --methods SBP,UIP --out "$out/variants/paper" "$@"
 study --exclude-visited --methods SBP --out "$out/variants/sbp-exclude-visited" "$@"
+# the sweeps with as many users as docs/study's were run with
 study --sweep uip-press --users 3 --out "$out/sweeps/uip-press" "$@"
-for sweep in sbp-floor sbp-spacing turn cip-e cip-alpha; do
+for sweep in sbp-floor sbp-spacing; do
     study --sweep "$sweep" --users 5 --out "$out/sweeps/$sweep" "$@"
+done
+for sweep in turn cip-e cip-alpha; do
+    study --sweep "$sweep" --users 3 --out "$out/sweeps/$sweep" "$@"
 done
 study --report "$out"
