@@ -6,9 +6,11 @@ Condition "small": a small object; the fingers close further, which the gripper 
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from cip_bt.graph import TaskGraph
+from cip_bt.learning import ActionModel, synthetic
 from cip_bt.testing import grasp_task
 
 
@@ -59,3 +61,26 @@ def merge_graph(s1_model, small_anomaly, s2_model) -> TaskGraph:
     from shapes import merge_graph
 
     return merge_graph(s1_model, small_anomaly, s2_model)
+
+
+# Models fitted on synthetic demonstrations, once per test session (learning, evaluation).
+
+
+@pytest.fixture(scope="session")
+def lift_trials() -> tuple[np.ndarray, np.ndarray]:
+    """A grasp-and-lift demonstration (0.5 kg) and its robot repetition."""
+    return synthetic.demonstration_and_repetition(synthetic.grasp_and_lift, seed=0)
+
+
+@pytest.fixture(scope="session")
+def lift_model(lift_trials) -> ActionModel:
+    """The model of the grasp-and-lift action; tests must not modify it."""
+    return ActionModel.fit(list(lift_trials))
+
+
+@pytest.fixture(scope="session")
+def coarse_model(lift_trials) -> ActionModel:
+    """The same action as one Gaussian (one component per five seconds of a six-second
+    action): the mean is a straight line in time through the grasp, so the trials set
+    the gripper threshold rather than its floor."""
+    return ActionModel.fit(list(lift_trials), components_per_second=1 / 5)
