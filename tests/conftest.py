@@ -1,4 +1,5 @@
-"""Shared fixtures: the synthetic two-branch grasp task of :func:`cip_bt.testing.grasp_task`.
+"""Shared fixtures: the synthetic two-branch grasp task of :func:`cip_bt.testing.grasp_task`,
+and models fitted on a synthetic grasp-and-lift demonstration.
 
 Condition "wide": the object is as wide as in the first demonstration.
 Condition "small": a small object; the fingers close further, which the gripper senses.
