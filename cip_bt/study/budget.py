@@ -91,3 +91,12 @@ def rounds_for(user: SimulatedUser, config: StudyConfig, conditions: Sequence[st
 def fit_options(config: StudyConfig) -> dict[str, Any]:
     """The keywords every encoding of the study gets."""
     return {} if config.threshold_floor else {"threshold_floor": False}
+
+
+def graph_session_options(world: Any, user: Any, config: StudyConfig) -> dict[str, Any]:
+    """The keywords of a CIP or UIP session: the user's placements, e, alpha, encoding."""
+    return {
+        "seed": user.session_seed(world.scene),
+        "parameters": {"consecutive": config.consecutive, "alpha": config.alpha},
+        "fit_options": fit_options(config),
+    }

@@ -33,7 +33,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from cip_bt.state import CONTROL_RATE_HZ
-from cip_bt.study.budget import checking_rounds, fit_options, rounds_for
+from cip_bt.study.budget import checking_rounds, graph_session_options, rounds_for
 from cip_bt.study.perception import REACTION_TIME, ButtonPress, later_cue
 
 if TYPE_CHECKING:
@@ -92,13 +92,7 @@ def program_uip(world, teacher, user, result: ProgramResult, config: StudyConfig
     """UIP's protocol (module docs); returns the session."""
     from cip_bt.teaching.uip import UipSession
 
-    session = UipSession(
-        world,
-        teacher,
-        seed=user.session_seed(world.scene),
-        parameters={"consecutive": config.consecutive, "alpha": config.alpha},
-        fit_options=fit_options(config),
-    )
+    session = UipSession(world, teacher, **graph_session_options(world, user, config))
     session.teach(conditions[0])
     presser = _Presser(session, user, config)
     to_press = set(conditions[1:])

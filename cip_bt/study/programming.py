@@ -33,7 +33,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from cip_bt.study.budget import BudgetedTeacher, checking_rounds, fit_options, rounds_for
+from cip_bt.study.budget import (
+    BudgetedTeacher,
+    checking_rounds,
+    fit_options,
+    graph_session_options,
+    rounds_for,
+)
 from cip_bt.study.config import StudyConfig
 from cip_bt.study.pressing import program_uip
 from cip_bt.study.results import ProgramResult
@@ -88,13 +94,7 @@ def program_cip(world, teacher, user, result, config, conditions) -> Any:
     """CIP's protocol (module docs)."""
     from cip_bt.teaching import CipSession
 
-    session = CipSession(
-        world,
-        teacher,
-        seed=user.session_seed(world.scene),
-        parameters={"consecutive": config.consecutive, "alpha": config.alpha},
-        fit_options=fit_options(config),
-    )
+    session = CipSession(world, teacher, **graph_session_options(world, user, config))
     session.teach(conditions[0])
     result.series = {conditions[0]: first_trials(session.graph.action("s1").model)}
 
