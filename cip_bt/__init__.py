@@ -22,21 +22,19 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "ActionModel": "cip_bt.learning",
-    "Anomaly": "cip_bt.learning",
     "AnomalyMonitor": "cip_bt.learning",
     "TaskGraph": "cip_bt.graph",
     "TaskTree": "cip_bt.task_tree",
     "compile_tree": "cip_bt.compiler",
-    "save_graph": "cip_bt.persistence",
-    "load_graph": "cip_bt.persistence",
     "render_task_graph": "cip_bt.render",
     "render_tree": "cip_bt.render",
     "Robot": "cip_bt.robot",
     "AnomalyRecord": "cip_bt.records",
     "DecisionRecord": "cip_bt.records",
     "FaultRecord": "cip_bt.records",
+    "RetryLimitRecord": "cip_bt.records",
+    "RetryRecord": "cip_bt.records",
     "check_robot": "cip_bt.testing",
-    "check_scalar": "cip_bt.validation",
     **{name: "cip_bt.errors" for name in _errors.__all__},
 }
 

@@ -12,8 +12,6 @@ from typing import Any
 
 import numpy as np
 
-from cip_bt.validation import check_scalar
-
 
 def plain(value: Any) -> Any:
     """``value`` with numpy scalars and arrays, tuples and keys made plain for YAML/JSON."""
@@ -26,22 +24,6 @@ def plain(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     return value
-
-
-def split_step(t_thresh: int, *, consecutive: int, alpha: float) -> int:
-    """The step where a decision state goes, Eq. 5: ``t_alpha = t_thresh + alpha * e``.
-
-    Rounded to the nearest step; with ``0 < alpha < 1`` it lies in
-    ``[t_thresh, t_anomaly]`` where ``t_anomaly = t_thresh + e - 1``.
-
-    Raises:
-        TypeError: ``t_thresh`` or ``consecutive`` not an int, ``alpha`` not a number.
-        ValueError: ``alpha`` not in (0, 1), ``consecutive`` below 1.
-    """
-    check_scalar(t_thresh, "t_thresh", int)
-    check_scalar(alpha, "alpha", float, min_val=0, max_val=1, include_boundaries="neither")
-    check_scalar(consecutive, "consecutive", int, min_val=1)
-    return int(t_thresh) + min(int(round(alpha * consecutive)), consecutive - 1)
 
 
 @dataclass(frozen=True)

@@ -23,9 +23,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cip_bt import graph_folder
 from cip_bt.graph import TaskGraph
-from cip_bt.persistence import load_graph, save_graph
+from cip_bt.graph import files as graph_files
 
 
 def content(graph: TaskGraph) -> str:
@@ -52,7 +51,7 @@ def content(graph: TaskGraph) -> str:
 def _save_slowly(source: str, target: str, fsync_delay: float, conn) -> None:
     """Child: load ``source``, make fsync slow, save into ``target``; say "ready" when the
     save starts writing (encoding and checking come first and touch no file)."""
-    graph = load_graph(source)
+    graph = TaskGraph.load(source)
     real_fsync = os.fsync
 
     def slow_fsync(fd: int) -> None:
@@ -60,7 +59,7 @@ def _save_slowly(source: str, target: str, fsync_delay: float, conn) -> None:
         real_fsync(fd)
 
     os.fsync = slow_fsync
-    make_folder = getattr(graph_folder, "_make_folder", None)
+    make_folder = getattr(graph_files, "_make_folder", None)
     if make_folder is None:  # a save without that seam: ready before it starts
         conn.send("ready")
     else:
@@ -69,14 +68,14 @@ def _save_slowly(source: str, target: str, fsync_delay: float, conn) -> None:
             conn.send("ready")
             make_folder(folder)
 
-        graph_folder._make_folder = ready_then_make
-    save_graph(graph, target)
+        graph_files._make_folder = ready_then_make
+    graph.save(target)
     conn.send("saved")
 
 
 def _save_until(source: str, target: str, budget: int, conn) -> None:
     """Child: load ``source`` and save it into ``target``, exiting before step ``budget``."""
-    graph = load_graph(source)
+    graph = TaskGraph.load(source)
     steps = [0]
 
     def counted(real):
@@ -90,7 +89,7 @@ def _save_until(source: str, target: str, budget: int, conn) -> None:
 
     for name in ("fsync", "replace", "rename", "unlink"):
         setattr(os, name, counted(getattr(os, name)))
-    save_graph(graph, target)
+    graph.save(target)
     conn.send(steps[0])
 
 
@@ -98,10 +97,10 @@ def cut_at_every_step(old: Path, new: TaskGraph, workdir: Path) -> KillReport:
     """Save ``new`` over a copy of the folder ``old``, cut before each step in turn."""
     workdir = Path(workdir)
     source = workdir / "source"
-    save_graph(new, source)
-    digests = [content(load_graph(old)), content(load_graph(source))]
+    new.save(source)
+    digests = [content(TaskGraph.load(old)), content(TaskGraph.load(source))]
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(["cip_bt.persistence", __name__])
+    context.set_forkserver_preload(["cip_bt.graph", __name__])
     report = KillReport()
     for budget in range(1000):
         target = workdir / f"cut{budget}"
@@ -119,7 +118,7 @@ def cut_at_every_step(old: Path, new: TaskGraph, workdir: Path) -> KillReport:
             raise RuntimeError(f"the saving child failed (exit code {process.exitcode})")
         report.kills += not completed
         try:
-            now = content(load_graph(target))
+            now = content(TaskGraph.load(target))
         except Exception as exc:  # any failure to load is a loss, reported by name
             report.losses += 1
             report.failures.append(f"step {budget}: {type(exc).__name__}: {exc}")
@@ -136,10 +135,10 @@ def cut_at_every_step(old: Path, new: TaskGraph, workdir: Path) -> KillReport:
 
 def _save_alternately(sources: list[str], target: str, saves: int, conn) -> None:
     """Child: save the graphs of ``sources`` into ``target`` in turn, ``saves`` times."""
-    graphs = [load_graph(source) for source in sources]
+    graphs = [TaskGraph.load(source) for source in sources]
     conn.send("ready")
     for i in range(saves):
-        save_graph(graphs[i % len(graphs)], target)
+        graphs[i % len(graphs)].save(target)
     conn.send("saved")
 
 
@@ -149,12 +148,12 @@ def load_while_saving(graphs: tuple[TaskGraph, TaskGraph], workdir: Path, *, sav
     workdir = Path(workdir)
     sources = [workdir / f"source{i}" for i in range(len(graphs))]
     for source, graph in zip(sources, graphs, strict=True):
-        save_graph(graph, source)
-    digests = [content(load_graph(s)) for s in sources]
+        graph.save(source)
+    digests = [content(TaskGraph.load(s)) for s in sources]
     target = workdir / "graph"
-    save_graph(graphs[0], target)
+    graphs[0].save(target)
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(["cip_bt.persistence", __name__])
+    context.set_forkserver_preload(["cip_bt.graph", __name__])
     parent, child = context.Pipe()
     process = context.Process(
         target=_save_alternately, args=([str(s) for s in sources], str(target), saves, child)
@@ -167,7 +166,7 @@ def load_while_saving(graphs: tuple[TaskGraph, TaskGraph], workdir: Path, *, sav
         while not parent.poll(0):
             loads += 1
             try:
-                if content(load_graph(target)) not in digests:
+                if content(TaskGraph.load(target)) not in digests:
                     failures.append("loaded a graph equal to neither")
             except Exception as exc:  # any failure to load is a failure, reported by name
                 failures.append(f"{type(exc).__name__}: {exc}")
@@ -217,12 +216,12 @@ def kill_during_save(
     sources = []
     for i, graph in enumerate(graphs):
         sources.append(workdir / f"source{i}")
-        save_graph(graph, sources[-1])
-    digests = [content(load_graph(s)) for s in sources]
+        graph.save(sources[-1])
+    digests = [content(TaskGraph.load(s)) for s in sources]
     target = workdir / "graph"
-    save_graph(graphs[0], target)
+    graphs[0].save(target)
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(["cip_bt.persistence", __name__])
+    context.set_forkserver_preload(["cip_bt.graph", __name__])
     report = KillReport()
     report.save_seconds = _run_child(context, sources[1], target, fsync_delay, None)
     holds = 1
@@ -232,11 +231,11 @@ def kill_during_save(
         _run_child(context, sources[1 - holds], target, fsync_delay, delay)
         report.kills += 1
         try:
-            now = content(load_graph(target))
+            now = content(TaskGraph.load(target))
         except Exception as exc:  # any failure to load is a loss, reported by name
             report.losses += 1
             report.failures.append(f"{type(exc).__name__}: {exc}")
-            save_graph(graphs[holds], target)  # so that every kill starts from a good folder
+            graphs[holds].save(target)  # so that every kill starts from a good folder
             continue
         if now == digests[holds]:
             report.old += 1
@@ -246,7 +245,7 @@ def kill_during_save(
         else:
             report.losses += 1
             report.failures.append("loaded a graph equal to neither")
-            save_graph(graphs[holds], target)
+            graphs[holds].save(target)
     return report
 
 

@@ -1,5 +1,5 @@
 """Decision states with many branches, merges and loops: the edits, the rules of
-cip_bt.graph_match and the checks at the door."""
+cip_bt.graph.edits and the checks at the door."""
 
 from __future__ import annotations
 
@@ -10,9 +10,16 @@ import numpy as np
 import pytest
 from shapes import HOVER, REJOIN, rejoining
 
-from cip_bt.graph import DEFAULT_PARAMETERS, Action, GraphError, Node, TaskGraph
-from cip_bt.graph_checks import DEFAULT_RETRIES
-from cip_bt.graph_match import MERGE_THRESHOLD, end_state, step_ratios
+from cip_bt.graph import (
+    DEFAULT_PARAMETERS,
+    DEFAULT_RETRIES,
+    MERGE_THRESHOLD,
+    Action,
+    GraphError,
+    Node,
+    TaskGraph,
+)
+from cip_bt.graph.edits import end_state, step_ratios
 
 E = int(DEFAULT_PARAMETERS["consecutive"])
 

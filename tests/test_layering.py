@@ -129,19 +129,24 @@ def import_graph(members: list[str]) -> dict[str, list[str]]:
 
 def test_no_module_of_cip_bt_is_part_of_an_import_circle():
     edges = import_graph(sorted(MODULES))
-    assert "cip_bt.graph_folder" in edges["cip_bt.graph"]  # edges are seen
+    assert "cip_bt.graph.files" in edges["cip_bt.graph.task_graph"]  # edges are seen
     assert "cip_bt.learning.thresholds" in edges["cip_bt.learning.monitor"]
     circle = find_circle(edges)
     assert not circle, " -> ".join(circle)
 
 
 def test_a_deferred_or_type_only_import_back_makes_a_circle():
-    source = "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from cip_bt.graph import G\n"
+    source = (
+        "from typing import TYPE_CHECKING\n"
+        "if TYPE_CHECKING:\n    from cip_bt.graph.task_graph import G\n"
+    )
     edges = import_graph(sorted(MODULES))
-    found = imports(source, "cip_bt.graph_folder")
-    edges["cip_bt.graph_folder"] = sorted({*edges["cip_bt.graph_folder"], *found})
+    found = imports(source, "cip_bt.graph.files")
+    edges["cip_bt.graph.files"] = sorted({*edges["cip_bt.graph.files"], *found})
     circle = find_circle(edges)
-    assert set(circle) == {"cip_bt.graph", "cip_bt.graph_folder"} and circle[0] == circle[-1]
+    assert (
+        set(circle) == {"cip_bt.graph.task_graph", "cip_bt.graph.files"} and circle[0] == circle[-1]
+    )
 
 
 @pytest.mark.parametrize("module", [m for m in LIBRARY if not _within(m, ("cip_bt.btcpp",))])

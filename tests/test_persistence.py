@@ -14,17 +14,17 @@ import pytest
 import yaml
 from persistence_faults import content
 
-from cip_bt.graph import Edit, GraphError, TaskGraph
-from cip_bt.graph_codec import write_arrays
-from cip_bt.graph_schema import document_sha256
-from cip_bt.persistence import (
+from cip_bt.graph import (
     SCHEMA_VERSION,
+    Edit,
+    GraphError,
     GraphFileError,
     GraphFileWarning,
-    load_graph,
-    save_graph,
+    TaskGraph,
     saved_files,
 )
+from cip_bt.graph.files import write_arrays
+from cip_bt.graph.schema import document_sha256
 from cip_bt.task_tree import TaskTree
 from cip_bt.testing import grasp_robot, tick_until_done
 
@@ -95,7 +95,7 @@ def test_round_trip_keeps_arrays_structure_and_decisions(extended_graph, tmp_pat
 
 
 def test_the_folder_holds_the_manifest_and_the_arrays_file_it_names(extended_graph, tmp_path):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     doc = document(tmp_path)
     assert doc["schema_version"] == SCHEMA_VERSION == 4
     models = (tmp_path / doc["models_file"]).read_bytes()
@@ -115,10 +115,10 @@ def test_the_folder_holds_the_manifest_and_the_arrays_file_it_names(extended_gra
 def test_saving_is_deterministic_and_replaces_older_arrays_files(
     extended_graph, s1_model, tmp_path
 ):
-    save_graph(TaskGraph.from_action(s1_model), tmp_path / "a")
+    TaskGraph.from_action(s1_model).save(tmp_path / "a")
     first = document(tmp_path / "a")["models_file"]
-    save_graph(extended_graph, tmp_path / "a")
-    save_graph(extended_graph, tmp_path / "b")
+    extended_graph.save(tmp_path / "a")
+    extended_graph.save(tmp_path / "b")
     files = {p.name: p.read_bytes() for p in (tmp_path / "a").iterdir()}
     assert files == {p.name: p.read_bytes() for p in (tmp_path / "b").iterdir()}
     assert first not in files and len(files) == 2
@@ -201,10 +201,10 @@ def test_saving_is_deterministic_and_replaces_older_arrays_files(
     ],
 )
 def test_malformed_files_give_clear_errors(extended_graph, tmp_path, change, message):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     corrupt(tmp_path, change)
     with pytest.raises(GraphFileError, match=message) as info:
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
     text = str(info.value)
     assert "graph.yaml" in text or ".npz" in text
     assert "\n" not in text
@@ -213,19 +213,19 @@ def test_malformed_files_give_clear_errors(extended_graph, tmp_path, change, mes
 def test_an_edited_file_is_refused_and_a_hand_edit_accepted_without_its_checksum(
     extended_graph, tmp_path
 ):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     corrupt(tmp_path, lambda d: d.update(name="renamed"), restamp=False)
     with pytest.raises(GraphFileError, match=r"graph.yaml: sha256: .*delete the sha256 line"):
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
     corrupt(tmp_path, lambda d: d.pop("sha256"), restamp=False)
     with pytest.warns(GraphFileWarning, match="no sha256 line; loaded as edited by hand"):
-        graph = load_graph(tmp_path)
+        graph = TaskGraph.load(tmp_path)
     assert graph.name == "renamed"
-    save_graph(graph, tmp_path)  # checksummed again
+    graph.save(tmp_path)  # checksummed again
     assert document(tmp_path)["sha256"] == document_sha256(document(tmp_path))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert load_graph(tmp_path).name == "renamed"
+        assert TaskGraph.load(tmp_path).name == "renamed"
 
 
 @pytest.mark.parametrize(
@@ -246,10 +246,10 @@ def test_an_edited_file_is_refused_and_a_hand_edit_accepted_without_its_checksum
     ],
 )
 def test_undecodable_documents_give_clear_errors(extended_graph, tmp_path, data, message):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     (tmp_path / "graph.yaml").write_bytes(data)
     with pytest.raises(GraphFileError, match=message) as info:
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
     assert "\n" not in str(info.value)
 
 
@@ -315,56 +315,56 @@ def _npy(value) -> bytes:
 def test_corrupt_arrays_with_matching_checksums_give_clear_errors(
     extended_graph, tmp_path, damage, message
 ):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     models = (tmp_path / document(tmp_path)["models_file"]).read_bytes()
     replace_arrays(tmp_path, damage(models, _members(tmp_path)))
     with pytest.raises(GraphFileError, match=message) as info:
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
     assert ".npz" in str(info.value) and "\n" not in str(info.value)
 
 
 def test_wrong_array_shape_names_the_key(extended_graph, tmp_path):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     arrays = arrays_of(tmp_path)
     arrays["s2/cov"] = arrays["s2/cov"][:, :3, :3]
     replace_arrays(tmp_path, write_arrays(arrays))
     with pytest.raises(GraphFileError, match=r"models-[0-9a-f]{16}\.npz: action 's2': .*cov"):
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
 
 
 def test_arrays_that_do_not_belong_to_the_document_are_refused(extended_graph, tmp_path):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     doc = document(tmp_path)
     path = tmp_path / doc["models_file"]
     path.write_bytes(path.read_bytes() + b"\0")
     with pytest.raises(GraphFileError, match="checksum differs .* do not belong together"):
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
     path.unlink()
     with pytest.raises(GraphFileError, match=r"\.npz: missing \(graph.yaml names it"):
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
 
 
 def test_missing_folder_and_files(tmp_path):
     with pytest.raises(GraphFileError, match="no such graph folder"):
-        load_graph(tmp_path / "nowhere")
+        TaskGraph.load(tmp_path / "nowhere")
     with pytest.raises(GraphFileError, match="graph.yaml: missing"):
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
 
 
 def test_failed_save_keeps_previous_files(extended_graph, s1_model, tmp_path, monkeypatch):
     first = TaskGraph.from_action(s1_model)
-    save_graph(first, tmp_path)
+    first.save(tmp_path)
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
 
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr("cip_bt.graph_folder.os.replace", broken)
+    monkeypatch.setattr("cip_bt.atomic.os.replace", broken)
     with pytest.raises(OSError, match="disk full"):
-        save_graph(extended_graph, tmp_path)
+        extended_graph.save(tmp_path)
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
     monkeypatch.undo()
-    assert content(load_graph(tmp_path)) == content(first)
+    assert content(TaskGraph.load(tmp_path)) == content(first)
 
 
 def test_a_graph_that_would_not_load_is_not_saved(extended_graph, tmp_path):
@@ -373,28 +373,26 @@ def test_a_graph_that_would_not_load_is_not_saved(extended_graph, tmp_path):
         Edit(revision=9, kind="refine", summary="", details={"ratio": float("nan")})
     )
     with pytest.raises(GraphError, match="edits"):
-        save_graph(extended_graph, tmp_path / "g")
+        extended_graph.save(tmp_path / "g")
     extended_graph.edits.pop()
     extended_graph.parameters["c8nsecutive"] = 30
     with pytest.raises(GraphError, match="unknown key 'c8nsecutive'"):
-        save_graph(extended_graph, tmp_path / "g")
+        extended_graph.save(tmp_path / "g")
     assert not (tmp_path / "g").exists()
-    with pytest.raises(TypeError, match="graph must be a TaskGraph"):
-        save_graph("graph", tmp_path / "g")
 
 
 def test_stale_temporaries_are_removed_by_the_next_load_and_save(extended_graph, tmp_path):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     names = sorted(p.name for p in tmp_path.iterdir())
     stale = [".graph.yaml.k2j3.tmp", ".models-0123456789abcdef.npz.x1.tmp"]
     for name in stale:
         (tmp_path / name).write_bytes(b"half a file")
     (tmp_path / "notes.txt").write_text("mine")
-    load_graph(tmp_path)
+    TaskGraph.load(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*names, "notes.txt"])
     for name in stale:
         (tmp_path / name).write_bytes(b"half a file")
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*names, "notes.txt"])
 
 
@@ -407,8 +405,8 @@ def box_sorting_v1(tmp_path) -> Path:
 
 
 def test_schema_1_folders_load_and_migrate_by_a_save(box_sorting_v1):
-    shipped = load_graph(SCHEMA1)
-    old = load_graph(box_sorting_v1)
+    shipped = TaskGraph.load(SCHEMA1)
+    old = TaskGraph.load(box_sorting_v1)
     assert content(old) == content(shipped)
     old.save(box_sorting_v1)  # the migration
     doc = document(box_sorting_v1)
@@ -416,7 +414,7 @@ def test_schema_1_folders_load_and_migrate_by_a_save(box_sorting_v1):
     # marked with the rule the shipped arrays were made with: Eq. 4 and the floors
     assert {a["threshold_rule"] for a in doc["actions"]} == {"eq4-floor"}
     assert sorted(p.name for p in box_sorting_v1.iterdir()) == ["graph.yaml", doc["models_file"]]
-    migrated = load_graph(box_sorting_v1)
+    migrated = TaskGraph.load(box_sorting_v1)
     assert content(migrated) == content(shipped)
     assert migrated.edits == shipped.edits and dict(migrated.nodes) == dict(shipped.nodes)
 
@@ -424,14 +422,14 @@ def test_schema_1_folders_load_and_migrate_by_a_save(box_sorting_v1):
 def test_schema_1_documents_are_read_strictly(box_sorting_v1):
     corrupt(box_sorting_v1, lambda d: d["nodes"][2].update(split_step="x"))
     with pytest.raises(GraphFileError, match=r"nodes\[2\]\.split_step: expected an integer"):
-        load_graph(box_sorting_v1)
+        TaskGraph.load(box_sorting_v1)
     corrupt(box_sorting_v1, lambda d: d.update(sha256="0" * 64, models_file="models.npz"))
     with pytest.raises(GraphFileError, match="(sha256|models_file): unknown key"):
-        load_graph(box_sorting_v1)
+        TaskGraph.load(box_sorting_v1)
 
 
 def test_saved_files_names_the_manifest_and_its_arrays_file(extended_graph, tmp_path):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     files = saved_files(tmp_path)
     assert [p.name for p in files] == ["graph.yaml", document(tmp_path)["models_file"]]
     assert all(p.is_file() for p in files)
@@ -439,7 +437,7 @@ def test_saved_files_names_the_manifest_and_its_arrays_file(extended_graph, tmp_
 
 
 def test_saved_files_get_the_permissions_of_any_new_file(extended_graph, tmp_path):
-    save_graph(extended_graph, tmp_path / "g")
+    extended_graph.save(tmp_path / "g")
     (tmp_path / "plain.txt").write_text("x")
     mode = (tmp_path / "plain.txt").stat().st_mode & 0o777
     assert {p.stat().st_mode & 0o777 for p in saved_files(tmp_path / "g")} == {mode}
@@ -453,25 +451,25 @@ def _as_schema_3(doc: dict) -> None:
 
 def test_each_action_records_the_rule_that_made_its_thresholds(extended_graph, tmp_path):
     graph = extended_graph
-    save_graph(graph, tmp_path)
+    graph.save(tmp_path)
     rules = {a["name"]: a["threshold_rule"] for a in document(tmp_path)["actions"]}
     assert rules == {name: "eq4-floor" for name in graph.actions}
     # a rule that disagrees with the arrays is refused, as any learned value is
     corrupt(tmp_path, lambda d: d["actions"][0].update(threshold_rule="eq4"))
     with pytest.raises(GraphFileError, match=r"actions\[0\]\.threshold_rule: eq4 disagrees"):
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
     corrupt(tmp_path, lambda d: d["actions"][0].update(threshold_rule="largest"))
     with pytest.raises(GraphFileError, match=r"actions\[0\]\.threshold_rule: unknown rule"):
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
     corrupt(tmp_path, lambda d: d["actions"][0].pop("threshold_rule"))
     with pytest.raises(GraphFileError, match=r"actions\[0\]\.threshold_rule: missing"):
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)
 
 
 def test_schema_3_folders_are_marked_with_their_rule_by_a_save(extended_graph, tmp_path):
-    save_graph(extended_graph, tmp_path)
+    extended_graph.save(tmp_path)
     corrupt(tmp_path, _as_schema_3)
-    old = load_graph(tmp_path)
+    old = TaskGraph.load(tmp_path)
     assert {a.model.threshold_rule for a in old.actions.values()} == {"eq4-floor"}
     old.save(tmp_path)  # the migration
     doc = document(tmp_path)
@@ -480,4 +478,4 @@ def test_schema_3_folders_are_marked_with_their_rule_by_a_save(extended_graph, t
     # schema 3 never names a rule
     corrupt(tmp_path, lambda d: (_as_schema_3(d), d["actions"][0].update(threshold_rule="eq4")))
     with pytest.raises(GraphFileError, match=r"threshold_rule: in schema 3"):
-        load_graph(tmp_path)
+        TaskGraph.load(tmp_path)

@@ -13,7 +13,6 @@ from persistence_faults import cut_at_every_step, kill_during_save, load_while_s
 
 from cip_bt.data import TREES_DIR
 from cip_bt.graph import TaskGraph
-from cip_bt.persistence import save_graph
 
 TREES = TREES_DIR
 
@@ -26,7 +25,7 @@ def first_graph(s1_model) -> TaskGraph:
 def test_a_save_cut_before_any_step_leaves_the_old_or_the_new_graph(
     first_graph, extended_graph, tmp_path
 ):
-    save_graph(first_graph, tmp_path / "old")
+    first_graph.save(tmp_path / "old")
     report = cut_at_every_step(tmp_path / "old", extended_graph, tmp_path)
     print(
         f"\ncut at every step: {report.kills} cuts, {report.losses} losses "

@@ -26,10 +26,9 @@ from hypothesis import strategies as st
 from persistence_faults import content
 from shapes import loop_graph
 
-from cip_bt.graph import TaskGraph
-from cip_bt.graph_codec import document_text
-from cip_bt.graph_schema import document_sha256
-from cip_bt.persistence import GraphFileError, GraphFileWarning, load_graph, save_graph
+from cip_bt.graph import GraphFileError, GraphFileWarning, TaskGraph
+from cip_bt.graph.files import document_text
+from cip_bt.graph.schema import document_sha256
 
 CASES = 200
 FUZZ = settings(
@@ -66,13 +65,13 @@ class Saved:
     """A saved graph and what it should load as."""
 
     def __init__(self, graph: TaskGraph, folder: Path) -> None:
-        save_graph(graph, folder)
+        graph.save(folder)
         self.folder = folder
         self.text = (folder / "graph.yaml").read_bytes()
         self.document = yaml.safe_load(self.text)
         self.models_file = self.document["models_file"]
         self.models = (folder / self.models_file).read_bytes()
-        self.digest = content(load_graph(folder))
+        self.digest = content(TaskGraph.load(folder))
 
     def restore(self) -> None:
         for path in self.folder.iterdir():
@@ -101,7 +100,7 @@ def outcome(saved: Saved, *, expected: dict | None = None) -> tuple[str, str]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            graph = load_graph(saved.folder)
+            graph = TaskGraph.load(saved.folder)
         except GraphFileError as exc:
             return "error", str(exc)
         except Exception as exc:  # the property: never any other exception
@@ -357,10 +356,10 @@ def test_whatever_the_edits_accept_saves_and_loads_equal(
         except ValueError:  # GraphError: refused at the door, the graph unchanged
             continue
     folder = tmp_path_factory.mktemp("round-trip")
-    save_graph(graph, folder)
-    loaded = load_graph(folder)
+    graph.save(folder)
+    loaded = TaskGraph.load(folder)
     assert content(loaded) == content(graph)
     assert loaded.edits == graph.edits and dict(loaded.nodes) == dict(graph.nodes)
     text = (folder / "graph.yaml").read_bytes()
-    save_graph(loaded, folder)
+    loaded.save(folder)
     assert (folder / "graph.yaml").read_bytes() == text  # the same bytes again

@@ -11,9 +11,8 @@ import yaml
 from persistence_faults import content
 from shapes import SmallObjectRobot
 
-from cip_bt.graph import TaskGraph
-from cip_bt.graph_schema import document_sha256
-from cip_bt.persistence import SCHEMA_VERSION, GraphFileError, load_graph, save_graph
+from cip_bt.graph import SCHEMA_VERSION, GraphFileError, TaskGraph
+from cip_bt.graph.schema import document_sha256
 from cip_bt.task_tree import TaskTree
 from cip_bt.testing import FakeRobot, tick_until_done
 
@@ -41,15 +40,15 @@ def shaped(loop_graph, s2_model) -> TaskGraph:
 def test_merges_loops_and_modalities_round_trip_exactly(shaped, merge_graph, tmp_path):
     for k, graph in enumerate((shaped, merge_graph)):
         folder = tmp_path / str(k)
-        save_graph(graph, folder)
-        loaded = load_graph(folder)
+        graph.save(folder)
+        loaded = TaskGraph.load(folder)
         assert content(loaded) == content(graph)
         assert dict(loaded.nodes) == dict(graph.nodes) and loaded.edits == graph.edits
         assert [a.retries for a in loaded.actions.values()] == [
             a.retries for a in graph.actions.values()
         ]
         text = (folder / "graph.yaml").read_bytes()
-        save_graph(loaded, folder)
+        loaded.save(folder)
         assert (folder / "graph.yaml").read_bytes() == text
     doc = document(tmp_path / "0")
     assert doc["schema_version"] == SCHEMA_VERSION == 4
@@ -66,8 +65,8 @@ def test_merges_loops_and_modalities_round_trip_exactly(shaped, merge_graph, tmp
 
 
 def test_a_loaded_loop_runs_as_the_saved_one(loop_graph, tmp_path):
-    save_graph(loop_graph, tmp_path)
-    loaded = load_graph(tmp_path)
+    loop_graph.save(tmp_path)
+    loaded = TaskGraph.load(tmp_path)
     runs = []
     for graph in (loop_graph, loaded):
         robot = SmallObjectRobot(graph.action("s1AA").model.mean[0], until=None)
@@ -100,7 +99,7 @@ def test_schema_2_holds_none_of_the_new_structures(tmp_path, change, message):
     change(doc)
     write(folder, doc)
     with pytest.raises(GraphFileError, match=message):
-        load_graph(folder)
+        TaskGraph.load(folder)
 
 
 @pytest.mark.parametrize(
@@ -118,25 +117,25 @@ def test_schema_2_holds_none_of_the_new_structures(tmp_path, change, message):
 )
 def test_schema_3_fields_are_read_strictly(tmp_path, change, message):
     folder = tmp_path / "new"
-    save_graph(load_graph(SCHEMA_2), folder)
+    TaskGraph.load(SCHEMA_2).save(folder)
     doc = document(folder)
     change(doc)
     write(folder, doc)
     with pytest.raises(GraphFileError, match=message):
-        load_graph(folder)
+        TaskGraph.load(folder)
 
 
 def test_schema_2_folders_load_run_unchanged_and_migrate_by_a_save(tmp_path):
     assert document(SCHEMA_2)["schema_version"] == 2
-    old = load_graph(SCHEMA_2)
+    old = TaskGraph.load(SCHEMA_2)
     folder = tmp_path / "migrated"
     shutil.copytree(SCHEMA_2, folder)
-    load_graph(folder).save(folder)  # the migration
+    TaskGraph.load(folder).save(folder)  # the migration
     doc = document(folder)
     assert doc["schema_version"] == 4
     assert {a["threshold_rule"] for a in doc["actions"]} == {"eq4-floor"}
     assert sorted(p.name for p in folder.iterdir()) == ["graph.yaml", doc["models_file"]]
-    migrated = load_graph(folder)
+    migrated = TaskGraph.load(folder)
     assert content(migrated) == content(old)
     assert dict(migrated.nodes) == dict(old.nodes) and migrated.edits == old.edits
     runs = []

@@ -2,8 +2,9 @@
 
 The guideline is about 400 lines a module and 60 a function; the limits leave a margin,
 so that a module near the guideline does not fail the suite for one more line, while
-one that has grown past it does. A module or function that must stay longer goes into
-ALLOWED with the reason.
+one that has grown past it does. A module holds one concept, and may be longer where the
+concept is (py_trees' decorators.py is 922 lines): such a module goes into ALLOWED with
+the concept it holds.
 """
 
 from __future__ import annotations
@@ -15,7 +16,12 @@ PACKAGE = Path(__file__).resolve().parents[1] / "cip_bt"
 MAX_MODULE_LINES = 450
 MAX_FUNCTION_LINES = 70
 
-ALLOWED: dict[str, str] = {}
+ALLOWED: dict[str, str] = {
+    "graph/task_graph.py": "one class: the task graph, its queries and its edits (Sect. 4.3)",
+    "graph/edits.py": "the edits, Eq. 5 and the two rules that place a new action",
+    "graph/invariants.py": "what a valid graph is: its fields, plain values and structure",
+    "graph/files.py": "the saved folder: its bytes, one atomic save, locks and loading",
+}
 """``"path/inside/cip_bt.py"`` or ``"path/inside/cip_bt.py:qualified.name"`` -> why."""
 
 

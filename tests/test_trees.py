@@ -9,8 +9,7 @@ import yaml
 from persistence_faults import content
 
 from cip_bt.data import shipped_trees
-from cip_bt.graph import TaskGraph
-from cip_bt.persistence import SCHEMA_VERSION, save_graph
+from cip_bt.graph import SCHEMA_VERSION, TaskGraph
 
 SHIPPED = list(shipped_trees().values())
 
@@ -27,7 +26,7 @@ def test_shipped_graph_loads_and_saves_with_the_current_schema(folder, tmp_path)
     graph = TaskGraph.load(folder)
     assert graph.name == folder.name and graph.decisions
     # saving it again writes the same structure: the files are in step with the code
-    save_graph(graph, tmp_path)
+    graph.save(tmp_path)
     again = yaml.safe_load((tmp_path / "graph.yaml").read_text())
     assert again["schema_version"] == SCHEMA_VERSION
     for key in ("nodes", "parameters", "revision", "edits"):
@@ -60,8 +59,10 @@ def test_a_schema_1_folder_as_first_shipped_loads_by_migration(tmp_path):
     document = yaml.safe_load((SCHEMA1 / "graph.yaml").read_text())
     assert document["schema_version"] == 1
     graph = TaskGraph.load(SCHEMA1)
-    assert sorted(graph.actions) == ["s1A", "s1B", "s2"] and [n.id for n in graph.decisions] == ["ds1"]
-    save_graph(graph, tmp_path)
+    assert sorted(graph.actions) == ["s1A", "s1B", "s2"] and [n.id for n in graph.decisions] == [
+        "ds1"
+    ]
+    graph.save(tmp_path)
     assert content(TaskGraph.load(tmp_path)) == content(graph)
 
 

@@ -24,7 +24,7 @@ def library() -> list[str]:
 
 def test_the_library_is_what_it_should_be():
     found = library()
-    for name in ("cip_bt/__init__.py", "cip_bt/graph.py", "cip_bt/learning", "cip_bt/btcpp"):
+    for name in ("cip_bt/__init__.py", "cip_bt/graph", "cip_bt/learning", "cip_bt/btcpp"):
         assert name in found
     assert not any(Path(p).stem in NOT_LIBRARY for p in found)
 

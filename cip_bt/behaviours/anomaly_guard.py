@@ -8,8 +8,9 @@ from py_trees.common import Status
 from cip_bt.behaviours.board import TaskBoard
 from cip_bt.behaviours.stopping import StopOnShutdown
 from cip_bt.behaviours.track_action import TrackAction
+from cip_bt.graph import split_step
 from cip_bt.learning import AnomalyMonitor
-from cip_bt.records import AnomalyRecord, FaultRecord, split_step
+from cip_bt.records import AnomalyRecord, FaultRecord
 
 
 class AnomalyGuard(StopOnShutdown, py_trees.decorators.Decorator):

@@ -31,9 +31,8 @@ import numpy as np
 
 from cip_bt.demo.plans import PLANS, DemoPlan
 from cip_bt.demo.plots import plot_action, plot_execution
-from cip_bt.graph import TaskGraph
+from cip_bt.graph import TaskGraph, saved_files
 from cip_bt.learning import ActionModel
-from cip_bt.persistence import saved_files
 from cip_bt.records import plain
 from cip_bt.render import render_task_graph, render_tree
 from cip_bt.state import DIMENSION_NAMES, held_steps

@@ -28,8 +28,7 @@ from typing import TYPE_CHECKING, Protocol, TextIO
 
 import numpy as np
 
-from cip_bt.graph_checks import DEFAULT_RETRIES
-from cip_bt.graph_match import MERGE_THRESHOLD
+from cip_bt.graph import DEFAULT_RETRIES, MERGE_THRESHOLD
 from cip_bt.records import AnomalyRecord
 from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.state import GRASP_STATUS, ORIENTATION, POSITION, held_steps, quat_to_matrix

@@ -8,8 +8,7 @@ import json
 import pytest
 
 from cip_bt.demo import PLANS, run_demo
-from cip_bt.graph import DEFAULT_PARAMETERS, TaskGraph
-from cip_bt.graph_checks import DEFAULT_RETRIES
+from cip_bt.graph import DEFAULT_PARAMETERS, DEFAULT_RETRIES, TaskGraph
 from cip_bt.sim import make_world
 from cip_bt.task_tree import TaskTree
 from cip_bt.teaching import execute

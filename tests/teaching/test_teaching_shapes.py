@@ -12,7 +12,7 @@ import pytest
 from py_trees.common import Status
 from shapes import SmallObjectRobot
 
-from cip_bt.graph_match import MergeMatch
+from cip_bt.graph import MergeMatch
 from cip_bt.records import RetryLimitRecord, RetryRecord
 from cip_bt.state import POSITION, STATE_DIM
 from cip_bt.task_tree import TaskTree

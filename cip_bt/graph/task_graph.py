@@ -13,65 +13,38 @@ compiled from it (:mod:`cip_bt.compiler`). It grows by edits that mirror the pap
 * :meth:`TaskGraph.refine` re-encodes an action with one more trial (action refinement).
 
 Which of extend and add_branch an anomaly calls for, and which state a new action's end
-matches, are :mod:`cip_bt.graph_match`'s rules (:meth:`TaskGraph.branch_decision`,
+matches, are the rules of :mod:`cip_bt.graph.edits` (:meth:`TaskGraph.branch_decision`,
 :meth:`TaskGraph.merge_match`).
 
 Every edit checks its arguments and the resulting graph before changing anything, so a
 failed edit leaves the graph exactly as it was; a successful one increments
-:attr:`TaskGraph.revision` and appends an :class:`Edit` to :attr:`TaskGraph.edits`.
-
-The parts (:class:`Node`, :class:`Action`, :class:`Edit`) are defined in
-:mod:`cip_bt.graph_parts`, the invariants in :mod:`cip_bt.graph_checks`, the edits'
-steps in :mod:`cip_bt.graph_edits`, and the saved folder in :mod:`cip_bt.graph_folder`;
-all of them are importable from here.
+:attr:`TaskGraph.revision` and appends an :class:`~cip_bt.graph.Edit` to
+:attr:`TaskGraph.edits`. :meth:`TaskGraph.save` and :meth:`TaskGraph.load` write and read
+a graph's folder (:mod:`cip_bt.graph.files`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
-from cip_bt import graph_edits
 from cip_bt.errors import GraphError
-from cip_bt.graph_checks import (
-    DEFAULT_PARAMETERS,
-    EDIT_KINDS,
-    NODE_KINDS,
-    ORIGINS,
-    check_graph,
-    check_model,
-    check_name,
-    check_parts,
-    check_record,
-)
-from cip_bt.graph_edits import anomaly_fields, anomaly_record
-from cip_bt.graph_folder import read_graph, write_graph
-from cip_bt.graph_match import MergeMatch
-from cip_bt.graph_parts import Action, Edit, GraphParts, Node
-from cip_bt.graph_queries import GraphQueries
+from cip_bt.graph import edits as _edits
+from cip_bt.graph.edits import MergeMatch, anomaly_fields, anomaly_record
+from cip_bt.graph.files import read_graph, write_graph
+from cip_bt.graph.invariants import check_graph, check_model, check_name, check_parts, check_record
+from cip_bt.graph.parts import Action, Edit, GraphParts, Node
 from cip_bt.learning import ActionModel
 
-__all__ = [
-    "DEFAULT_PARAMETERS",
-    "EDIT_KINDS",
-    "NODE_KINDS",
-    "ORIGINS",
-    "Action",
-    "Edit",
-    "GraphError",
-    "GraphParts",
-    "MergeMatch",
-    "Node",
-    "TaskGraph",
-]
+__all__ = ["TaskGraph"]
 
 
-class TaskGraph(GraphQueries):
-    """A task graph of nodes and actions; see the module documentation for the edits,
-    :class:`~cip_bt.graph_queries.GraphQueries` for what it can be asked.
+class TaskGraph:
+    """A task graph of nodes and actions; see the module documentation for the edits.
 
     Args:
         nodes: the nodes; exactly one of kind "start".
@@ -82,10 +55,24 @@ class TaskGraph(GraphQueries):
         edits: the edit log to start from; revisions increase up to ``revision``, and
             details and anomalies are kept in their plain form.
 
+    Attributes:
+        name: the task's name.
+        parameters: ``consecutive`` (e) and ``alpha`` of Eq. 5.
+        revision: the graph's revision: how many edits made it.
+        edits: the edit log, one :class:`~cip_bt.graph.Edit` per revision.
+
     Raises:
         GraphError: if the nodes, actions, parameters or edits do not form a valid task
-            graph (see :mod:`cip_bt.graph_checks`).
+            graph (see :mod:`cip_bt.graph.invariants`).
     """
+
+    name: str
+    parameters: dict[str, float]
+    revision: int
+    edits: list[Edit]
+    _nodes: dict[str, Node]
+    _actions: dict[str, Action]
+    _checked: tuple[dict[str, Node], dict[str, Action]] | None = None
 
     def __init__(
         self,
@@ -99,6 +86,154 @@ class TaskGraph(GraphQueries):
     ) -> None:
         parts = GraphParts(list(nodes), list(actions), name, parameters, revision, list(edits))
         self._adopt(check_parts(parts))
+
+    # -- queries --------------------------------------------------------------------
+
+    @property
+    def nodes(self) -> Mapping[str, Node]:
+        """The nodes by id (read-only)."""
+        return MappingProxyType(self._nodes)
+
+    @property
+    def actions(self) -> Mapping[str, Action]:
+        """The actions by name, in insertion order (read-only)."""
+        return MappingProxyType(self._actions)
+
+    @property
+    def start(self) -> Node:
+        """The start node."""
+        return next(n for n in self._nodes.values() if n.kind == "start")
+
+    @property
+    def decisions(self) -> list[Node]:
+        """The decision states, in insertion order."""
+        return [n for n in self._nodes.values() if n.kind == "decision"]
+
+    @property
+    def merges(self) -> list[Node]:
+        """The merge nodes, in insertion order."""
+        return [n for n in self._nodes.values() if n.kind == "merge"]
+
+    @property
+    def back_edges(self) -> list[Action]:
+        """The actions leading back to an earlier node (each with its retry limit)."""
+        return [a for a in self._actions.values() if a.retries is not None]
+
+    @property
+    def consecutive(self) -> int:
+        """e, the number of consecutive steps over threshold that raise an anomaly."""
+        return int(self.parameters["consecutive"])
+
+    @property
+    def alpha(self) -> float:
+        """alpha of Eq. 5, placing decision states between t_thresh and t_anomaly."""
+        return float(self.parameters["alpha"])
+
+    def outgoing(self, node: str) -> list[Action]:
+        """The actions leaving ``node``, in the order they were added."""
+        self._require_node(node)
+        return [a for a in self._actions.values() if a.source == node]
+
+    def action(self, name: str) -> Action:
+        """The action called ``name``; raises GraphError naming the known ones if absent."""
+        try:
+            return self._actions[name]
+        except KeyError:
+            raise GraphError(
+                f"unknown action {name!r}; the graph has {sorted(self._actions)}"
+            ) from None
+
+    def incoming(self, node: str) -> list[Action]:
+        """The actions reaching ``node``, in the order they were added."""
+        self._require_node(node)
+        return [a for a in self._actions.values() if a.target == node]
+
+    def paths(self) -> list[list[str]]:
+        """Every path from the start to an end node or along a back edge, as lists of
+        action names (a path that ends with a back edge goes on in a loop)."""
+        out: list[list[str]] = []
+
+        def walk(node: str, prefix: list[str]) -> None:
+            leaving = self.outgoing(node)
+            if not leaving:
+                out.append(prefix)
+            for act in leaving:
+                if act.retries is None:
+                    walk(act.target, prefix + [act.name])
+                else:
+                    out.append(prefix + [act.name])
+
+        walk(self.start.id, [])
+        return out
+
+    def validate(self) -> None:
+        """Raise GraphError unless the graph is valid.
+
+        Valid means: one start node; every node reachable from it; every path ends at
+        an end node; cycles only through back edges with a retry limit, each enclosed
+        by its loop; decision states name their modalities; merge nodes join two or
+        more actions into one; every action's model
+        is a finite :class:`~cip_bt.learning.ActionModel` of the 15-D state, all at one
+        sample rate and noise floor (see :mod:`cip_bt.graph.invariants`).
+
+        The maps of nodes and actions are replaced by every edit, never changed in
+        place, and what they hold is immutable; so maps that passed (at the edit, or
+        an earlier call) are not checked again.
+        """
+        checked = self._checked
+        if checked is not None and checked[0] is self._nodes and checked[1] is self._actions:
+            return
+        check_graph(self._nodes, self._actions)
+        self._checked = (self._nodes, self._actions)
+
+    def summary(self) -> str:
+        """A short text picture: one line per path, plus the decision states, merge
+        nodes and back edges."""
+        lines = [f"{self.name} (revision {self.revision})"]
+        for path in self.paths():
+            last = self._actions[path[-1]] if path else None
+            ending = f"back to {last.target}" if last and last.back_edge else "end"
+            lines.append("  start -> " + " -> ".join(path) + f" -> {ending}")
+        for node in self.decisions:
+            lines.append(
+                f"  {node.id}: decides on {'+'.join(node.modalities)} "
+                f"(split of {node.split_action} at step {node.split_step})"
+            )
+        for node in self.merges:
+            joined = ", ".join(a.name for a in self.incoming(node.id))
+            lines.append(
+                f"  {node.id}: merges {joined} (split of {node.split_action} at step "
+                f"{node.split_step})"
+            )
+        for act in self.back_edges:
+            lines.append(f"  {act.name} leads back to {act.target} (up to {act.retries} retries)")
+        return "\n".join(lines)
+
+    def branch_decision(self, anomaly: Any) -> str | None:
+        """The decision state ``anomaly`` calls for a new branch at, or None when it
+        calls for :meth:`extend` (see :mod:`cip_bt.graph.edits`).
+
+        Raises:
+            GraphError: an anomaly without ``action``, ``t_thresh`` or ``modality``,
+                or of an unknown action.
+        """
+        fields = anomaly_fields(anomaly)
+        if "action" not in fields:
+            raise GraphError("anomaly must carry 'action' to find its decision state")
+        self.action(fields["action"])
+        return _edits.branch_decision(
+            self._nodes,
+            self._actions,
+            fields["action"],
+            fields["t_thresh"],
+            consecutive=self.consecutive,
+        )
+
+    def merge_match(self, action: str) -> MergeMatch | None:
+        """The state of another action that ``action``'s end matches, or None (the test
+        of :mod:`cip_bt.graph.edits`): where :meth:`merge` could let it end."""
+        self.action(action)
+        return _edits.merge_match(self._nodes, self._actions, action, consecutive=self.consecutive)
 
     # -- construction ---------------------------------------------------------------
 
@@ -121,7 +256,7 @@ class TaskGraph(GraphQueries):
             parameters=parameters,
         )
         summary = f"created {name} ({model.n_steps} steps) from a demonstration"
-        created = graph_edits.Change(
+        created = _edits.Change(
             graph._nodes, graph._actions, "create", summary, {"action": name}
         )
         graph._commit(created, None)
@@ -150,7 +285,7 @@ class TaskGraph(GraphQueries):
                 already taken. The graph is unchanged.
         """
         record = anomaly_record(anomaly)
-        change = graph_edits.split(self._nodes, self._actions, action, t, modality=modality)
+        change = _edits.split(self._nodes, self._actions, action, t, modality=modality)
         return self._commit(change, record)
 
     def add_action(
@@ -174,7 +309,7 @@ class TaskGraph(GraphQueries):
                 that cannot be saved.
         """
         record = anomaly_record(anomaly)
-        change = graph_edits.add_action(self._nodes, self._actions, decision, model, name=name)
+        change = _edits.add_action(self._nodes, self._actions, decision, model, name=name)
         return self._commit(change, record)
 
     def extend(
@@ -210,7 +345,7 @@ class TaskGraph(GraphQueries):
         fields = anomaly_fields(anomaly)
         record = anomaly_record(anomaly)
         alpha = self.alpha if alpha is None else float(alpha)
-        change = graph_edits.extend(
+        change = _edits.extend(
             self._nodes,
             self._actions,
             action,
@@ -247,7 +382,7 @@ class TaskGraph(GraphQueries):
             branch not in self._actions or self._actions[branch].source != decision
         ):
             raise GraphError(f"anomaly was sensed in {branch!r}, not in a branch of {decision!r}")
-        change = graph_edits.add_branch(
+        change = _edits.add_branch(
             self._nodes, self._actions, decision, model, modality=fields["modality"], name=name
         )
         return self._commit(change, record)
@@ -260,7 +395,7 @@ class TaskGraph(GraphQueries):
         retargeted to it, so the task goes on from that state as it always did: the
         rest is shared. If the node comes before ``action``, ``action`` becomes a back
         edge: a loop, restarted at most ``retries`` times per run
-        (:data:`~cip_bt.graph_checks.DEFAULT_RETRIES` by default).
+        (:data:`~cip_bt.graph.invariants.DEFAULT_RETRIES` by default).
 
         Returns:
             The id of the node ``action`` now ends at.
@@ -270,7 +405,7 @@ class TaskGraph(GraphQueries):
                 retry limit for a merge that makes no loop, or a loop not enclosing its
                 back edge. The graph is unchanged.
         """
-        change = graph_edits.merge(self._nodes, self._actions, action, into, step, retries=retries)
+        change = _edits.merge(self._nodes, self._actions, action, into, step, retries=retries)
         return self._commit(change, None)
 
     def refine(self, action: str, trial: np.ndarray, *, anomaly: Any = None) -> None:
@@ -286,7 +421,7 @@ class TaskGraph(GraphQueries):
         """
         current = self.action(action)
         record = anomaly_record(anomaly)
-        self._commit(graph_edits.refine(self._nodes, self._actions, current, trial), record)
+        self._commit(_edits.refine(self._nodes, self._actions, current, trial), record)
 
     # -- parts and files ------------------------------------------------------------
 
@@ -303,7 +438,7 @@ class TaskGraph(GraphQueries):
         )
 
     def save(self, folder: str | Path) -> None:
-        """Save to ``folder`` in one atomic step; see :mod:`cip_bt.graph_folder`.
+        """Save to ``folder`` in one atomic step; see :mod:`cip_bt.graph.files`.
 
         Raises:
             GraphError: the graph is invalid or would not load back equal; nothing is
@@ -314,7 +449,7 @@ class TaskGraph(GraphQueries):
 
     @classmethod
     def load(cls, folder: str | Path) -> TaskGraph:
-        """Load a graph saved by :meth:`save`; see :mod:`cip_bt.graph_folder`.
+        """Load a graph saved by :meth:`save`; see :mod:`cip_bt.graph.files`.
 
         Raises:
             GraphFileError: anything that is not a graph this code would have saved;
@@ -326,7 +461,7 @@ class TaskGraph(GraphQueries):
 
     @classmethod
     def _from_checked(cls, parts: GraphParts) -> TaskGraph:
-        """The graph of parts :func:`~cip_bt.graph_checks.check_parts` returned, without
+        """The graph of parts :func:`~cip_bt.graph.invariants.check_parts` returned, without
         checking them again."""
         graph = cls.__new__(cls)
         graph._adopt(parts)
@@ -335,14 +470,14 @@ class TaskGraph(GraphQueries):
     def _adopt(self, parts: GraphParts) -> None:
         """Take checked parts as this graph's."""
         self.name = parts.name
-        self.parameters: dict[str, float] = dict(parts.parameters or {})
+        self.parameters = dict(parts.parameters or {})
         self.revision = parts.revision
-        self.edits: list[Edit] = list(parts.edits)
+        self.edits = list(parts.edits)
         self._nodes = {node.id: node for node in parts.nodes}
         self._actions = {action.name: action for action in parts.actions}
         self._checked = (self._nodes, self._actions)  # check_parts checked them
 
-    def _commit(self, change: graph_edits.Change, anomaly: dict[str, Any] | None) -> str:
+    def _commit(self, change: _edits.Change, anomaly: dict[str, Any] | None) -> str:
         """Check the changed graph, then make it this graph's: a new revision, logged."""
         check_graph(change.nodes, change.actions)
         details = check_record(change.details, "details")
@@ -360,3 +495,12 @@ class TaskGraph(GraphQueries):
             )
         )
         return change.result
+
+
+    def _require_node(self, node: str) -> Node:
+        try:
+            return self._nodes[node]
+        except KeyError:
+            raise GraphError(
+                f"unknown node {node!r}; the graph has {sorted(self._nodes)}"
+            ) from None

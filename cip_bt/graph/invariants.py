@@ -1,9 +1,12 @@
-"""Invariants of a task graph, checked at the door: by its constructor and by every edit.
+"""What a valid task graph is: its invariants, checked at the door, by its constructor
+and by every edit.
 
-A graph that passes these checks can be saved and loads back equal
-(:mod:`cip_bt.persistence` runs the loader's checks again before it writes). The checks
-only read their arguments; on failure they raise :class:`GraphError` naming the argument
-or the field, and the graph being edited is unchanged.
+A graph that passes these checks can be saved and loads back equal (a save runs the
+loader's checks again before it writes). The checks only read their arguments; on
+failure they raise :class:`GraphError` naming the argument or the field, and the graph
+being edited is unchanged.
+
+**Fields** (:func:`check_parts`, :func:`check_graph`):
 
 * names of actions and nodes: a letter, then letters, digits, ``_``, ``.`` or ``-``;
 * parameters: exactly ``consecutive`` (e, a positive integer) and ``alpha`` (in (0, 1));
@@ -12,13 +15,29 @@ or the field, and the graph being edited is unchanged.
 * decision states: one or more distinct modalities (``modality`` the first), the split
   action and split step, a finite position; merge nodes: the split action and step and
   a position, no modality; start and end nodes carry none of these;
-* the edit log and anomaly records: plain values only (None, bool, int, finite float,
-  str, lists, mappings with str keys), so YAML writes and reads them unchanged
-  (:mod:`cip_bt.graph_plain`);
 * actions: an origin, a model as above, ``retries`` None or an int >= 1 (a back
-  edge; :data:`DEFAULT_RETRIES` when a merge makes one);
-* structure (:mod:`cip_bt.graph_structure`): one start node; links as each kind of
-  node needs them; cycles only through back edges, each enclosed by its loop.
+  edge; :data:`DEFAULT_RETRIES` when a merge makes one).
+
+**Plain values** (:func:`check_plain`, :func:`check_record`): the edit log and anomaly
+records hold None, bool, int, finite float, str, lists and mappings with str keys,
+nested at most 32 deep: what YAML (and JSON) write and read back unchanged.
+
+**Structure** (:func:`check_structure`):
+
+* links: the start node has one outgoing and no incoming action; a decision state one
+  or more incoming and outgoing actions; a merge node two or more incoming actions and
+  one outgoing action; an end node none outgoing; every action's nodes exist;
+* forward actions (``retries`` None) form no cycle, every node is reachable from the
+  start along them, and every node but an end node leaves by one of them, so every
+  path ends at an end node;
+* back edges (``retries`` a positive int) close loops and nothing else: each leads to a
+  decision state or merge node that every forward path from the start to the back
+  edge passes through (it dominates the back edge's source). So every cycle runs
+  through a back edge, and a compiled loop restarts a subtree that encloses the back
+  edge, at most ``retries`` times per run. A cycle of forward actions alone, which
+  nothing bounds, is refused;
+* a decision state's or merge node's split step is at least the length of its first
+  forward incoming action (the split action up to the node).
 """
 
 from __future__ import annotations
@@ -33,11 +52,9 @@ from typing import Any, TypeVar
 import numpy as np
 
 from cip_bt.errors import GraphError
-from cip_bt.graph_parts import Edit, GraphParts
-from cip_bt.graph_plain import check_plain as check_plain  # re-exported for the graph
-from cip_bt.graph_plain import check_record
-from cip_bt.graph_structure import check_structure, what
+from cip_bt.graph.parts import Edit, GraphParts
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
+from cip_bt.records import plain
 from cip_bt.state import MODALITIES, STATE_DIM
 from cip_bt.validation import check_scalar
 
@@ -235,7 +252,7 @@ def check_edits(edits: Sequence[Any], revision: int) -> list[Edit]:
 def check_graph(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> None:
     """Raise GraphError unless the nodes and actions form a valid task graph: the
     fields of every node and action here, the structure in
-    :func:`~cip_bt.graph_structure.check_structure`."""
+    :func:`~cip_bt.graph.invariants.check_structure`."""
     starts = [n.id for n in nodes.values() if n.kind == "start"]
     if len(starts) != 1:
         raise GraphError(f"a task graph needs exactly one start node, found {starts}")
@@ -360,3 +377,217 @@ def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
         value, (bool, np.bool_)
     )
+
+
+# -- plain values ----------------------------------------------------------------
+
+_PLAIN_DEPTH = 32
+
+
+def check_record(value: Any, what: str) -> dict[str, Any]:
+    """The plain form (:func:`cip_bt.records.plain`) of a mapping that YAML can save.
+
+    Raises:
+        GraphError: ``value`` is not a mapping, or holds something other than None,
+            bool, int, finite float, str, lists and mappings with str keys.
+    """
+    if not isinstance(value, Mapping):
+        raise GraphError(f"{what} must be a mapping, got {type(value).__name__}")
+    out = plain(dict(value))
+    check_plain(out, what)
+    return out
+
+
+def check_plain(value: Any, what: str) -> None:
+    """Raise GraphError unless ``value`` is made of None, bool, int, finite float, str,
+    lists and dicts with str keys only (what YAML and JSON write and read unchanged)."""
+    _check_plain(value, what, 0)
+
+
+def _check_plain(value: Any, where: str, depth: int) -> None:
+    if depth > _PLAIN_DEPTH:
+        raise GraphError(f"{where}: nested deeper than {_PLAIN_DEPTH} levels")
+    kind = type(value)
+    if value is None or kind in (bool, int):
+        return
+    if kind is float:
+        if not math.isfinite(value):
+            raise GraphError(f"{where}: {value} is not finite and cannot be saved")
+        return
+    if kind is str:
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:
+            raise GraphError(f"{where}: {value!r} is not valid Unicode text") from None
+        return
+    if kind is list:
+        for i, item in enumerate(value):
+            _check_plain(item, f"{where}[{i}]", depth + 1)
+        return
+    if kind is dict:
+        for key, item in value.items():
+            if type(key) is not str:
+                raise GraphError(f"{where}: key {key!r} is not a str")
+            _check_plain(key, f"{where} key {key!r}", depth + 1)
+            _check_plain(item, f"{where}[{key!r}]", depth + 1)
+        return
+    raise GraphError(
+        f"{where}: a {kind.__name__} cannot be saved (use None, bool, int, float, str, "
+        f"lists and mappings)"
+    )
+
+
+# -- structure -------------------------------------------------------------------
+
+def what(node: Any) -> str:
+    """How messages name a node: "decision state 'ds1'", "merge node 'm1'"."""
+    return (
+        f"decision state {node.id!r}"
+        if node.kind == "decision"
+        else f"{node.kind} node {node.id!r}"
+    )
+
+
+def check_structure(nodes: Mapping[str, Any], actions: Mapping[str, Any], start: str) -> None:
+    """Raise GraphError unless the nodes and actions, their fields checked, link up as a
+    task graph from the start node ``start`` (see the module)."""
+    leaving: dict[str, list[str]] = {n: [] for n in nodes}
+    entering: dict[str, list[str]] = {n: [] for n in nodes}
+    for act in actions.values():
+        for end, role in ((act.source, "source"), (act.target, "target")):
+            if end not in nodes:
+                raise GraphError(f"action {act.name!r} has unknown {role} node {end!r}")
+        leaving[act.source].append(act.name)
+        entering[act.target].append(act.name)
+    for node in nodes.values():
+        _check_links(node, leaving[node.id], entering[node.id], actions)
+        forward = [a for a in entering[node.id] if actions[a].retries is None]
+        if node.kind in ("decision", "merge") and node.split_step is not None and forward:
+            incoming = actions[forward[0]]
+            if node.split_step < incoming.n_steps:
+                raise GraphError(
+                    f"{what(node)} has split_step {node.split_step}, fewer "
+                    f"than the {incoming.n_steps} steps of its incoming action "
+                    f"{incoming.name!r} (the split action up to the node)"
+                )
+    forward_leaving = forward_links(nodes, actions)
+    _check_acyclic_and_reachable(nodes, actions, forward_leaving, start)
+    for act in actions.values():
+        if act.retries is not None:
+            _check_back_edge(act, nodes, actions, forward_leaving, start)
+
+
+def forward_links(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> dict[str, list[str]]:
+    """For each node, the names of the forward actions (not back edges) leaving it."""
+    out: dict[str, list[str]] = {n: [] for n in nodes}
+    for act in actions.values():
+        if act.retries is None and act.source in out:
+            out[act.source].append(act.name)
+    return out
+
+
+def reachable(
+    actions: Mapping[str, Any],
+    leaving: Mapping[str, list[str]],
+    start: str,
+    *,
+    avoid: str | None = None,
+) -> set[str]:
+    """The nodes reachable from ``start`` along the actions ``leaving`` lists per node,
+    never entering ``avoid`` (``start`` included unless it is ``avoid``)."""
+    if start == avoid:
+        return set()
+    seen = {start}
+    todo = [start]
+    while todo:
+        for name in leaving[todo.pop()]:
+            target = actions[name].target
+            if target not in seen and target != avoid:
+                seen.add(target)
+                todo.append(target)
+    return seen
+
+
+def _check_back_edge(
+    act: Any,
+    nodes: Mapping[str, Any],
+    actions: Mapping[str, Any],
+    leaving: Mapping[str, list[str]],
+    start: str,
+) -> None:
+    target = nodes[act.target]
+    where = f"back edge {act.name!r} (retries {act.retries})"
+    if target.kind not in ("decision", "merge"):
+        raise GraphError(
+            f"{where} leads to the {target.kind} node {target.id!r}; a back edge leads "
+            "to a decision state or merge node"
+        )
+    if act.source not in reachable(actions, leaving, target.id):
+        raise GraphError(
+            f"{where} leads from {act.source!r} to {target.id!r}, which does not come "
+            f"before it: a back edge leads back to an earlier node (make it a forward "
+            f"action: retries None)"
+        )
+    if act.source in reachable(actions, leaving, start, avoid=target.id):
+        raise GraphError(
+            f"{where} leads to {target.id!r}, but a path from the start reaches "
+            f"{act.source!r} without passing {target.id!r}; a loop must enclose its "
+            "back edge"
+        )
+
+
+def _check_links(
+    node: Any, leaving: list[str], entering: list[str], actions: Mapping[str, Any]
+) -> None:
+    if node.kind == "end" and leaving:
+        raise GraphError(f"end node {node.id!r} has outgoing actions {leaving}")
+    if node.kind != "end" and not any(actions[a].retries is None for a in leaving):
+        lack = "no outgoing action" if not leaving else f"only back edges leaving it {leaving}"
+        raise GraphError(
+            f"{what(node)} has {lack}; every node but an end node leaves by a forward "
+            "action, so every path can end"
+        )
+    if node.kind == "start" and entering:
+        raise GraphError(f"start node {node.id!r} has incoming actions {entering}")
+    if node.kind == "start" and len(leaving) != 1:
+        raise GraphError(
+            f"start node {node.id!r} must have exactly one outgoing action, has {leaving}"
+        )
+    if node.kind == "decision" and not entering:
+        raise GraphError(f"decision state {node.id!r} has no incoming action")
+    if node.kind == "merge" and (len(entering) < 2 or len(leaving) != 1):
+        raise GraphError(
+            f"merge node {node.id!r} must have two or more incoming actions and exactly "
+            f"one outgoing action, has incoming {entering} and outgoing {leaving}"
+        )
+
+
+def _check_acyclic_and_reachable(
+    nodes: Mapping[str, Any],
+    actions: Mapping[str, Any],
+    leaving: Mapping[str, list[str]],
+    start: str,
+) -> None:
+    # Depth-first search along the forward actions finds cycles and unreachable nodes.
+    seen: set[str] = set()
+    on_path: set[str] = set()
+    targets = {name: act.target for name, act in actions.items()}
+
+    def visit(node: str) -> None:
+        if node in on_path:
+            raise GraphError(
+                f"the task graph has a cycle through node {node!r} with no back edge "
+                "(an action with a retry limit) to bound it"
+            )
+        if node in seen:
+            return
+        seen.add(node)
+        on_path.add(node)
+        for name in leaving[node]:
+            visit(targets[name])
+        on_path.discard(node)
+
+    visit(start)
+    unreachable = sorted(set(nodes) - seen)
+    if unreachable:
+        raise GraphError(f"nodes not reachable from the start: {unreachable}")

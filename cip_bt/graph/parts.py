@@ -5,11 +5,11 @@
 the graph's name, revision and parameters, as its constructor takes them and a saved
 folder holds them. This module is the one place where the parts become plain values
 (``to_dict``) and plain values become parts again (``from_dict``): the saved
-``graph.yaml`` (:mod:`cip_bt.graph_codec`, :mod:`cip_bt.graph_schema`), the HDF5
+``graph.yaml`` (:mod:`cip_bt.graph.files`, :mod:`cip_bt.graph.schema`), the HDF5
 datasets (:mod:`cip_bt.dataset`) and the demo's summary all go through it.
 
 ``from_dict`` builds a part from the fields it names and checks nothing: the graph's
-invariants are checked where a graph is made (:mod:`cip_bt.graph_checks`), and the
+invariants are checked where a graph is made (:mod:`cip_bt.graph.invariants`), and the
 readers of files check each field first.
 """
 
@@ -115,7 +115,7 @@ class Action:
         retries: None for an action that leads on; for a back edge (an action leading
             back to an earlier node, a recovery that tries again from there), how many
             times it may restart the task from that node in one run before the task
-            fails (see :mod:`cip_bt.graph_checks`).
+            fails (see :mod:`cip_bt.graph.invariants`).
     """
 
     name: str

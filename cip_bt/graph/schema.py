@@ -2,7 +2,7 @@
 
 Reading is faithful: a document is read into exactly the fields it holds or raises
 :class:`GraphFileError` naming the file and the field; nothing is coerced, defaulted or
-ignored. :mod:`cip_bt.graph_codec` writes documents and arrays and builds graphs.
+ignored. :mod:`cip_bt.graph.files` writes documents and arrays and builds graphs.
 
 Schema 4 (written and read) is schema 3 with each action's ``threshold_rule``, the
 name of the rule that made its thresholds (one of
@@ -50,7 +50,7 @@ from typing import Any
 import yaml
 
 from cip_bt.errors import GraphError, GraphFileError, GraphFileWarning
-from cip_bt.graph_checks import (
+from cip_bt.graph.invariants import (
     DEFAULT_PARAMETERS,
     EDIT_KINDS,
     NODE_KINDS,
@@ -58,7 +58,7 @@ from cip_bt.graph_checks import (
     check_name,
     check_plain,
 )
-from cip_bt.graph_parts import Edit, Node
+from cip_bt.graph.parts import Edit, Node
 from cip_bt.learning.thresholds import THRESHOLD_RULES
 from cip_bt.state import MODALITIES
 
