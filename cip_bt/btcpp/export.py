@@ -34,11 +34,10 @@ This module needs nothing but the standard library: exporting works without the
 
 from __future__ import annotations
 
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from cip_bt.atomic import write_atomically
 from cip_bt.graph import Action, GraphError, Node, TaskGraph
 
 FORMAT = "4"
@@ -136,17 +135,7 @@ def write_xml(graph: TaskGraph, path: str | Path) -> Path:
     path = Path(path)
     text = to_xml(graph)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as out:
-            out.write(text)
-            out.flush()
-            os.fsync(out.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_atomically(path, text.encode("utf-8"))
 
 
 def _node(graph: TaskGraph, node_id: str, *, after: str) -> ET.Element:

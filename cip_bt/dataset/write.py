@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from cip_bt.atomic import atomic_path
 from cip_bt.dataset.layout import QUAT, QUAT_ORDER, STATE_LAYOUT, state_to_obs
 from cip_bt.graph import TaskGraph
 from cip_bt.records import plain
@@ -58,22 +57,8 @@ def export_dataset(graph: TaskGraph, path: str | Path, *, scene: str | None = No
         raise TypeError(f"graph must be a TaskGraph, got {type(graph).__name__}")
     graph.validate()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as handle:
-            _write(handle, graph, scene or graph.name)
-        with open(tmp, "rb") as written:
-            os.fsync(written.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as handle:
+        _write(handle, graph, scene or graph.name)
     return path
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import stat
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -108,7 +110,7 @@ def test_a_failed_write_leaves_the_previous_file(box_graph, single_graph, tmp_pa
     def refuse(*args):
         raise OSError("disk full")
 
-    monkeypatch.setattr("cip_bt.btcpp.export.os.replace", refuse)
+    monkeypatch.setattr("cip_bt.atomic.os.replace", refuse)
     with pytest.raises(OSError, match="disk full"):
         write_xml(single_graph, path)
     assert path.read_text(encoding="utf-8") == to_xml(box_graph)
@@ -126,3 +128,12 @@ def test_without_the_extra_register_says_what_to_install(monkeypatch):
         monkeypatch.delattr(cip_bt.btcpp, "register")
     with pytest.raises(ModuleNotFoundError, match=r"pip install 'cip-bt\[btcpp\]'"):
         cip_bt.btcpp.register  # noqa: B018
+
+
+def test_the_written_xml_is_as_readable_as_any_new_file(box_graph, tmp_path):
+    old = os.umask(0o022)
+    try:
+        path = write_xml(box_graph, tmp_path / "task.xml")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
