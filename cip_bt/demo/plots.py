@@ -16,9 +16,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from cip_bt.figures import save_figure
 from cip_bt.learning import ActionModel
 from cip_bt.records import AnomalyRecord
 from cip_bt.state import DIMENSION_NAMES, MODALITIES
@@ -52,14 +52,6 @@ def _label(index: int) -> str:
     name = DIMENSION_NAMES[index]
     unit = _UNITS.get(name, "")
     return f"{name} [{unit}]" if unit else name
-
-
-def _save(figure: Figure, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    FigureCanvasAgg(figure)
-    figure.savefig(path, dpi=110)
-    return path
 
 
 def plot_action(
@@ -101,7 +93,7 @@ def plot_action(
     axes[-1].set_xlabel("time [s]")
     figure.suptitle(title or f"action: {model.n_steps} steps, {len(model.trials)} trials")
     figure.tight_layout()
-    return _save(figure, path)
+    return save_figure(figure, path, tight=False)
 
 
 def plot_execution(
@@ -152,4 +144,4 @@ def plot_execution(
         f"(over threshold from step {anomaly.t_thresh})"
     )
     figure.tight_layout()
-    return _save(figure, path)
+    return save_figure(figure, path, tight=False)

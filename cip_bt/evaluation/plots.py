@@ -5,21 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from cip_bt.evaluation.detect import NAMES
 from cip_bt.evaluation.metrics import roc_points
+from cip_bt.figures import save_figure
 
 __all__ = ["plot_curves", "plot_roc"]
-
-
-def _save(figure: Figure, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    FigureCanvasAgg(figure)
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    return path
 
 
 def plot_roc(rows: dict[str, Any], path: Path) -> Path:
@@ -37,7 +29,7 @@ def plot_roc(rows: dict[str, Any], path: Path) -> Path:
         ax.set_aspect("equal")
     axes[0].set_ylabel("true positive rate")
     axes[-1].legend(fontsize=7, loc="lower right")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def plot_curves(
@@ -72,4 +64,4 @@ def plot_curves(
         ax.set_xticks([x for x, _ in next(iter(series.values()))])
     axes[0].set_ylabel("% of runs")
     axes[-1].legend(fontsize=7)
-    return _save(figure, path)
+    return save_figure(figure, path)

@@ -7,20 +7,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from cip_bt.figures import save_figure
 from cip_bt.study.results import StudyResult
 
 _COLOURS = {"CIP": "tab:green", "SBP": "tab:blue", "UIP": "tab:orange"}
-
-
-def _save(figure: Figure, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    FigureCanvasAgg(figure)
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    return path
 
 
 def plot_success(result: StudyResult, path: str | Path) -> Path:
@@ -67,7 +59,7 @@ def plot_success(result: StudyResult, path: str | Path) -> Path:
         f"{result.config.users} simulated users, "
         f"{result.config.executions} executions per condition"
     )
-    return _save(figure, Path(path))
+    return save_figure(figure, path)
 
 
 def plot_decision_states(result: StudyResult, path: str | Path) -> Path:
@@ -90,7 +82,7 @@ def plot_decision_states(result: StudyResult, path: str | Path) -> Path:
             ax.set_title(f"{task}: {method}", fontsize=9)
             ax.set_xlabel("distance to ground truth [cm]", fontsize=8)
             ax.set_ylabel("density", fontsize=8)
-    return _save(figure, Path(path))
+    return save_figure(figure, path)
 
 
 def plot_presses(result: StudyResult, path: str | Path) -> Path:
@@ -112,7 +104,7 @@ def plot_presses(result: StudyResult, path: str | Path) -> Path:
     ax.axvline(0.0, color="k", linewidth=0.8)
     ax.set_yticks(range(len(tasks)), [t.replace("-", " ") for t in tasks])
     ax.set_xlabel("press - t_sense [s] (o first press, ^ retry; green: program succeeded)")
-    return _save(figure, Path(path))
+    return save_figure(figure, path)
 
 
 def plot_sweep(data: dict[str, Any], path: str | Path) -> Path:
@@ -147,4 +139,4 @@ def plot_sweep(data: dict[str, Any], path: str | Path) -> Path:
     ax.set_ylim(-5, 105)
     ax.legend(fontsize=7)
     ax.set_title(f"sweep {data['name']}: {data['users']} users, {data['protocol']} protocol")
-    return _save(figure, Path(path))
+    return save_figure(figure, path)
