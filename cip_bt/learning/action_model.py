@@ -17,7 +17,8 @@ changes) never make a covariance singular or a distance infinite:
 * a threshold is never below the modality's :data:`MIN_THRESHOLDS`: a modality in
   which all trials agree exactly would otherwise get epsilon = 0, and sensor noise
   alone would fire. Eq. 4's own value is kept beside it (``raw_thresholds``), and
-  ``threshold_floor=False`` (a rule that refine and split keep) uses it alone.
+  ``threshold_rule="eq4"`` (a rule that refine and split keep, like every rule) uses
+  it alone.
 
 The per-step whitening factors used by the monitor are computed once, at fit time
 (:mod:`cip_bt.learning.distance`). A model is immutable: its arrays are read-only and
@@ -49,6 +50,7 @@ from cip_bt.learning.model_arrays import FORMAT_VERSION, read_arrays
 from cip_bt.learning.noise import check_noise_floor
 from cip_bt.learning.thresholds import (
     DEFAULT_CONSECUTIVE,
+    DEFAULT_THRESHOLD_RULE,
     MIN_THRESHOLD_PROBABILITY,
     MIN_THRESHOLDS,
     THRESHOLD_RULES,
@@ -89,8 +91,6 @@ class ActionModel:
         noise_floor: per-dimension sensor-resolution standard deviation, shape (15,).
         whitening: per-step block-diagonal whitening matrices, shape (N, 15, 15).
         raw_thresholds: Eq. 4's value per modality before the floor (read-only).
-        threshold_floor: whether :data:`MIN_THRESHOLDS` bounds the thresholds from below
-            (every rule but ``eq4``).
         threshold_rule: the name of the rule that made the thresholds (one of
             :data:`~cip_bt.learning.thresholds.THRESHOLD_RULES`; kept by :meth:`refine`
             and :meth:`split`).
@@ -109,8 +109,7 @@ class ActionModel:
         noise_floor: np.ndarray,
         whitening: np.ndarray,
         raw_thresholds: Mapping[str, float] | None = None,
-        threshold_floor: bool = True,
-        threshold_rule: str | None = None,
+        threshold_rule: str = DEFAULT_THRESHOLD_RULE,
     ) -> None:
         self.mean = _read_only(mean)
         self.cov = _read_only(cov)
@@ -123,9 +122,7 @@ class ActionModel:
         self.noise_floor = _read_only(noise_floor)
         self.whitening = _read_only(whitening)
         self._raw_given = None if raw_thresholds is None else dict(raw_thresholds)
-        rule = resolve_rule(threshold_floor, threshold_rule)
-        self.threshold_rule = rule
-        self.threshold_floor = rule != "eq4"
+        self.threshold_rule = check_rule(threshold_rule)
         self._frozen = True
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -176,8 +173,7 @@ class ActionModel:
         components_per_second: float = 1.0,
         seed: int = 0,
         noise_floor: np.ndarray | None = None,
-        threshold_floor: bool = True,
-        threshold_rule: str | None = None,
+        threshold_rule: str = DEFAULT_THRESHOLD_RULE,
     ) -> ActionModel:
         """Encode the trials of an action.
 
@@ -190,14 +186,13 @@ class ActionModel:
             seed: random state of the k-means initialisation of EM.
             noise_floor: per-dimension sensor-resolution std (15,); by default
                 :data:`cip_bt.learning.noise.DEFAULT_NOISE_FLOOR`.
-            threshold_floor: False sets every threshold to Eq. 4's value alone, without
-                the floor :data:`MIN_THRESHOLDS` (the rule ``eq4``).
-            threshold_rule: the rule that makes the thresholds, by name (see
-                :mod:`cip_bt.learning.thresholds`); None: ``eq4-floor``, or ``eq4``
-                with ``threshold_floor=False``.
+            threshold_rule: the rule that makes the thresholds, by name (one of
+                :data:`~cip_bt.learning.thresholds.THRESHOLD_RULES`): ``eq4-floor``
+                (Eq. 4, never below :data:`MIN_THRESHOLDS`) by default, ``eq4`` for
+                Eq. 4's value alone.
 
         Raises:
-            TypeError: ``threshold_floor`` not a bool, ``threshold_rule`` not a str.
+            TypeError: ``threshold_rule`` not a str.
             ValueError: bad parameters or trials (see the argument descriptions), or
                 trials whose encoding is not finite (values so large that the mean,
                 covariances or thresholds overflow); the message names the argument.
@@ -205,8 +200,7 @@ class ActionModel:
         params = check_params(
             rate_hz=rate_hz, components_per_second=components_per_second, seed=seed
         )
-        check_scalar(threshold_floor, "threshold_floor", bool)
-        rule = resolve_rule(threshold_floor, threshold_rule)
+        rule = check_rule(threshold_rule)
         floor = check_noise_floor(noise_floor)
         checked = check_trials(trials, min_steps=min_trial_steps(params["rate_hz"]))
         with fit_threads():
@@ -291,9 +285,10 @@ class ActionModel:
         """Every array and scalar needed to rebuild this model, for ``np.savez``.
 
         Scalars are 0-d arrays; thresholds (and Eq. 4's raw values) a vector in
-        ``MODALITIES`` order; the floor 1 or 0, the threshold rule its index in
-        ``THRESHOLD_RULES``; trials one (M, N, 15) array. Loads
-        back with ``allow_pickle=False``.
+        ``MODALITIES`` order; the threshold rule its index in ``THRESHOLD_RULES``, and
+        whether the rule has the floor as 1 or 0 (``threshold_floor``, what arrays
+        saved before the rule had a name tell); trials one (M, N, 15) array. Loads back
+        with ``allow_pickle=False``.
         """
         return {
             "version": np.array(FORMAT_VERSION),
@@ -306,7 +301,7 @@ class ActionModel:
             "seed": np.array(int(self.seed)),
             "noise_floor": self.noise_floor.copy(),
             "raw_thresholds": np.array([self.raw_thresholds[name] for name in _NAMES]),
-            "threshold_floor": np.array(int(self.threshold_floor)),
+            "threshold_floor": np.array(int(self.threshold_rule != "eq4")),
             "threshold_rule": np.array(THRESHOLD_RULES.index(self.threshold_rule)),
         }
 
@@ -314,9 +309,10 @@ class ActionModel:
     def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> ActionModel:
         """Rebuild a model saved by :meth:`to_arrays`; unknown keys are ignored.
 
-        Arrays saved before ``raw_thresholds`` and ``threshold_floor`` existed load too:
+        Arrays saved before ``raw_thresholds`` and ``threshold_rule`` existed load too:
         the raw values are computed again from the trials (as they were at fit time),
-        and the floor rule is the one they were made with.
+        and the rule is the one they were made with (``eq4-floor``, or ``eq4`` where
+        ``threshold_floor`` is 0).
 
         Raises:
             ValueError: a key missing or an array of the wrong shape or values; the
@@ -354,7 +350,6 @@ class ActionModel:
             "noise_floor": self.noise_floor,
             "whitening": self.whitening,
             "raw_thresholds": self._raw_given,
-            "threshold_floor": self.threshold_floor,
             "threshold_rule": self.threshold_rule,
         }
 
@@ -368,24 +363,6 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     copy = np.array(array, copy=True)
     copy.setflags(write=False)
     return copy
-
-
-def resolve_rule(threshold_floor: bool, threshold_rule: str | None) -> str:
-    """The threshold rule of a model: ``threshold_rule``, or the floor's (``eq4-floor``,
-    ``eq4`` without it).
-
-    Raises:
-        TypeError: ``threshold_rule`` not a str.
-        ValueError: an unknown rule, or a rule other than ``eq4`` without the floor.
-    """
-    if threshold_rule is None:
-        return "eq4-floor" if threshold_floor else "eq4"
-    rule = check_rule(threshold_rule)
-    if not threshold_floor and rule != "eq4":
-        raise ValueError(
-            f"threshold_floor=False is the rule 'eq4'; it contradicts threshold_rule={rule!r}"
-        )
-    return rule
 
 
 def min_trial_steps(rate_hz: float) -> int:

@@ -92,19 +92,19 @@ def _threshold_rule(arrays: Mapping[str, np.ndarray]) -> dict[str, Any]:
                 f"finite and >= 0; got {values!r}"
             )
         raw = dict(zip(_NAMES, values.astype(np.float64).tolist(), strict=True))
-    rule = True
+    floor = True
     if "threshold_floor" in arrays:
         flag = np.asarray(arrays["threshold_floor"])
         if flag.shape != () or flag.dtype.kind not in "iu" or flag.item() not in (0, 1):
             raise ValueError(f"arrays['threshold_floor'] must be 0 or 1, got {flag!r}")
-        rule = bool(flag.item())
-    return {"raw_thresholds": raw, "threshold_floor": rule, "threshold_rule": _rule(arrays, rule)}
+        floor = bool(flag.item())
+    return {"raw_thresholds": raw, "threshold_rule": _rule(arrays, floor)}
 
 
-def _rule(arrays: Mapping[str, np.ndarray], floor: bool) -> str | None:
-    """The saved rule's name (None when not saved: the floor's rule)."""
+def _rule(arrays: Mapping[str, np.ndarray], floor: bool) -> str:
+    """The saved rule's name; when not saved, the rule the floor flag names."""
     if "threshold_rule" not in arrays:
-        return None
+        return "eq4-floor" if floor else "eq4"
     code = np.asarray(arrays["threshold_rule"])
     known = range(len(THRESHOLD_RULES))
     if code.shape != () or code.dtype.kind not in "iu" or code.item() not in known:

@@ -90,7 +90,7 @@ def rounds_for(user: SimulatedUser, config: StudyConfig, conditions: Sequence[st
 
 def fit_options(config: StudyConfig) -> dict[str, Any]:
     """The keywords every encoding of the study gets."""
-    return {} if config.threshold_floor else {"threshold_floor": False}
+    return {} if config.threshold_floor else {"threshold_rule": "eq4"}
 
 
 def graph_session_options(world: Any, user: Any, config: StudyConfig) -> dict[str, Any]:

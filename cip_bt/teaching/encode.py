@@ -56,7 +56,7 @@ def repeat_and_fit(
 
     The caller puts the robot where the repetition starts (the scene restored, or the
     robot brought back to t_alpha) and logs the encoding its own way. ``fit_options``
-    go to :meth:`ActionModel.fit` (a noise floor, ``threshold_floor``).
+    go to :meth:`ActionModel.fit` (a noise floor, ``threshold_rule``).
     """
     from cip_bt.sim import replay
 

@@ -503,37 +503,37 @@ def test_eq4_raw_thresholds_lie_beside_the_floor(lift_model, lift_trials):
         assert lift_model.thresholds[name] == max(largest, MIN_THRESHOLDS[name])
     # two near-identical trials: the floor decides at least one modality
     assert any(lift_model.thresholds[n] > lift_model.raw_thresholds[n] for n in NAMES)
-    assert lift_model.threshold_floor is True
+    assert lift_model.threshold_rule == "eq4-floor"
 
 
 def test_without_the_floor_the_thresholds_are_eq4s_and_refine_and_split_keep_the_rule(
     lift_trials,
 ):
-    bare = ActionModel.fit(list(lift_trials), threshold_floor=False)
+    bare = ActionModel.fit(list(lift_trials), threshold_rule="eq4")
     assert bare.thresholds == bare.raw_thresholds
     assert any(bare.thresholds[n] < MIN_THRESHOLDS[n] for n in NAMES)
     head, tail = bare.split(120)
     refined = bare.refine(lift_trials[1])
     for part in (head, tail, refined):
-        assert part.threshold_floor is False and part.thresholds == part.raw_thresholds
+        assert part.threshold_rule == "eq4" and part.thresholds == part.raw_thresholds
     floored_head = ActionModel.fit(list(lift_trials)).split(120)[0]
-    assert floored_head.threshold_floor is True
+    assert floored_head.threshold_rule == "eq4-floor"
     assert all(floored_head.thresholds[n] >= MIN_THRESHOLDS[n] for n in NAMES)
-    with pytest.raises(TypeError, match="threshold_floor must be a bool"):
-        ActionModel.fit(list(lift_trials), threshold_floor="no")
+    with pytest.raises(TypeError, match="threshold_rule must be a str"):
+        ActionModel.fit(list(lift_trials), threshold_rule=False)
 
 
 def test_raw_thresholds_and_the_rule_are_saved_and_old_arrays_still_load(lift_trials):
-    bare = ActionModel.fit(list(lift_trials), threshold_floor=False)
+    bare = ActionModel.fit(list(lift_trials), threshold_rule="eq4")
     arrays = bare.to_arrays()
     assert arrays["threshold_floor"].dtype.kind == "i"  # integers: what the codec allows
     again = ActionModel.from_arrays(arrays)
-    assert again.threshold_floor is False and again.raw_thresholds == bare.raw_thresholds
+    assert again.threshold_rule == "eq4" and again.raw_thresholds == bare.raw_thresholds
     # arrays saved before these keys existed: raw values computed again, the floor on
     new_keys = ("raw_thresholds", "threshold_floor", "threshold_rule")
     old = {k: v for k, v in arrays.items() if k not in new_keys}
     loaded = ActionModel.from_arrays(old)
-    assert loaded.threshold_floor is True
+    assert loaded.threshold_rule == "eq4-floor"
     assert loaded.raw_thresholds == pytest.approx(bare.raw_thresholds, rel=1e-12)
     with pytest.raises(ValueError, match=r"arrays\['threshold_floor'\] must be 0 or 1"):
         ActionModel.from_arrays({**arrays, "threshold_floor": np.array(2)})

@@ -119,10 +119,7 @@ def test_a_model_keeps_its_rule_through_refine_split_and_arrays(lift_trials, rul
     assert model.refine(lift_trials[1]).threshold_rule == rule
 
 
-def test_the_floor_switch_and_a_rule_must_agree(lift_trials):
-    assert ActionModel.fit(list(lift_trials), threshold_floor=False).threshold_rule == "eq4"
-    with pytest.raises(ValueError, match="contradicts threshold_rule='predictive'"):
-        ActionModel.fit(list(lift_trials), threshold_floor=False, threshold_rule="predictive")
+def test_the_saved_floor_flag_and_the_rule_must_agree(lift_trials):
     arrays = ActionModel.fit(list(lift_trials)).to_arrays()
     with pytest.raises(ValueError, match=r"arrays\['threshold_rule'\] must be an index"):
         ActionModel.from_arrays({**arrays, "threshold_rule": np.array(99)})
