@@ -20,7 +20,7 @@ import numpy as np
 
 from cip_bt.learning import ActionModel
 from cip_bt.learning.distance import distances
-from cip_bt.state import MODALITIES, ORIENTATION
+from cip_bt.state import MODALITIES, ORIENTATION, quat_align
 
 __all__ = ["Detection", "first_anomaly", "raw_deviation", "scores", "segment_starts"]
 
@@ -69,8 +69,7 @@ def raw_deviation(
 def deviation(states: np.ndarray, means: np.ndarray) -> np.ndarray:
     """Euclidean deviation of ``states`` from ``means`` per modality, (..., 3)."""
     x = np.array(states, dtype=np.float64, copy=True)
-    dots = np.sum(x[..., ORIENTATION] * means[..., ORIENTATION], axis=-1, keepdims=True)
-    x[..., ORIENTATION] *= np.where(dots < 0.0, -1.0, 1.0)
+    x[..., ORIENTATION] = quat_align(x[..., ORIENTATION], means[..., ORIENTATION])
     diff = x - means
     return np.stack(
         [np.linalg.norm(diff[..., part], axis=-1) for part in MODALITIES.values()], axis=-1

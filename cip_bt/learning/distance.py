@@ -18,7 +18,13 @@ import operator
 
 import numpy as np
 
-from cip_bt.state import MODALITIES, ORIENTATION, QUATERNION_NORM_TOLERANCE, STATE_DIM
+from cip_bt.state import (
+    MODALITIES,
+    ORIENTATION,
+    QUATERNION_NORM_TOLERANCE,
+    STATE_DIM,
+    quat_align,
+)
 from cip_bt.validation import check_scalar
 
 __all__ = ["StepDistances", "distances", "whitening_factors"]
@@ -55,8 +61,7 @@ def distances(mean: np.ndarray, whitening: np.ndarray, x: np.ndarray) -> np.ndar
     Columns in ``MODALITIES`` order; ``x`` is not changed.
     """
     x = np.array(x, dtype=np.float64, copy=True)
-    dots = np.sum(x[..., _Q0:_Q1] * mean[:, _Q0:_Q1], axis=-1, keepdims=True)
-    x[..., _Q0:_Q1] *= np.where(dots < 0.0, -1.0, 1.0)
+    x[..., ORIENTATION] = quat_align(x[..., ORIENTATION], mean[:, ORIENTATION])
     z = np.matmul(whitening, (x - mean)[..., None])[..., 0]
     return np.sqrt((z * z) @ _GROUPING.T)
 
