@@ -1,4 +1,4 @@
-"""Re-record the task graphs shipped in ``cip_bt/data/trees`` from the current code.
+"""Re-record the task graphs shipped in ``trees/`` from the current code.
 
 box-sorting, box-sorting-3 and late-part are the graphs their demos teach (seed 0);
 reorientation and contact-sorting are the CIP graphs the study's first simulated user
@@ -20,7 +20,7 @@ import numpy as np
 
 from cip_bt.graph import TaskGraph
 
-TREES = Path(__file__).resolve().parent.parent / "cip_bt" / "data" / "trees"
+TREES = Path(__file__).resolve().parent.parent / "trees"
 DEMOS = ("box-sorting", "box-sorting-3", "late-part")
 STUDY = ("reorientation", "contact-sorting")
 

@@ -1,4 +1,4 @@
-"""The task graphs shipped in cip_bt/data/trees/ stay loadable, savable and runnable."""
+"""The task graphs shipped in trees/ stay loadable, savable and runnable."""
 
 from __future__ import annotations
 

@@ -1,7 +1,9 @@
-"""Files that ship inside the package: robot descriptions and learned task graphs.
+"""Files that ship with the package: robot descriptions and learned task graphs.
 
-They are package data, so they are found the same way in a source checkout, an editable
-install and a regular (wheel) install.
+They live at the repository's top, where a user looks for them (``robots/`` and
+``trees/``), and the wheel carries them as package data under ``cip_bt/data/``
+(``[tool.setuptools.package-dir]`` in pyproject.toml maps them there): one copy each,
+found the same way in a source checkout, an editable install and a wheel.
 """
 
 from __future__ import annotations
@@ -9,13 +11,20 @@ from __future__ import annotations
 from pathlib import Path
 
 DATA_DIR = Path(__file__).resolve().parent
-"""The folder of the shipped files."""
+"""This package's folder: where a wheel puts the shipped files."""
 
-ROBOTS_DIR = DATA_DIR / "robots"
+
+def _shipped(name: str) -> Path:
+    """``name`` inside the installed package, else at the top of the checkout."""
+    inside = DATA_DIR / name
+    return inside if inside.is_dir() else DATA_DIR.parents[1] / name
+
+
+ROBOTS_DIR = _shipped("robots")
 """Robot descriptions (``<robot>.yaml``)."""
 
-TREES_DIR = DATA_DIR / "trees"
-"""Learned task graphs, one folder (``graph.yaml`` + ``models.npz``) per scene."""
+TREES_DIR = _shipped("trees")
+"""Learned task graphs, one folder (``graph.yaml`` + its ``models-<hash>.npz``) per scene."""
 
 
 def shipped_trees() -> dict[str, Path]:

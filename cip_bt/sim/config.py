@@ -1,6 +1,6 @@
 """Robot description and controller parameters, read from a robot YAML file.
 
-The bundled Panda is ``cip_bt/data/robots/panda.yaml``. Every field is checked before
+The bundled Panda is ``robots/panda.yaml``. Every field is checked before
 anything is simulated: its type (a boolean is not a number), that it is finite and in a
 plausible range, that the physics step divides the 50 Hz control period, and that every
 joint index names a joint of the right kind in the URDF itself (PyBullet numbers joints
