@@ -36,7 +36,7 @@ def have_dot() -> bool:
     return shutil.which("dot") is not None
 
 
-def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
+def task_graph_source(graph: TaskGraph, *, svg_ids: bool = False) -> graphviz.Digraph:
     """The graphviz description of a task graph (Fig. 3h style).
 
     Start, end, decision states and merge nodes are drawn as distinct shapes; decision
@@ -44,6 +44,10 @@ def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
     split step, actions with name and duration. A merge node is one node with several
     incoming edges. A back edge is dashed, labelled with its retry limit, and leaves the
     left-to-right ranking alone (``constraint=false``), so a loop reads as going back.
+
+    With ``svg_ids`` every node's SVG element gets the id ``node-<id>`` and every
+    action's edge ``action-<name>`` (so a page can mark them), with classes ``node`` or
+    ``action`` and the node's kind; the pictures look the same.
     """
     dot = graphviz.Digraph(
         name=graph.name,
@@ -64,14 +68,17 @@ def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
             label = f"{node.id}\n{node.split_action} @ {node.split_step}"
         else:
             label = node.id
-        dot.node(node.id, label=label, **_NODE_STYLE[node.kind])
+        ids = {"id": f"node-{node.id}", "class": f"node {node.kind}"} if svg_ids else {}
+        dot.node(node.id, label=label, **_NODE_STYLE[node.kind], **ids)
     for action in graph.actions.values():
         label = f"{action.name}\n{action.duration:.2f} s ({action.n_steps} steps)"
+        ids = {"id": f"action-{action.name}", "class": "action"} if svg_ids else {}
         if action.back_edge:
             label += f"\nback, <= {action.retries} retries"
-            dot.edge(action.source, action.target, label=label, style="dashed", constraint="false")
+            dot.edge(action.source, action.target, label=label, style="dashed",
+                     constraint="false", **ids)
         else:
-            dot.edge(action.source, action.target, label=label)
+            dot.edge(action.source, action.target, label=label, **ids)
     return dot
 
 
