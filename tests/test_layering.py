@@ -22,6 +22,7 @@ FORBIDDEN = (
     "cip_bt.sim",
     "cip_bt.cli",
     "cip_bt.figures",
+    "cip_bt.web",
 )
 """What the library must not import."""
 
