@@ -53,6 +53,8 @@ def cmd_teach(args: argparse.Namespace) -> int:
 
     check_scene(args.scene)
     out = Path(args.out or f"out/{args.scene}")
+    if args.web:
+        return _save_taught(*_teach_web(args, out), out)
     teacher = TerminalTeacher(seed=args.seed)
     demonstrator = _recorded_teacher(args, teacher) if args.from_dataset else teacher
     ended = None
@@ -65,6 +67,11 @@ def cmd_teach(args: argparse.Namespace) -> int:
             ended = "the input ended"
         except KeyboardInterrupt:
             ended = "interrupted"
+    return _save_taught(session, ended, out)
+
+
+def _save_taught(session, ended: str | None, out: Path) -> int:
+    """Save what ``session`` taught (whatever ``ended`` it) to ``out``, with pictures."""
     if session.graph is None:
         raise CliError(f"{ended}: nothing was taught, nothing saved")
     if ended is not None:
@@ -73,7 +80,28 @@ def cmd_teach(args: argparse.Namespace) -> int:
     files = render(session.graph, out)
     print(session.graph.summary())
     print(f"saved to {out / 'graph'}; pictures: {', '.join(str(f) for f in files)}")
-    return EXIT_ERROR if ended == "interrupted" else EXIT_OK
+    return EXIT_ERROR if ended in ("interrupted", "terminated") else EXIT_OK
+
+
+def _web_options(args: argparse.Namespace):
+    """The ``--web-*`` options, or a one-line error without the ``web`` extra."""
+    try:
+        from cip_bt.web import WebOptions
+    except ImportError as exc:
+        raise CliError(f"--web needs the web extra ({exc}): pip install 'cip-bt[web]'") from None
+    return WebOptions(host=args.web_host, port=args.web_port, speed=args.web_speed)
+
+
+def _teach_web(args: argparse.Namespace, out: Path):
+    """``teach --web``: the dialog in the browser; returns the session and what ended it."""
+    options = _web_options(args)
+    from cip_bt.web import teach_in_browser
+
+    recorded = (lambda teacher: _recorded_teacher(args, teacher)) if args.from_dataset else None
+    return teach_in_browser(
+        scene=args.scene, seed=args.seed, out=out, options=options, robot=args.robot,
+        demonstrator=recorded,
+    )
 
 
 def _recorded_teacher(args: argparse.Namespace, teacher):
@@ -118,6 +146,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_scene(args.scene, args.condition)
     graph = load(args.graph)
     warn_scene("run", graph.name, args.scene, f"graph {graph.name!r}")
+    if args.web:
+        if args.json:
+            raise CliError("--json and --web do not go together")
+        from cip_bt.web import run_in_browser
+
+        return run_in_browser(graph=graph, scene=args.scene, condition=args.condition,
+                              seed=args.seed, options=_web_options(args), robot=args.robot)
     with make_world(
         args.scene, condition=args.condition, seed=args.seed, gui=args.gui, robot=args.robot
     ) as world:
@@ -261,6 +296,7 @@ def _add_teach(sub) -> None:
         "or robomimic-style) instead of the demonstrator",
     )
     teach.add_argument("--fill", action="append", metavar="NAME=VALUE", help=FILL_HELP)
+    _add_web(teach, "teach in the browser: a local web app (demonstrations teleoperated")
     teach.set_defaults(func=cmd_teach)
 
 
@@ -280,7 +316,22 @@ def _add_run(sub) -> None:
         "--json", action="store_true",
         help="print one JSON object: success, path, anomaly, fault, duration, exit_code",
     )
+    _add_web(run, "watch the runs in the browser: a local web app (runs started")
     run.set_defaults(func=cmd_run)
+
+
+def _add_web(parser, what: str) -> None:
+    """The ``--web`` options of ``teach`` and ``run``."""
+    parser.add_argument("--web", action="store_true",
+                        help=f"{what} from the page; see docs/web.md)")
+    parser.add_argument("--web-host", default="127.0.0.1", metavar="HOST",
+                        help="address to bind (default 127.0.0.1; any other address "
+                        "requires the token printed in the URL)")
+    parser.add_argument("--web-port", type=int, default=8765, metavar="PORT",
+                        help="port (default 8765; 0 takes a free one)")
+    parser.add_argument("--web-speed", type=float, default=1.0, metavar="X",
+                        help="simulated seconds per second (default 1: real time; 0 as "
+                        "fast as it can; teleoperated recordings always run in real time)")
 
 
 def _add_render(sub) -> None:
