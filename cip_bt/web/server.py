@@ -122,11 +122,11 @@ class WebServer:
         hub: what the page shows.
         host: the address to bind; 127.0.0.1 by default.
         port: the port; 0 takes a free one.
-        token: the token required off loopback; generated there if None. Ignored on a
-            loopback address.
+        token: the token requests must carry; generated off loopback if None (on
+            loopback, None requires none).
 
     Attributes:
-        token: the token requests must carry, or None (loopback).
+        token: the token requests must carry, or None.
         url: the page's address (with the token), once started.
     """
 
@@ -135,7 +135,7 @@ class WebServer:
         self.hub = hub
         self.host = host
         self.port = int(port)
-        self.token = None if is_loopback(host) else (token or secrets.token_urlsafe(18))
+        self.token = token or (None if is_loopback(host) else secrets.token_urlsafe(18))
         self.url = ""
         self._loop: asyncio.AbstractEventLoop | None = None
         self._runner: web.AppRunner | None = None
