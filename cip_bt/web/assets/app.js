@@ -13,6 +13,7 @@ const page = {
   trace: { id: 0, action: null, rows: [], anomaly: null, revision: null },
   band: null, bandKey: '', bandLoading: false, questionId: null, logCount: 0,
 };
+window.cipPage = page;  // what the page shows, for tests and the benchmark
 
 function url(path) {
   if (!token) return path;
@@ -133,7 +134,7 @@ const KEYS = {
   i: ['angular', 1, 1], k: ['angular', 1, -1], j: ['angular', 0, -1], l: ['angular', 0, 1],
 };
 const held = new Set();
-let slow = false, sending = false, moving = false;
+let slow = false, sending = false, moving = false, ending = false;
 
 function recording() { return Boolean(page.state && page.state.teleop && page.state.teleop.recording); }
 function demonstrationAsked() { return Boolean(page.state && page.state.question && page.state.question.kind === 'demonstration'); }
@@ -146,7 +147,7 @@ function showTeleop(state) {
   $('record-start').disabled = !demonstrationAsked();
   $('record-stop').disabled = !on;
   $('gripper').disabled = !on;
-  if (!on) held.clear();
+  if (!on) { held.clear(); ending = false; }
 }
 
 function velocity() {
@@ -160,7 +161,7 @@ function velocity() {
 }
 
 async function sendTeleop(extra) {
-  if (!recording() || (sending && !extra)) return;
+  if (!recording() || ending || (sending && !extra)) return;
   const command = { ...velocity(), duration: 0.3, ...(extra || {}) };
   sending = true;
   try { await post('/api/teleop', command); } finally { sending = false; }
@@ -173,7 +174,13 @@ setInterval(() => {
 function stopMoving() { held.clear(); if (recording()) sendTeleop({ duration: 0 }); }
 
 function startRecording() { if (demonstrationAsked()) post('/api/demonstration/start', {}); }
-function stopRecording() { stopMoving(); post('/api/demonstration/stop', {}); }
+async function stopRecording() {
+  held.clear();
+  moving = false;
+  if (recording()) await sendTeleop({ duration: 0 });  // stand still before the end
+  ending = true;  // no command after the end, until the state says it ended
+  post('/api/demonstration/stop', {});
+}
 function toggleGripper() { sendTeleop({ gripper: 'toggle' }); }
 
 $('record-start').onclick = startRecording;
@@ -230,6 +237,7 @@ async function showCamera(state) {
 async function showGraph(state) {
   if (state.revision !== null && state.revision !== page.graphRevision) {
     page.graphRevision = state.revision;
+    page.graphInfo = null;  // no band is asked of an action the new revision may lack
     const [svg, info] = await Promise.all([
       fetch(url('/api/graph.svg')).then((r) => r.text()),
       fetch(url('/api/graph')).then((r) => r.json()),
@@ -296,7 +304,7 @@ function showPlots() {
   $('trace-action').textContent = trace.action ? `${trace.action} (run ${trace.id})` : '-';
   const dimension = $('dimension').value;
   const action = page.graphInfo && trace.action ? page.graphInfo.actions[trace.action] : null;
-  const key = `${trace.action}@${page.graphRevision}:${dimension}`;
+  const key = `${trace.action}@${page.graphInfo ? page.graphInfo.revision : ''}:${dimension}`;
   if (action && key !== page.bandKey && !page.bandLoading) {
     page.bandLoading = true;
     fetch(url(`/api/actions/${encodeURIComponent(trace.action)}/band?dimension=${dimension}`))
