@@ -6,8 +6,9 @@ process that runs the 50 Hz control loop would make its ticks late. A
 of the world (the same scene and robot). About every :data:`FRAME_INTERVAL` the control
 loop sends it the poses of every body and the positions of every joint (a fraction of a
 millisecond); the mirror puts its bodies there, renders, encodes a JPEG and sends it
-back. The control loop never waits for it: a frame that is not ready is picked up on a
-later tick, and no new poses are sent until it is.
+back. The control loop never waits for it: it only leaves the latest poses (at most one
+set per :data:`SNAPSHOT_INTERVAL`) for a thread of the camera, which sends them when the
+mirror is free and receives the frame, waiting on the pipe without holding the GIL.
 """
 
 from __future__ import annotations
@@ -27,9 +28,13 @@ if TYPE_CHECKING:
 
     from cip_bt.sim import RobotConfig, World
 
-FRAME_INTERVAL = 0.08
-"""Wall-clock seconds between frames asked of the mirror (12.5 frames per second
-when it keeps up)."""
+FRAME_INTERVAL = 0.075
+"""Wall-clock seconds between frames asked of the mirror (13 frames per second when it
+keeps up; a 320 x 240 frame takes it 40-80 ms)."""
+
+SNAPSHOT_INTERVAL = 0.015
+"""Wall-clock seconds between two sets of poses taken in the control loop (0.1-0.2 ms
+each): every tick at real time, fewer when the simulation runs faster."""
 
 
 @dataclass(frozen=True)
@@ -134,8 +139,8 @@ def _mirror_main(
 class MirrorCamera:
     """Frames of a world rendered by a mirror process (see the module).
 
-    Call :meth:`after_tick` with the world after each tick (any thread, always the
-    same one); read :meth:`latest` from anywhere. :meth:`close` ends the mirror.
+    Call :meth:`after_tick` with the world after each tick, always from the same
+    thread; read :meth:`latest` from anywhere. :meth:`close` ends the mirror.
 
     Args:
         world: the world to show (its scene, condition and robot configuration are
@@ -159,13 +164,17 @@ class MirrorCamera:
         )
         self._process.start()
         child.close()
-        self._lock = threading.Lock()
+        self._lock = threading.Condition()
         self._frame = b""
         self._frame_id = 0
-        self._pending = True  # the mirror's first picture
-        self._sent = 0.0
+        self._poses: Snapshot | None = None
+        self._poses_id = 0
+        self._taken = 0.0
         self._closed = False
+        self._sending = threading.Lock()
         self.frames_rendered = 0
+        self._thread = threading.Thread(target=self._serve, name="cip-bt camera", daemon=True)
+        self._thread.start()
 
     def latest(self) -> tuple[bytes, int]:
         """The latest JPEG (empty before the first) and its number."""
@@ -173,44 +182,68 @@ class MirrorCamera:
             return self._frame, self._frame_id
 
     def after_tick(self, world: World) -> None:
-        """Pick up a finished frame; send the world's poses when the mirror is free."""
-        if self._closed:
+        """Leave the world's poses for the mirror (at most every SNAPSHOT_INTERVAL)."""
+        now = time.monotonic()
+        if self._closed or now - self._taken < SNAPSHOT_INTERVAL:
             return
-        try:
-            if self._pending and self._connection.poll():
-                self._take(self._connection.recv())
-            now = time.monotonic()
-            if not self._pending and now - self._sent >= self.interval:
-                self._connection.send(snapshot(world))
-                self._pending, self._sent = True, now
-        except (EOFError, BrokenPipeError, ConnectionResetError, OSError):
-            self._closed = True  # the mirror died: no frames, the control loop goes on
+        self._taken = now
+        poses = snapshot(world)
+        with self._lock:
+            self._poses, self._poses_id = poses, self._poses_id + 1
+            self._lock.notify_all()
 
-    def wait_first(self, timeout: float = 30.0) -> bool:
+    def wait_first(self, timeout: float = 60.0) -> bool:
         """Wait until the mirror's first picture arrived (it builds its world first)."""
-        end = time.monotonic() + timeout
-        while self.latest()[1] == 0 and time.monotonic() < end and not self._closed:
-            if self._connection.poll(0.1):
+        with self._lock:
+            self._lock.wait_for(lambda: self._frame_id > 0 or self._closed, timeout)
+            return self._frame_id > 0
+
+    def _serve(self) -> None:
+        """The camera's thread: poses to the mirror when it is free, frames back."""
+        sent, sent_at = 0, 0.0
+        try:
+            self._take(self._connection.recv())
+            while True:
+                with self._lock:
+                    self._lock.wait_for(lambda sent=sent: self._closed or self._poses_id != sent)
+                    if self._closed:
+                        return
+                pause = self.interval - (time.monotonic() - sent_at)
+                if pause > 0.0:
+                    time.sleep(pause)
+                with self._lock:
+                    poses, sent = self._poses, self._poses_id  # the latest, after the pause
+                with self._sending:
+                    if self._closed:
+                        return
+                    self._connection.send(poses)
+                sent_at = time.monotonic()
                 self._take(self._connection.recv())
-        return self.latest()[1] > 0
+        except (EOFError, OSError):
+            with self._lock:
+                self._closed = True  # the mirror died or was closed: no more frames
+                self._lock.notify_all()
 
     def _take(self, frame: bytes) -> None:
         with self._lock:
             self._frame = frame
             self._frame_id += 1
-        self._pending = False
-        self.frames_rendered += 1
+            self.frames_rendered += 1
+            self._lock.notify_all()
 
     def close(self) -> None:
-        """End the mirror process."""
-        if not self._closed:
+        """End the camera's thread and the mirror process."""
+        with self._lock:
             self._closed = True
+            self._lock.notify_all()
+        with self._sending:
             try:
                 self._connection.send(None)
-            except (BrokenPipeError, OSError):
+            except OSError:
                 pass
         self._process.join(5.0)
         if self._process.is_alive():
             self._process.terminate()
             self._process.join(1.0)
+        self._thread.join(5.0)
         self._connection.close()

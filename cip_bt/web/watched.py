@@ -83,6 +83,10 @@ class WatchedWorld:
         """Call ``observer(world)`` after every tick."""
         self._observers.append(observer)
 
+    def unobserve(self, observer: Observer) -> None:
+        """Stop calling ``observer`` after ticks."""
+        self._observers.remove(observer)
+
     def on_reset(self, observer: Observer) -> None:
         """Call ``observer(world)`` after every reset."""
         self._resets.append(observer)
