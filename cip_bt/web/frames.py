@@ -205,7 +205,8 @@ class MirrorCamera:
             self._take(self._connection.recv())
             while True:
                 with self._lock:
-                    self._lock.wait_for(lambda sent=sent: self._closed or self._poses_id != sent)
+                    while not self._closed and self._poses_id == sent:
+                        self._lock.wait()
                     if self._closed:
                         return
                 pause = self.interval - (time.monotonic() - sent_at)
