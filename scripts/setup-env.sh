@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Creates .venv and installs cip_bt with its dev, hdf5, btcpp and ray extras; installs Debian's graphviz
-# when the `dot` binary is missing. Re-running is cheap: pip runs only when
+# Creates .venv and installs cip_bt with its dev, hdf5, btcpp, ray and web extras; installs Debian's
+# graphviz when the `dot` binary is missing, and chromium with chromium-driver (the browser
+# tests of the web app) when they are. Re-running is cheap: pip runs only when
 # pyproject.toml changed since the last install.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,6 +18,18 @@ if ! command -v dot >/dev/null 2>&1; then
     fi
 fi
 
+if ! command -v chromium >/dev/null 2>&1 || ! command -v chromedriver >/dev/null 2>&1; then
+    if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
+        echo "setup: installing chromium and chromium-driver (for the browser tests)" >&2
+        apt-get install -y -qq chromium chromium-driver >/dev/null 2>&1 \
+            || { apt-get update -qq >/dev/null 2>&1 \
+                 && apt-get install -y -qq chromium chromium-driver >/dev/null 2>&1; } \
+            || echo "setup: could not install chromium; the browser tests will be skipped" >&2
+    else
+        echo "setup: chromium or chromedriver not found; the browser tests will be skipped" >&2
+    fi
+fi
+
 python="${PYTHON:-python3}"
 if [ ! -x .venv/bin/python ]; then
     echo "setup: creating .venv" >&2
@@ -26,6 +39,6 @@ stamp=.venv/.cip_bt-installed
 want="$(sha256sum pyproject.toml | cut -d' ' -f1)"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "setup: installing cip_bt and its dependencies into .venv" >&2
-    .venv/bin/python -m pip install -q -e '.[dev,hdf5,btcpp,ray]'
+    .venv/bin/python -m pip install -q -e '.[dev,hdf5,btcpp,ray,web]'
     echo "$want" > "$stamp"
 fi
