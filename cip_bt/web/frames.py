@@ -54,10 +54,10 @@ class CameraView:
 
     width: int = 320
     height: int = 240
-    target: tuple[float, float, float] = (0.4, 0.0, 0.15)
-    distance: float = 1.45
+    target: tuple[float, float, float] = (0.35, 0.0, 0.2)
+    distance: float = 1.5
     yaw: float = 50.0
-    pitch: float = -30.0
+    pitch: float = -28.0
     fov: float = 50.0
     quality: int = 80
 
