@@ -135,12 +135,13 @@ class WebBridge:
         :class:`Terminated`) in the main thread. Leaving the block withdraws pending
         questions, stops the world's ticks, the server and the camera.
         """
-        if self.camera is not None:
-            self.camera.wait_first()
-        url = self.server.start()
-        announce(f"cip-bt web: serving on {url}")
-        previous = _on_sigterm()
+        previous = None
         try:
+            if self.camera is not None:
+                self.camera.wait_first()
+            url = self.server.start()
+            announce(f"cip-bt web: serving on {url}")
+            previous = _on_sigterm()
             self.watch.publish()
             yield url
         finally:
