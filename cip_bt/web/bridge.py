@@ -147,6 +147,8 @@ class WebBridge:
         finally:
             self.questions.stop()
             self.watched.stop()
+            with contextlib.suppress(Exception):  # the world may be closed already
+                self.watched.world.robot.hold()  # whatever ended the block
             _restore_sigterm(previous)
             self.server.stop()
             if self.camera is not None:

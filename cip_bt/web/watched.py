@@ -92,8 +92,7 @@ class WatchedWorld:
         self._resets.append(observer)
 
     def stop(self) -> None:
-        """Make the next step raise :class:`Stopped` (the robot is held by whoever
-        ticks: executions stop their tree, recordings hold)."""
+        """Make the next step hold the robot and raise :class:`Stopped`."""
         self._stop.set()
 
     @property
@@ -105,9 +104,11 @@ class WatchedWorld:
         """One tick of the world, paced and observed.
 
         Raises:
-            Stopped: the web session is stopping.
+            Stopped: the web session is stopping; the robot is held first, whoever was
+                driving it (an execution, a recording, the scripted demonstrator).
         """
         if self._stop.is_set():
+            self._world.robot.hold()
             raise Stopped("the session is stopping")
         self._world.step()
         self.ticks += 1
