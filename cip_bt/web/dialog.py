@@ -23,6 +23,7 @@ from cip_bt.web.teacher import WebTeacher
 
 if TYPE_CHECKING:
     from cip_bt.graph import TaskGraph
+    from cip_bt.task_tree import TaskTree
     from cip_bt.teaching import CipSession, Execution, Teacher
 
 EXIT_OK, EXIT_GOAL_NOT_REACHED, EXIT_ERROR = 0, 1, 2
@@ -114,7 +115,9 @@ def teach_in_browser(
     return session, ended
 
 
-def run_dialog(graph: TaskGraph, bridge: WebBridge, tree, condition: str) -> Execution | None:
+def run_dialog(
+    graph: TaskGraph, bridge: WebBridge, tree: TaskTree, condition: str
+) -> Execution | None:
     """Runs of ``graph`` on the conditions the person picks (``condition`` first), until
     quit; returns the last execution, or None if none ran."""
     from cip_bt.teaching import execute

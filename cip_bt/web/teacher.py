@@ -11,8 +11,8 @@ until it is answered, whoever is connected; the robot stays held meanwhile.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -63,7 +63,7 @@ class WebTeacher:
         self.demonstrations = 0
         self.before_asking = before_asking
 
-    def ask(self, kind: str, text: str, choices, **context) -> str:
+    def ask(self, kind: str, text: str, choices: Sequence[Option], **context: Any) -> str:
         """Ask a question of the box and wait for its answer."""
         if self.before_asking is not None:
             self.before_asking()

@@ -12,7 +12,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_mypy_finds_no_error_in_the_web_app(tmp_path):
     result = subprocess.run(
-        [sys.executable, "-m", "mypy", "--follow-imports=silent", "--cache-dir",
+        [sys.executable, "-m", "mypy", "--follow-imports=silent", "--disallow-untyped-defs",
+         "--cache-dir",
          str(tmp_path), "cip_bt/web"],
         cwd=ROOT, capture_output=True, text=True, timeout=600,
     )
