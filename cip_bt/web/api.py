@@ -76,6 +76,7 @@ def state(hub: Hub) -> dict[str, Any]:
         },
         "frame": camera.latest()[1] if camera is not None else None,
         "tree_layout": values.get("tree_layout", 0),
+        "tree_revision": values.get("tree_revision"),
         "statuses": values.get("statuses", {}),
         "ticks": values.get("ticks", 0),
         "rtf": values.get("rtf"),

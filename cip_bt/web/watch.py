@@ -110,6 +110,7 @@ class TreeWatch:
                 ratios=None if running is None else _ratios(running),
                 visited=list(self._visited),
                 status=tree.status.name,
+                tree_revision=tree.compiled_revision,
                 feedback=tree.feedback_message,
             )
         self.hub.set(**values)

@@ -49,6 +49,7 @@ def test_a_successful_run_publishes_the_path_and_every_nodes_status(taught):
     hub, tree = _watched_run(taught.graph, "wide")
     values = hub.values()
     assert values["visited"] == ["s1A", "s1B"] and values["status"] == "SUCCESS"
+    assert values["tree_revision"] == taught.graph.revision
     assert values["statuses"] == statuses(tree)
     assert set(values["statuses"].values()) <= set(STATUS_LETTERS.values())
     assert hub.graph()["revision"] == taught.graph.revision

@@ -270,6 +270,10 @@ function showEdits(edits) {
 }
 
 async function showTree(state) {
+  const compiled = state.tree_revision;
+  $('tree-revision').textContent = compiled === null || compiled === undefined ? '' :
+    (compiled === state.revision ? `(revision ${compiled})`
+      : `(compiled at revision ${compiled}; recompiled when the next run starts)`);
   if (state.tree_layout && state.tree_layout !== page.treeLayout) {
     const layout = state.tree_layout;
     page.treeLayout = layout;
