@@ -72,10 +72,13 @@ class DemoResult:
     plan: DemoPlan = PLANS[SCENE]
 
     def sigma_fz(self) -> dict[str, float]:
-        """sigma of f_z while the box is held: first encoding against the final actions."""
-        out = {"s1 as first encoded": _held_sigma_fz(self.first)}
-        for name, action in self.graph.actions.items():
-            value = _held_sigma_fz(action.model)
+        """sigma of f_z while the box is held: first encoding against the final actions
+        (the actions that never hold one left out)."""
+        models = {"s1 as first encoded": self.first}
+        models.update((name, action.model) for name, action in self.graph.actions.items())
+        out = {}
+        for name, model in models.items():
+            value = _held_sigma_fz(model)
             if value is not None:
                 out[name] = value
         return out

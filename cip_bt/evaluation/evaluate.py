@@ -149,13 +149,17 @@ def _measure_run(
     mahalanobis = scores(*args)
     raw = raw_deviation(*args) if any(d.rule == BASELINE for d in wanted) else None
     for detector in wanted:
-        score = raw if detector.rule == BASELINE else mahalanobis
+        score = mahalanobis
+        if detector.rule == BASELINE:
+            assert raw is not None  # computed above whenever the baseline is wanted
+            score = raw
         row = outcome(record, score, eps[detector.rule], detector.consecutive)
         row.update(tree=record.spec.tree, condition=record.spec.condition, seed=record.spec.seed)
         if record.error:
             row["error"] = record.error
         if purpose == "faulted":
             fault = record.spec.fault
+            assert fault is not None  # a faulted run has its fault
             row["kind"], row["magnitude"] = fault.kind, fault.magnitude
             out[detector.key]["faulted"].setdefault(fault.kind, []).append(row)
         else:

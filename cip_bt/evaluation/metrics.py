@@ -68,11 +68,14 @@ def outcome(
     early = found is not None and not at_reset and onset is not None and found.tick < onset
     out["injected"] = onset is not None
     out["false_alarm"] = early
-    out["detected"] = found is not None and onset is not None and not early
-    out["delay_s"] = (found.tick - onset) / CONTROL_RATE_HZ if out["detected"] else None
-    out["attributed"] = bool(
-        out["detected"] and found.modality in FAULT_MODALITIES[spec.fault.kind]
-    )
+    detected = found is not None and onset is not None and not early
+    out["detected"] = detected
+    out["delay_s"] = None
+    out["attributed"] = False
+    if detected:
+        assert found is not None and onset is not None  # narrowed by detected
+        out["delay_s"] = (found.tick - onset) / CONTROL_RATE_HZ
+        out["attributed"] = found.modality in FAULT_MODALITIES[spec.fault.kind]
     return out
 
 
