@@ -1,5 +1,5 @@
 """Shared fixtures: the synthetic two-branch grasp task of :func:`cip_bt.testing.grasp_task`,
-and models fitted on a synthetic grasp-and-lift demonstration.
+a fake robot at its start, and models fitted on a synthetic grasp-and-lift demonstration.
 
 Condition "wide": the object is as wide as in the first demonstration.
 Condition "small": a small object; the fingers close further, which the gripper senses.
@@ -12,7 +12,7 @@ import pytest
 
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel, synthetic
-from cip_bt.testing import grasp_task
+from cip_bt.testing import FakeRobot, grasp_task
 
 
 @pytest.fixture(scope="session")
@@ -37,6 +37,13 @@ def small_anomaly(taught):
 def s2_model(taught):
     """The new action for the small object, from t_alpha on (Eq. 5)."""
     return taught.new
+
+
+@pytest.fixture()
+def robot(s1_model) -> FakeRobot:
+    """A fresh :class:`FakeRobot` at the first mean sample of s1, for each test (the
+    robot of the status-transition tables, tests/status_table.py)."""
+    return FakeRobot(initial=s1_model.mean[0])
 
 
 @pytest.fixture()

@@ -85,7 +85,8 @@ def test_the_parser_sees_deferred_guarded_and_relative_imports():
 def test_the_library_is_what_it_should_be():
     for name in ("cip_bt", "cip_bt.state", "cip_bt.graph", "cip_bt.task_tree", "cip_bt.testing"):
         assert name in LIBRARY
-    assert "cip_bt.learning.monitor" in LIBRARY and "cip_bt.behaviours.solution_pool" in LIBRARY
+    assert "cip_bt.learning.monitor" in LIBRARY and "cip_bt.behaviours.track_action" in LIBRARY
+    assert "cip_bt.teaching.sbp.pool" in MODULES and "cip_bt.teaching.sbp.pool" not in LIBRARY
 
 
 @pytest.mark.parametrize("module", LIBRARY)

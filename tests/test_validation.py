@@ -8,13 +8,14 @@ import numbers
 import numpy as np
 import pytest
 
-from cip_bt.behaviours import SolutionPool, TrackAction
+from cip_bt.behaviours import TrackAction
 from cip_bt.graph import split_step
 from cip_bt.learning import AnomalyMonitor, align, synthetic
 from cip_bt.progress import format_progress
 from cip_bt.robot import GripperRule
 from cip_bt.state import modality_of
 from cip_bt.study import StudyConfig
+from cip_bt.teaching.sbp import SolutionPool
 from cip_bt.testing import FakeRobot
 from cip_bt.validation import check_scalar
 

@@ -6,7 +6,6 @@ from cip_bt.behaviours.board import BoardRecords, TaskBoard, unique_namespace
 from cip_bt.behaviours.decision_selector import DecisionSelector
 from cip_bt.behaviours.loop import LoopBack, RetryLoop
 from cip_bt.behaviours.robot_io import RobotFault, RobotIO
-from cip_bt.behaviours.solution_pool import SolutionPool, Transition, entry_point
 from cip_bt.behaviours.stopping import ActionSequence, StopOnShutdown
 from cip_bt.behaviours.track_action import TrackAction
 from cip_bt.behaviours.walk import FlatIterate, post_order
@@ -21,12 +20,9 @@ __all__ = [
     "RobotFault",
     "RetryLoop",
     "RobotIO",
-    "SolutionPool",
     "StopOnShutdown",
     "TaskBoard",
     "TrackAction",
-    "Transition",
-    "entry_point",
     "post_order",
     "unique_namespace",
 ]

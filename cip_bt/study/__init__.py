@@ -13,7 +13,6 @@ goal, judged only by the scene's success check (the paper's binary metric, Sect.
 * :mod:`~cip_bt.study.budget`, :mod:`~cip_bt.study.programming`,
   :mod:`~cip_bt.study.pressing`: each method's protocol within the common budget, and
   the evaluation;
-* :mod:`~cip_bt.study.switches`: what SBP's switches entered (:class:`Switch`);
 * :mod:`~cip_bt.study.jobs`: one job per program (:class:`Job`, :func:`run_program`);
   :mod:`~cip_bt.study.backends`: where jobs run (worker processes, a Ray cluster);
   :mod:`~cip_bt.study.runner`: a campaign of jobs, retries, progress (:func:`run_study`);
@@ -22,6 +21,9 @@ goal, judged only by the scene's success check (the paper's binary metric, Sect.
   :mod:`~cip_bt.study.population`: the analysis;
 * :mod:`~cip_bt.study.report` (with ``report_*``), :mod:`~cip_bt.study.plots`,
   :mod:`~cip_bt.study.outputs`: report.md, the figures, and the files a study writes.
+
+The methods themselves (their sessions, SBP's pool and switches, UIP's split at a press)
+are in :mod:`cip_bt.teaching`; the study simulates the people who use them.
 
 Nothing is set per task or method, and no constant that runs a study carries a result
 the paper observed: the paper's findings appear in the report, as the comparison.
@@ -43,7 +45,6 @@ from cip_bt.study.runner import (
 )
 from cip_bt.study.statistics import cochrans_q, mcnemar
 from cip_bt.study.sweeps import SWEEPS, run_sweep
-from cip_bt.study.switches import Switch
 from cip_bt.study.users import POPULATION, SimulatedUser, UserProfile
 
 __all__ = [
@@ -65,7 +66,6 @@ __all__ = [
     "SimulatedUser",
     "StudyConfig",
     "StudyResult",
-    "Switch",
     "UserProfile",
     "WorkerDied",
     "cochrans_q",

@@ -43,12 +43,12 @@ from cip_bt.study.budget import (
 from cip_bt.study.config import StudyConfig
 from cip_bt.study.pressing import program_uip
 from cip_bt.study.results import ProgramResult
-from cip_bt.study.switches import Switch
 from cip_bt.study.users import SimulatedUser
 
 if TYPE_CHECKING:
     from cip_bt.sim import World
     from cip_bt.teaching import Execution
+    from cip_bt.teaching.sbp import Switch
 
 
 def program(
@@ -204,7 +204,7 @@ def evaluate(session: Any, conditions: Sequence[str], *, repeats: int) -> list[d
     its switches.
     """
     from cip_bt.teaching import CipSession
-    from cip_bt.teaching.sbp import SbpSession
+    from cip_bt.teaching.sbp import SbpSession, Switch
     from cip_bt.teaching.uip import UipSession
 
     if isinstance(session, SbpSession):

@@ -118,7 +118,7 @@ def _header(result: StudyResult) -> list[str]:
         "How the users differ, what a UIP user sees, each method's protocol within the "
         "common budget, and SBP's entry point are documented in `cip_bt/study/users.py`, "
         "`perception.py`, `programming.py` (with `pressing.py`) and "
-        "`cip_bt/behaviours/solution_pool.py`; every user's parameters are in "
+        "`cip_bt/teaching/sbp/entry.py`; every user's parameters are in "
         "results.json.",
     ]
 

@@ -29,7 +29,8 @@ class ProgramResult:
         user, task, method: who programmed what how.
         success: every evaluation execution reached the goal.
         executions: the evaluation executions (condition, success, anomaly, path, and
-            for SBP its switches in :class:`~cip_bt.study.switches.Switch`'s dict form).
+            for SBP its switches in the dict form of
+            :class:`~cip_bt.teaching.sbp.switches.Switch`).
         demonstrations: demonstrations the user gave.
         interactions: answers to the robot (CIP), button presses (UIP), none (SBP).
         programming_runs: executions during programming.

@@ -10,32 +10,15 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 import pytest
+from fake_world import FakeWorld
 from py_trees.common import Status
 
-from cip_bt.behaviours import SolutionPool, TrackAction
+from cip_bt.behaviours import TrackAction
 from cip_bt.compiler import compile_tree
 from cip_bt.graph import TaskGraph
 from cip_bt.task_tree import TaskTree
-from cip_bt.teaching.execution import execute, tick_in_world
+from cip_bt.teaching.execution import execute
 from cip_bt.testing import FakeRobot, grasp_robot, tick_until_done
-
-
-class FakeWorld:
-    """What ``execute`` needs of a world, around a fake robot; ``step()`` may blow up."""
-
-    def __init__(self, robot: FakeRobot, *, blow_up_at: int | None = None) -> None:
-        self.robot = robot
-        self.blow_up_at = blow_up_at
-        self.condition = "wide"
-        self.seed = 0
-
-    def step(self) -> None:
-        if self.robot.t == self.blow_up_at:
-            raise RuntimeError("the simulation blew up")
-        self.robot.step()
-
-    def success(self) -> bool:
-        return True
 
 
 def tick(tree: py_trees.trees.BehaviourTree, robot: FakeRobot, n: int) -> None:
@@ -118,20 +101,6 @@ def test_shutdown_of_a_bare_compiled_tree_restarts_it(extended_graph):
     assert_restarts_at_step_0(root, robot, extended_graph.action("s1A").model)
 
 
-def test_shutdown_of_a_solution_pool_holds_once_and_restarts(s1_model, s2_model):
-    robot = FakeRobot(initial=s1_model.mean[0])
-    pool = SolutionPool("pool", solutions=[s1_model, s2_model], robot=robot)
-    tree = py_trees.trees.BehaviourTree(pool)
-    tick(tree, robot, 25)
-    assert pool.step == 25
-    tree.shutdown()
-    assert robot.holds == [25] and pool.status == Status.INVALID
-    assert not pool.board.is_open
-    tree.tick()
-    assert pool.status == Status.RUNNING and pool.step == 1 and pool.board.is_open
-    np.testing.assert_array_equal(robot.commands[-1], s1_model.mean[1])
-
-
 def test_interrupt_only_ends_tick_tock_the_task_keeps_running(s1_model):
     robot = FakeRobot(initial=s1_model.mean[0])
     task = TaskTree(TaskGraph.from_action(s1_model), robot)
@@ -186,25 +155,6 @@ def test_execute_stops_a_tree_left_running(s1_model):
     run = execute(task, FakeWorld(robot))
     assert robot.holds[0] == 0  # held once before the run starts
     assert run.status == Status.SUCCESS and run.ticks == s1_model.n_steps
-
-
-@pytest.mark.parametrize("where", ["world.step", "until"])
-def test_exception_in_tick_in_world_holds_a_solution_pool_once(s1_model, where):
-    robot = FakeRobot(initial=s1_model.mean[0])
-    root = py_trees.composites.Sequence(
-        "sbp", memory=True, children=[SolutionPool("pool", solutions=[s1_model], robot=robot)]
-    )
-
-    def until() -> bool:
-        if where == "until" and robot.t == 7:
-            raise KeyboardInterrupt
-        return False
-
-    blow_up_at = 7 if where == "world.step" else None
-    with pytest.raises((RuntimeError, KeyboardInterrupt)):
-        tick_in_world(root, FakeWorld(robot, blow_up_at=blow_up_at), until=until)
-    assert robot.holds == [7]
-    assert all(n.status == Status.INVALID for n in root.iterate())
 
 
 def test_exception_in_tick_until_done_holds_once(s1_model):

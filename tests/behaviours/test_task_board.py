@@ -8,7 +8,7 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from cip_bt.behaviours import SolutionPool, TaskBoard
+from cip_bt.behaviours import TaskBoard
 from cip_bt.graph import TaskGraph
 from cip_bt.task_tree import TaskTree
 from cip_bt.testing import FakeRobot, grasp_robot, tick_until_done
@@ -132,16 +132,3 @@ def test_closing_one_task_leaves_another_of_its_kind_alone(s1_model):
 def test_a_board_rejects_an_empty_namespace():
     with pytest.raises(ValueError, match="namespace must be a non-empty string"):
         TaskBoard("/")
-
-
-def test_a_dropped_solution_pool_releases_its_own_board(s1_model):
-    gc.collect()
-    before = footprint()
-    pools = [
-        SolutionPool("pool", solutions=[s1_model], robot=FakeRobot(initial=s1_model.mean[0]))
-        for _ in range(5)
-    ]
-    assert footprint()[0] == before[0] + len(TaskBoard.KEYS) * 5
-    del pools
-    gc.collect()
-    assert footprint() == before

@@ -8,17 +8,16 @@ from pathlib import Path
 
 import pytest
 
-from cip_bt.behaviours import Transition
 from cip_bt.study import (
     SWEEPS,
     ProgramResult,
     StudyConfig,
     StudyResult,
-    Switch,
     folder_report,
     report,
 )
 from cip_bt.study.report_extras import sweep_table
+from cip_bt.teaching.sbp import Switch, Transition
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "study"
 DISTANCES = {"pose": 50.0, "wrench": 20.0, "gripper": 3.0}

@@ -1,13 +1,15 @@
 """``SolutionPool``: sequential batch programming's execution (SBP, Sect. 2.3, 6.2).
 
 The robot tracks the nominal solution while monitoring it. On an anomaly it switches to
-the entry point (Sect. 2.3): the state, among all steps of all alternative solutions
-(every solution but the one running), nearest to the current measurement in Mahalanobis
-distance under the step's full covariance (the confidence bound of each solution; the
-Cholesky factors are computed once per solution when the pool is made). It moves the
-hand there, the gripper keeping its state until the entry is reached, and continues
-that solution from that step. There are no decision states: any step of any solution can
-be an entry point, which is what makes the method prone to perceptual aliasing.
+the entry point (Sect. 2.3, :func:`~cip_bt.teaching.sbp.entry.entry_point`): the state,
+among all steps of all alternative solutions (every solution but the one running),
+nearest to the current measurement in Mahalanobis distance under the step's full
+covariance (the confidence bound of each solution; the Cholesky factors are computed
+once per solution when the pool is made). It moves the hand there, the gripper keeping
+its state until the entry is reached, and continues that solution from that step. There
+are no decision states: any step of any solution can be an entry point, which is what
+makes the method prone to perceptual aliasing. Each switch is recorded as a
+:class:`~cip_bt.teaching.sbp.switches.Transition`.
 
 A solution already executed stays a candidate: the paper's pool has no memory.
 ``exclude_visited=True`` leaves out every solution already executed in this run (a
@@ -19,20 +21,18 @@ from __future__ import annotations
 import math
 import weakref
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from cip_bt.behaviours.board import TaskBoard, unique_namespace
-from cip_bt.behaviours.robot_io import RobotFault, RobotIO
-from cip_bt.behaviours.stopping import StopOnShutdown
-from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel, AnomalyMonitor
+from cip_bt.behaviours import RobotFault, RobotIO, StopOnShutdown, TaskBoard, unique_namespace
+from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel, Anomaly, AnomalyMonitor
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
 from cip_bt.state import MODALITIES, ORIENTATION, POSITION, quat_angle
+from cip_bt.teaching.sbp.entry import entry_point, full_whitening
+from cip_bt.teaching.sbp.switches import Transition
 from cip_bt.validation import check_scalar
 
 _GRIPPER = MODALITIES["gripper"]
@@ -43,116 +43,6 @@ ARRIVAL_ANGLE = math.radians(3.0)
 """... and turned to within this angle of it."""
 MAX_TRANSITION_TICKS = 150
 """A transition to an entry state that takes longer than 3 s fails."""
-
-
-@dataclass(frozen=True)
-class Transition:
-    """A switch to another solution at an anomaly.
-
-    Attributes:
-        from_solution: index of the solution that was executing.
-        from_step: its step at the anomaly.
-        modality: the modality of the anomaly.
-        to_solution: index of the solution switched to.
-        to_step: the entry step in it.
-        distance: the Mahalanobis distance of the measurement to the entry state, under
-            the entry step's full covariance.
-        measured: the state sample measured at the anomaly.
-        distances: the Mahalanobis distance per modality there (each modality's block of
-            the covariance), by modality name.
-    """
-
-    from_solution: int
-    from_step: int
-    modality: str
-    to_solution: int
-    to_step: int
-    distance: float
-    measured: tuple[float, ...] = ()
-    distances: dict[str, float] = field(default_factory=dict)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain values for JSON."""
-        return {
-            "from_solution": self.from_solution,
-            "from_step": self.from_step,
-            "modality": self.modality,
-            "to_solution": self.to_solution,
-            "to_step": self.to_step,
-            "distance": float(self.distance),
-            "measured": [float(v) for v in self.measured],
-            "distances": {k: float(v) for k, v in self.distances.items()},
-        }
-
-
-def full_whitening(model: ActionModel) -> np.ndarray:
-    """Per step the inverse Cholesky factor of the full covariance, shape (N, 15, 15).
-
-    ``||W_t (x - mean_t)||`` is the Mahalanobis distance under ``cov[t]``.
-    """
-    return np.linalg.inv(np.linalg.cholesky(model.cov))
-
-
-def full_distances(model: ActionModel, x: np.ndarray, factors: np.ndarray) -> np.ndarray:
-    """The Mahalanobis distance (N,) of sample ``x`` to every step of ``model``.
-
-    ``factors`` are the model's :func:`full_whitening`; the quaternion of ``x`` is put
-    on the hemisphere of each step's mean first.
-    """
-    d = np.tile(np.asarray(x, dtype=np.float64), (model.n_steps, 1))
-    q = model.mean[:, ORIENTATION]
-    flip = np.sum(d[:, ORIENTATION] * q, axis=1) < 0.0
-    d[flip, ORIENTATION] *= -1.0
-    d -= model.mean
-    z = np.matmul(factors, d[..., None])[..., 0]
-    return np.sqrt(np.sum(z * z, axis=1))
-
-
-@dataclass(frozen=True)
-class EntryPoint:
-    """Where a switch enters: the solution, its step, and the distances there.
-
-    Attributes:
-        solution: the index of the solution entered.
-        step: the entry step.
-        distance: the Mahalanobis distance under the step's full covariance.
-        distances: the per-modality distances (block-diagonal), by modality name.
-    """
-
-    solution: int
-    step: int
-    distance: float
-    distances: dict[str, float]
-
-
-def entry_point(
-    solutions: Sequence[ActionModel],
-    x: np.ndarray,
-    *,
-    exclude: Sequence[int] = (),
-    factors: Sequence[np.ndarray] | None = None,
-) -> EntryPoint:
-    """The state of all steps of all solutions not in ``exclude`` nearest to ``x``.
-
-    Nearest in Mahalanobis distance under each step's full covariance (Sect. 2.3).
-    ``factors`` are the solutions' :func:`full_whitening` (computed here if None).
-
-    Raises:
-        ValueError: every solution is excluded.
-    """
-    best = (-1, -1, math.inf)
-    for index, model in enumerate(solutions):
-        if index in exclude:
-            continue
-        own = factors[index] if factors is not None else full_whitening(model)
-        distances = full_distances(model, x, own)
-        step = int(np.argmin(distances))
-        if distances[step] < best[2]:
-            best = (index, step, float(distances[step]))
-    if best[0] < 0:
-        raise ValueError("no solution to switch to")
-    per_modality = solutions[best[0]].mahalanobis(best[1], np.asarray(x, dtype=np.float64))
-    return EntryPoint(best[0], best[1], best[2], per_modality)
 
 
 class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
@@ -209,7 +99,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.step = 0
         self.transitions: list[Transition] = []
         self.fault: FaultRecord | None = None
-        self.anomaly = None
+        self.anomaly: Anomaly | None = None
         self.reason = ""
         self._approach: np.ndarray | None = None
         self._approach_ticks = 0
@@ -276,7 +166,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         if self._owns_board:
             self.board.close()
 
-    def _switch(self, found, x: np.ndarray) -> Status:
+    def _switch(self, found: Anomaly, x: np.ndarray) -> Status:
         self.anomaly = found
         if len(self.transitions) >= self.max_switches:
             return self._fail(f"anomaly ({found.modality}) after {len(self.transitions)} switches")

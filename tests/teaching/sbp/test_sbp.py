@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 from py_trees.common import Status
 
-from cip_bt.behaviours import SolutionPool, entry_point
 from cip_bt.learning import ActionModel
 from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift
-from cip_bt.study.switches import phase_of
+from cip_bt.teaching.sbp import SolutionPool, entry_point, phase_of
 from cip_bt.testing import SMALL_FROM, SMALL_OBJECT, WIDE_OBJECT, FakeRobot, tick_until_done
 
 

@@ -1,12 +1,12 @@
-"""Sequential batch programming (SBP, Sect. 2.3 and 6.2), the first baseline.
+"""SbpSession: sequential batch programming (SBP, Sect. 2.3 and 6.2), the first baseline.
 
 Teaching and execution are separate phases. The teacher first demonstrates every
 solution, one per condition, each followed by its robot repetition and encoded as an
 action of a solution pool. Execution runs the nominal solution; at an anomaly a
-:class:`~cip_bt.behaviours.SolutionPool` switches to the nearest state, in Mahalanobis
-distance, of any other solution and continues from there. A user who checks the pool
-and sees a condition fail may :meth:`SbpSession.replace` its solution with a new
-demonstration.
+:class:`~cip_bt.teaching.sbp.pool.SolutionPool` switches to the nearest state, in
+Mahalanobis distance, of any other solution and continues from there. A user who checks
+the pool and sees a condition fail may :meth:`SbpSession.replace` its solution with a
+new demonstration.
 """
 
 from __future__ import annotations
@@ -17,13 +17,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import py_trees
 
-from cip_bt.behaviours import SolutionPool, Transition
 from cip_bt.errors import SessionError
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
 from cip_bt.teaching.encode import demonstrate, repeat_and_fit
 from cip_bt.teaching.execution import Execution, settle, tick_in_world
 from cip_bt.teaching.log import SessionLog
+from cip_bt.teaching.sbp.pool import SolutionPool
+from cip_bt.teaching.sbp.switches import Transition
 from cip_bt.teaching.teacher import Teacher
 
 if TYPE_CHECKING:

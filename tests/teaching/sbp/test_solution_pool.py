@@ -1,17 +1,24 @@
 """SolutionPool after every tick: RUNNING through a switch to SUCCESS; FAILURE (an anomaly
 with nothing to switch to, too many switches, a fault); INVALID (preemption, shutdown);
-and each time a restart on the nominal solution at step 0."""
+and each time a restart on the nominal solution at step 0. Every way a running pool stops
+holds the robot once, and a pool releases the board of its own."""
 
 from __future__ import annotations
+
+import gc
 
 import numpy as np
 import py_trees
 import pytest
+from fake_world import FakeWorld
+from py_trees.common import Status
 from status_table import ANOMALY_AT, F, N, R, S, push_down, run, runs, tick
 
-from cip_bt.behaviours import SolutionPool
+from cip_bt.behaviours import TaskBoard
 from cip_bt.learning import ActionModel
 from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift
+from cip_bt.teaching.execution import tick_in_world
+from cip_bt.teaching.sbp import SolutionPool
 from cip_bt.testing import SMALL_FROM, SMALL_OBJECT, FakeRobot
 
 
@@ -98,3 +105,57 @@ def test_shutdown_stops_it_holding_once_and_releases_its_board(s1_model, small, 
     assert node.status == N and robot.holds == [30] and not node.board.is_open
     assert_restarts(node, robot)
     assert node.board.is_open  # the new run registered its keys again
+
+
+def test_shutdown_of_a_solution_pool_holds_once_and_restarts(s1_model, s2_model):
+    robot = FakeRobot(initial=s1_model.mean[0])
+    pool = SolutionPool("pool", solutions=[s1_model, s2_model], robot=robot)
+    tree = py_trees.trees.BehaviourTree(pool)
+    for _ in range(25):
+        tree.tick()
+        robot.step()
+    assert pool.step == 25
+    tree.shutdown()
+    assert robot.holds == [25] and pool.status == Status.INVALID
+    assert not pool.board.is_open
+    tree.tick()
+    assert pool.status == Status.RUNNING and pool.step == 1 and pool.board.is_open
+    np.testing.assert_array_equal(robot.commands[-1], s1_model.mean[1])
+
+
+@pytest.mark.parametrize("where", ["world.step", "until"])
+def test_exception_in_tick_in_world_holds_a_solution_pool_once(s1_model, where):
+    robot = FakeRobot(initial=s1_model.mean[0])
+    root = py_trees.composites.Sequence(
+        "sbp", memory=True, children=[SolutionPool("pool", solutions=[s1_model], robot=robot)]
+    )
+
+    def until() -> bool:
+        if where == "until" and robot.t == 7:
+            raise KeyboardInterrupt
+        return False
+
+    blow_up_at = 7 if where == "world.step" else None
+    with pytest.raises((RuntimeError, KeyboardInterrupt)):
+        tick_in_world(root, FakeWorld(robot, blow_up_at=blow_up_at), until=until)
+    assert robot.holds == [7]
+    assert all(n.status == Status.INVALID for n in root.iterate())
+
+
+def footprint() -> tuple[int, int, int]:
+    """Keys stored, keys known (metadata) and clients on the process-wide blackboard."""
+    Blackboard = py_trees.blackboard.Blackboard
+    return len(Blackboard.storage), len(Blackboard.metadata), len(Blackboard.clients)
+
+
+def test_a_dropped_solution_pool_releases_its_own_board(s1_model):
+    gc.collect()
+    before = footprint()
+    pools = [
+        SolutionPool("pool", solutions=[s1_model], robot=FakeRobot(initial=s1_model.mean[0]))
+        for _ in range(5)
+    ]
+    assert footprint()[0] == before[0] + len(TaskBoard.KEYS) * 5
+    del pools
+    gc.collect()
+    assert footprint() == before

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from cip_bt.behaviours import Transition
 from cip_bt.learning import ActionModel
 from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift, reach
 from cip_bt.state import GRASP_STATUS, held_steps
-from cip_bt.study import Switch
-from cip_bt.study.switches import phase_of, turn_done_at, turn_while_holding
+from cip_bt.teaching.sbp import Switch, Transition
+from cip_bt.teaching.sbp.switches import phase_of, turn_done_at, turn_while_holding
 
 
 @pytest.fixture(scope="module")

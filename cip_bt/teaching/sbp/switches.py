@@ -1,28 +1,69 @@
-"""What SBP's switches did: where in the other solution each one entered, and why there.
+"""SBP's switches: what the pool made at an anomaly, and what it entered there.
 
 A solution pool switches at an anomaly to the state of another solution nearest in
-Mahalanobis distance under the step's full covariance (a
-:class:`~cip_bt.behaviours.Transition`, which keeps that distance and the per-modality
-ones). The study tells from the solutions which phase that state lies in, how far the
+Mahalanobis distance under the step's full covariance (the entry point,
+:func:`~cip_bt.teaching.sbp.entry.entry_point`) and records the switch as a
+:class:`Transition`, which keeps that distance and the per-modality ones. A
+:class:`Switch` tells from the solutions which phase that state lies in, how far the
 hand had turned there, and how far the measured position was from it and from the
 nearest state that holds the object, with the distances per modality at both: the
-figures behind the perceptual aliasing of Sect. 6.6.1.
-:class:`Switch` is the one form of these figures, in results.json and in the report.
+figures behind the perceptual aliasing of Sect. 6.6.1. :class:`Switch` is the one form
+of these figures, in the study's results.json and in its report.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
-from cip_bt.behaviours import Transition
-from cip_bt.behaviours.solution_pool import full_distances, full_whitening
 from cip_bt.learning import ActionModel
 from cip_bt.state import ORIENTATION, held_steps, quat_angle
+from cip_bt.teaching.sbp.entry import full_distances, full_whitening
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A switch of a :class:`~cip_bt.teaching.sbp.pool.SolutionPool` to another solution
+    at an anomaly, as the pool made it.
+
+    Attributes:
+        from_solution: index of the solution that was executing.
+        from_step: its step at the anomaly.
+        modality: the modality of the anomaly.
+        to_solution: index of the solution switched to.
+        to_step: the entry step in it.
+        distance: the Mahalanobis distance of the measurement to the entry state, under
+            the entry step's full covariance.
+        measured: the state sample measured at the anomaly.
+        distances: the Mahalanobis distance per modality there (each modality's block of
+            the covariance), by modality name.
+    """
+
+    from_solution: int
+    from_step: int
+    modality: str
+    to_solution: int
+    to_step: int
+    distance: float
+    measured: tuple[float, ...] = ()
+    distances: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for JSON."""
+        return {
+            "from_solution": self.from_solution,
+            "from_step": self.from_step,
+            "modality": self.modality,
+            "to_solution": self.to_solution,
+            "to_step": self.to_step,
+            "distance": float(self.distance),
+            "measured": [float(v) for v in self.measured],
+            "distances": {k: float(v) for k, v in self.distances.items()},
+        }
 
 
 def phase_of(model: ActionModel, step: int) -> str:
