@@ -90,7 +90,7 @@ class _Presser:
 
 def program_uip(world, teacher, user, result: ProgramResult, config: StudyConfig, conditions):
     """UIP's protocol (module docs); returns the session."""
-    from cip_bt.teaching.uip import UipSession
+    from cip_bt.teaching import UipSession
 
     session = UipSession(world, teacher, **graph_session_options(world, user, config))
     session.teach(conditions[0])

@@ -47,8 +47,7 @@ from cip_bt.study.users import SimulatedUser
 
 if TYPE_CHECKING:
     from cip_bt.sim import World
-    from cip_bt.teaching import Execution
-    from cip_bt.teaching.sbp import Switch
+    from cip_bt.teaching import Execution, Switch
 
 
 def program(
@@ -122,7 +121,7 @@ def program_cip(world, teacher, user, result, config, conditions) -> Any:
 def program_sbp(world, teacher, user, result, config, conditions) -> Any:
     """SBP's protocol (module docs)."""
     from cip_bt.learning import DEFAULT_NOISE_FLOOR
-    from cip_bt.teaching.sbp import SbpSession
+    from cip_bt.teaching import SbpSession
 
     session = SbpSession(
         world,
@@ -203,9 +202,7 @@ def evaluate(session: Any, conditions: Sequence[str], *, repeats: int) -> list[d
     A CIP execution also tells the longest run over threshold per modality; an SBP one
     its switches.
     """
-    from cip_bt.teaching import CipSession
-    from cip_bt.teaching.sbp import SbpSession, Switch
-    from cip_bt.teaching.uip import UipSession
+    from cip_bt.teaching import CipSession, SbpSession, Switch, UipSession
 
     if isinstance(session, SbpSession):
         executions = session.evaluate(conditions, repeats=repeats)

@@ -15,7 +15,7 @@ import numpy as np
 
 from cip_bt.study.report_text import cm, median, table
 from cip_bt.study.results import ProgramResult, StudyResult
-from cip_bt.teaching.sbp.switches import Switch
+from cip_bt.teaching import Switch
 
 PAPER_EARLY = {
     "reorientation": (13, 21, "close", "pressed before the gripper closed"),

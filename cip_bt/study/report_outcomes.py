@@ -10,7 +10,7 @@ from typing import Any
 from cip_bt.study.report_mechanisms import first_press
 from cip_bt.study.report_text import cm, table
 from cip_bt.study.results import ProgramResult, StudyResult
-from cip_bt.teaching.sbp.switches import Switch
+from cip_bt.teaching import Switch
 
 
 def decision_states_section(result: StudyResult) -> list[str]:
