@@ -94,8 +94,8 @@ def program_cip(world, teacher, user, result, config, conditions) -> Any:
     from cip_bt.teaching import CipSession
 
     session = CipSession(world, teacher, **graph_session_options(world, user, config))
-    session.teach(conditions[0])
-    result.series = {conditions[0]: first_trials(session.graph.action("s1").model)}
+    graph = session.teach(conditions[0])
+    result.series = {conditions[0]: first_trials(graph.action("s1").model)}
 
     def run(condition: str) -> dict[str, Any]:
         execution = session.run(condition)

@@ -27,8 +27,8 @@ def cm(value: float | None) -> str:
     return f"{100 * value:.1f} cm" if value is not None else "-"
 
 
-def median(values: Iterable[float]) -> float:
-    """The median of the finite values, NaN when there are none."""
+def median(values: Iterable[float | None]) -> float:
+    """The median of the finite values (None is skipped), NaN when there are none."""
     finite = [v for v in values if v is not None and np.isfinite(v)]
     return float(np.median(finite)) if finite else float("nan")
 

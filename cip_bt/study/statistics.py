@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.stats import binomtest, chi2
 
 
@@ -26,8 +27,8 @@ def cochrans_q(outcomes: np.ndarray) -> tuple[float, float]:
     return float(q), float(chi2.sf(q, k - 1))
 
 
-def mcnemar(a: np.ndarray, b: np.ndarray) -> tuple[int, int, float]:
-    """Exact McNemar test of paired binary outcomes.
+def mcnemar(a: ArrayLike, b: ArrayLike) -> tuple[int, int, float]:
+    """Exact McNemar test of paired binary outcomes (arrays or sequences of bools).
 
     Returns the counts of users successful only with ``a`` and only with ``b``, and the
     two-sided exact binomial p-value on those discordant pairs.

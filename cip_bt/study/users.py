@@ -111,7 +111,7 @@ class UserProfile:
         unknown = sorted(set(fixed) - set(POPULATION))
         if unknown:
             raise ValueError(f"unknown user parameters {unknown}; valid: {', '.join(POPULATION)}")
-        values = {}
+        values: dict[str, Any] = {}  # str, int and float fields
         for name, distribution in POPULATION.items():
             rng = np.random.default_rng([seed, zlib.crc32(name.encode())])
             values[name] = fixed[name] if name in fixed else distribution.draw(rng)

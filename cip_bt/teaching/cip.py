@@ -31,7 +31,7 @@ The task tree regenerates after each edit by itself (:class:`~cip_bt.task_tree.T
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -436,5 +436,5 @@ def _path(graph: TaskGraph, path: list[str]) -> str:
     return f"{text} -> back to {last.target}" if last is not None and last.back_edge else text
 
 
-def _changes(before: dict[str, float], after: dict[str, float]) -> str:
+def _changes(before: Mapping[str, float], after: Mapping[str, float]) -> str:
     return ", ".join(f"{k} {before[k]:.2f} -> {after[k]:.2f}" for k in before)

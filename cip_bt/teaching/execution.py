@@ -178,6 +178,7 @@ def running_action(tree: TaskTree) -> tuple[str, int] | None:
     """
     for node in tree.decorated.iterate():
         if isinstance(node, TrackAction) and node.status == Status.RUNNING:
+            assert node.last_step is not None  # a RUNNING tracker has measured a step
             return node.action, int(node.last_step)
     return None
 

@@ -153,6 +153,7 @@ class SbpSession:
         world.reset(condition, self.next_seed() if seed is None else seed)
         root = self.tree()
         pool = root.children[0]
+        assert isinstance(pool, SolutionPool)  # tree() puts the pool first
         try:
             status, ticks = tick_in_world(root, world)
         finally:

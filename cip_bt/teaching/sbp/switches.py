@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -74,7 +74,23 @@ def phase_of(model: ActionModel, step: int) -> str:
     return "holding" if step <= held[-1] else "after release"
 
 
-def entry_geometry(model: ActionModel, measured: np.ndarray, step: int) -> dict[str, float]:
+class _EntryFigures(TypedDict):
+    """The figures of every switch (Python 3.10 has no ``Required``)."""
+
+    entry_distance_m: float
+    entry_mahalanobis: float
+
+
+class EntryGeometry(_EntryFigures, total=False):
+    """What :func:`entry_geometry` finds, by the :class:`Switch` fields it fills; the
+    ``nearest_holding`` ones only when the solution holds the object."""
+
+    nearest_holding_m: float
+    nearest_holding_mahalanobis: float
+    nearest_holding_distances: dict[str, float]
+
+
+def entry_geometry(model: ActionModel, measured: np.ndarray, step: int) -> EntryGeometry:
     """How far [m] the measured position was from the entry state, and from the nearest
     state of the solution while it holds the object, with the Mahalanobis distances
     there: the figures that show whether a switch chose a near state or an uncertain one.
@@ -88,7 +104,7 @@ def entry_geometry(model: ActionModel, measured: np.ndarray, step: int) -> dict[
     position = measured[:3]
     held = held_steps(model.mean)
     total = full_distances(model, measured, full_whitening(model))
-    out: dict[str, Any] = {
+    out: EntryGeometry = {
         "entry_distance_m": float(np.linalg.norm(model.mean[step, :3] - position)),
         "entry_mahalanobis": float(total[step]),
     }
@@ -187,7 +203,5 @@ class Switch:
         values = {f.name: data[f.name] for f in fields(Transition) if f.name in data}
         values["measured"] = tuple(values.get("measured", ()))
         values["distances"] = dict(values.get("distances", {}))
-        return cls(
-            transition=Transition(**values),
-            **{f.name: data.get(f.name) for f in fields(cls)[1:]},
-        )
+        figures: dict[str, Any] = {f.name: data.get(f.name) for f in fields(cls)[1:]}
+        return cls(transition=Transition(**values), **figures)
