@@ -21,8 +21,8 @@ from collections import defaultdict
 
 from cip_bt.demo import box_sorting as demo
 from cip_bt.learning import ActionModel
-from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.sim import World
+from cip_bt.state import CONTROL_RATE_HZ
 from cip_bt.task_tree import TaskTree
 
 SPENT: dict[str, float] = defaultdict(float)

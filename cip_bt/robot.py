@@ -39,7 +39,6 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 # the control rate lives with the state series it samples; robots are timed by it
-from cip_bt.state import CONTROL_RATE_HZ as CONTROL_RATE_HZ
 from cip_bt.state import GRASP_STATUS, GRIPPER_WIDTH
 from cip_bt.validation import check_scalar
 

@@ -28,10 +28,11 @@ from py_trees.common import Status
 
 from cip_bt.data import shipped_tree
 from cip_bt.graph import TaskGraph
-from cip_bt.robot import CONTROL_RATE_HZ, GripperCommand, GripperRule
+from cip_bt.robot import GripperCommand, GripperRule
 from cip_bt.sim import make_world
 from cip_bt.sim.panda import rotation_to_quaternion
 from cip_bt.state import (
+    CONTROL_RATE_HZ,
     GRASP_STATUS,
     GRIPPER_WIDTH,
     HOLDING,

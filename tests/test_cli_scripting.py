@@ -15,7 +15,7 @@ from cip_bt.cli import EXIT_ERROR, EXIT_GOAL_NOT_REACHED, EXIT_OK, main, run_rec
 from cip_bt.data import shipped_tree
 from cip_bt.graph import TaskGraph
 from cip_bt.records import AnomalyRecord, DecisionRecord, FaultRecord
-from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import CONTROL_RATE_HZ
 from cip_bt.teaching import Execution
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,7 +7,7 @@ import pytest
 
 from cip_bt.graph import Action, Edit, GraphError, Node, TaskGraph
 from cip_bt.learning.synthetic import grasp_and_lift
-from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import CONTROL_RATE_HZ
 
 
 def snapshot(graph: TaskGraph):

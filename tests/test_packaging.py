@@ -3,6 +3,7 @@ repository's top are mapped into it as cip_bt.data's package data."""
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -14,6 +15,7 @@ import tomllib
 from cip_bt.data import ROBOTS_DIR, TREES_DIR, shipped_trees
 
 ROOT = Path(__file__).resolve().parents[1]
+IGNORED = shutil.ignore_patterns("__pycache__")
 SETUPTOOLS = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
 
 
@@ -39,8 +41,13 @@ def test_a_checkout_finds_the_shipped_files_at_its_top():
 
 @pytest.mark.slow
 def test_the_wheel_holds_the_robots_and_trees_once(tmp_path):
+    source = tmp_path / "source"  # a copy: an in-tree build would leave build/ behind
+    source.mkdir()
+    for name in ("pyproject.toml", "README.md", "cip_bt", "robots", "trees"):
+        copy = shutil.copytree if (ROOT / name).is_dir() else shutil.copy
+        copy(ROOT / name, source / name, **({"ignore": IGNORED} if name == "cip_bt" else {}))
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp_path), str(ROOT)],
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp_path), str(source)],
         check=True,
         capture_output=True,
         timeout=600,

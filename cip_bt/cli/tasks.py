@@ -150,7 +150,7 @@ def run_record(execution, *, graph, scene: str, wall_s: float, code: int) -> dic
     and ``exit_code``; for a graph with loops also ``retries`` (each restart) and
     ``retry_limit`` (the limit that ended the run, or None).
     """
-    from cip_bt.robot import CONTROL_RATE_HZ
+    from cip_bt.state import CONTROL_RATE_HZ
 
     done = execution.to_dict()
     return {

@@ -16,8 +16,7 @@ from cip_bt.dataset.write import FORMAT, FORMAT_VERSION, require_h5py
 from cip_bt.errors import DatasetError, GraphError
 from cip_bt.graph import Action, Edit, Node, TaskGraph
 from cip_bt.learning import ActionModel
-from cip_bt.robot import CONTROL_RATE_HZ
-from cip_bt.state import check_states
+from cip_bt.state import CONTROL_RATE_HZ, check_states
 
 DEFAULT_ACTION = "s1"
 """The action that demos of a file naming no actions belong to."""

@@ -22,7 +22,7 @@ import yaml
 
 from cip_bt.data import ROBOTS_DIR
 from cip_bt.errors import RobotConfigError
-from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import CONTROL_RATE_HZ
 
 DEFAULT_ROBOT = ROBOTS_DIR / "panda.yaml"
 """The Panda description used unless another file is given."""

@@ -21,13 +21,14 @@ import pybullet as pb
 import pybullet_data
 
 from cip_bt.errors import SimulationError
-from cip_bt.robot import CONTROL_RATE_HZ, GripperRule
+from cip_bt.robot import GripperRule
 from cip_bt.sim.config import RobotConfig
 from cip_bt.sim.controller import ImpedanceController
 from cip_bt.sim.gripper import Gripper
 from cip_bt.sim.sensors import WristSensor
 from cip_bt.sim.setpoint import SetpointInterpolator
 from cip_bt.state import (
+    CONTROL_RATE_HZ,
     GRASP_STATUS,
     GRIPPER_WIDTH,
     ORIENTATION,

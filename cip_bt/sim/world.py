@@ -19,11 +19,11 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
-from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.sim.config import DEFAULT_ROBOT, RobotConfig, load_robot_config
 from cip_bt.sim.controller import solve_ik
 from cip_bt.sim.panda import SimRobot
 from cip_bt.sim.scenes import SCENES, Scene, Task
+from cip_bt.state import CONTROL_RATE_HZ
 
 HOME_ROTATION = np.diag([1.0, -1.0, -1.0])
 """The hand pointing down, fingers closing along the world y axis."""

@@ -43,7 +43,7 @@ from cip_bt.errors import SessionError
 from cip_bt.graph import MergeMatch, TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.records import AnomalyRecord
-from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import CONTROL_RATE_HZ
 from cip_bt.task_tree import TaskTree
 from cip_bt.teaching.encode import demonstrate, repeat_and_fit
 from cip_bt.teaching.execution import Execution, execute, tick_in_world

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from cip_bt.learning import ActionModel
-from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import CONTROL_RATE_HZ
 from cip_bt.teaching.log import SessionLog
 from cip_bt.teaching.teacher import Teacher
 

@@ -17,7 +17,7 @@ from cip_bt.records import (
     RetryLimitRecord,
     RetryRecord,
 )
-from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import CONTROL_RATE_HZ
 from cip_bt.task_tree import TaskTree
 
 if TYPE_CHECKING:

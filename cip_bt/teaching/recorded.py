@@ -7,8 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cip_bt.records import AnomalyRecord
-from cip_bt.robot import CONTROL_RATE_HZ
-from cip_bt.state import STATE_DIM, check_states
+from cip_bt.state import CONTROL_RATE_HZ, STATE_DIM, check_states
 from cip_bt.teaching.teacher import Choice, Teacher
 
 if TYPE_CHECKING:

@@ -30,8 +30,14 @@ import numpy as np
 
 from cip_bt.graph import DEFAULT_RETRIES, MERGE_THRESHOLD
 from cip_bt.records import AnomalyRecord
-from cip_bt.robot import CONTROL_RATE_HZ
-from cip_bt.state import GRASP_STATUS, ORIENTATION, POSITION, held_steps, quat_to_matrix
+from cip_bt.state import (
+    CONTROL_RATE_HZ,
+    GRASP_STATUS,
+    ORIENTATION,
+    POSITION,
+    held_steps,
+    quat_to_matrix,
+)
 
 if TYPE_CHECKING:
     from cip_bt.graph import MergeMatch, TaskGraph

@@ -26,8 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from cip_bt.learning import ActionModel
-from cip_bt.robot import CONTROL_RATE_HZ
-from cip_bt.state import MODALITIES, ORIENTATION, quat_align
+from cip_bt.state import CONTROL_RATE_HZ, MODALITIES, ORIENTATION, quat_align
 from cip_bt.task_tree import TaskTree
 from cip_bt.teaching.cip import CipSession, SessionError
 from cip_bt.teaching.execution import Execution, execute, find_tracker, running_action

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cip_bt.learning.synthetic import grasp
-from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import CONTROL_RATE_HZ
 from cip_bt.teaching import Choice, RecordedTeacher
 
 
