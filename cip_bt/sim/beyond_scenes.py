@@ -68,6 +68,7 @@ class LatePart(Scene):
 
     name = "late-part"
     conditions = ("on-time", "late")
+    part: int  # the movable part, made by build()
     size = np.array([0.05, 0.055, 0.06])
     mass = 0.25
     conveyor_top = 0.05

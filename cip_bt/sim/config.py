@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ElementTree
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -238,7 +238,7 @@ class _Fields:
 
     def params(self, cls: type, raw: dict[str, Any], key: str) -> Any:
         """A section whose fields are all finite positive numbers, as ``cls``."""
-        names = list(cls.__dataclass_fields__)
+        names = [item.name for item in fields(cls)]
         section = self.section(raw, key, names)
         values = {}
         for name in names:

@@ -207,7 +207,7 @@ class _Obstacle(Fault):
         self.body: int | None = box(
             world.client,
             size=(edge, edge, edge),
-            position=tuple(map(float, where)),
+            position=(float(where[0]), float(where[1]), float(where[2])),
             mass=0.0,
             color=(0.8, 0.1, 0.1, 1.0),
         )

@@ -189,15 +189,15 @@ class SimRobot:
         c = self.client
         hand = self.config.sensor_joint
         links = [hand] + list(self.config.finger_joints)
-        masses = []
+        masses_of: list[float] = []
         centres = []
         for link in links:
             info = pb.getDynamicsInfo(self.body, link, physicsClientId=c)
             joint = pb.getJointInfo(self.body, link, physicsClientId=c)
             offset = np.zeros(3) if link == hand else np.asarray(joint[14])
-            masses.append(info[0])
+            masses_of.append(info[0])
             centres.append(offset + np.asarray(info[3]))
-        masses = np.asarray(masses)
+        masses = np.asarray(masses_of)
         com = (masses[:, None] * np.asarray(centres)).sum(axis=0) / masses.sum()
         com[1] = 0.0  # symmetric fingers
         link_com = np.asarray(pb.getDynamicsInfo(self.body, hand, physicsClientId=c)[3])

@@ -30,7 +30,8 @@ class BoxSorting(Scene):
     """
 
     name = "box-sorting"
-    conditions = ("wide-light", "wide-heavy", "small-light", "small-heavy")
+    conditions: tuple[str, ...] = ("wide-light", "wide-heavy", "small-light", "small-heavy")
+    box: int  # the movable box, made by build()
     widths = {"wide": 0.065, "small": 0.045}
     masses = {"light": 0.25, "heavy": 0.75}
     depth = 0.05
@@ -107,6 +108,7 @@ class Reorientation(_BlockScene):
 
     name = "reorientation"
     conditions = ("aligned", "rotated")
+    block: int  # the movable block, made by build()
     target = np.array([0.45, 0.20])
     tolerance = 0.025
     yaw_tolerance = math.radians(15.0)
@@ -153,6 +155,7 @@ class ContactSorting(_BlockScene):
 
     name = "contact-sorting"
     conditions = ("free", "occupied")
+    block: int  # the movable block, made by build()
     targets = {"I": np.array([0.42, 0.20]), "II": np.array([0.56, 0.20])}
     tolerance = 0.025
     min_spacing = 0.08

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pybullet as pb
@@ -147,7 +148,7 @@ class Scene(ABC):
 
     def __init__(self) -> None:
         self.client = -1
-        self._movables: dict[str, dict] = {}
+        self._movables: dict[str, dict[str, Any]] = {}
 
     def check_condition(self, condition: str | None) -> str:
         """Return ``condition`` (the nominal one for None) if valid, else raise ValueError."""
@@ -202,7 +203,9 @@ class Scene(ABC):
         color: tuple[float, float, float, float],
     ) -> int:
         """Create a movable box, remembered under attribute ``name`` for renewal."""
-        spec = {"size": size, "position": (0.0, 0.0, 1.0), "mass": mass, "color": color}
+        spec: dict[str, Any] = {
+            "size": size, "position": (0.0, 0.0, 1.0), "mass": mass, "color": color
+        }
         self._movables[name] = spec
         body = box(self.client, **spec)
         setattr(self, name, body)

@@ -30,8 +30,10 @@ from cip_bt.study.results import ProgramResult
 BACKENDS = ("local", "ray")
 """The names ``cip-bt study --backend`` takes."""
 
-Program = Callable[[Job], ProgramResult]
-"""What runs a job; :func:`~cip_bt.study.jobs.run_program` unless told otherwise."""
+Program = Callable[[Any], Any]
+"""What runs one item in a worker: :func:`~cip_bt.study.jobs.run_program` (a
+:class:`~cip_bt.study.jobs.Job` to a :class:`~cip_bt.study.results.ProgramResult`)
+unless told otherwise; the evaluation runs its recordings the same way."""
 
 
 class WorkerDied(RuntimeError):
