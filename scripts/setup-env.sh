@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Creates .venv and installs cip_bt with its dev, hdf5, btcpp and ray extras; installs Debian's graphviz
-# when the `dot` binary is missing. Re-running is cheap: pip runs only when
-# pyproject.toml changed since the last install.
+# Creates .venv and installs cip_bt with its dev, hdf5, btcpp and ray extras, and robomimic with a
+# CPU-only torch (the robomimic extra's test and example); installs Debian's graphviz when the `dot`
+# binary is missing. Re-running is cheap: pip runs only when pyproject.toml or this script changed
+# since the last install.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -23,9 +24,16 @@ if [ ! -x .venv/bin/python ]; then
     "$python" -m venv .venv
 fi
 stamp=.venv/.cip_bt-installed
-want="$(sha256sum pyproject.toml | cut -d' ' -f1)"
+want="$(cat pyproject.toml "${BASH_SOURCE[0]}" | sha256sum | cut -d' ' -f1)"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "setup: installing cip_bt and its dependencies into .venv" >&2
     .venv/bin/python -m pip install -q -e '.[dev,hdf5,btcpp,ray]'
+    # robomimic pinned the way its extra documents: torch first, pinned, so that pip keeps the CPU
+    # build; robomimic and torchvision without their dependencies (tensorboard, egl_probe and a
+    # CUDA torch are not needed to read datasets and train on the CPU), then what they import.
+    echo "setup: installing robomimic 0.3.0 with a CPU torch into .venv" >&2
+    .venv/bin/python -m pip install -q torch==2.13.0
+    .venv/bin/python -m pip install -q --no-deps robomimic==0.3.0 torchvision==0.28.0
+    .venv/bin/python -m pip install -q tqdm termcolor six psutil imageio
     echo "$want" > "$stamp"
 fi

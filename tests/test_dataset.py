@@ -61,9 +61,9 @@ def test_the_file_is_laid_out_as_robomimic_lays_out_datasets(box_sorting, export
         trials = [t for a in box_sorting.actions.values() for t in a.model.trials]
         assert data.attrs["total"] == sum(len(t) for t in trials)
         env = json.loads(data.attrs["env_args"])
-        assert env["env_name"] == "box-sorting"
+        assert env["env_name"] == "box-sorting" and env["type"] == 2  # robomimic's GYM_TYPE
         assert env["env_kwargs"]["rate_hz"] == CONTROL_RATE_HZ
-        assert set(env) == {"env_name", "env_type", "env_kwargs"}
+        assert set(env) == {"env_name", "type", "env_kwargs"}
         mask = {k: [d.decode() for d in f["mask"][k][()]] for k in f["mask"]}
         assert mask == {
             "s1A": ["demo_0", "demo_1", "demo_2"],
@@ -83,6 +83,13 @@ def test_the_file_is_laid_out_as_robomimic_lays_out_datasets(box_sorting, export
         assert obs["robot0_gripper_width"].shape == obs["robot0_grasp"].shape == (404, 1)
         qpos = obs["robot0_gripper_qpos"][()]
         assert np.array_equal(qpos[:, 0] - qpos[:, 1], trial[:, GRIPPER_WIDTH])
+        # robomimic's transitions: the tracker's command of each step is the next sample
+        assert np.array_equal(demo["actions"][()], np.concatenate([trial[1:], trial[-1:]]))
+        assert demo["actions"].attrs["quat_order"] == "wxyz"
+        assert np.array_equal(demo["next_obs/robot0_eef_pos"][()][:-1], trial[1:, :3])
+        assert set(demo["next_obs"]) == set(obs)
+        assert demo["rewards"][()].tolist() == [0.0] * 403 + [1.0]
+        assert demo["dones"][()].tolist() == [0] * 403 + [1]
         layout = json.loads(demo.attrs["state_layout"])
         assert layout["state"][3:7] == ["qw", "qx", "qy", "qz"]
         assert layout["obs"]["robot0_eef_quat"] == ["qx", "qy", "qz", "qw"]
@@ -119,9 +126,13 @@ def test_extra_keys_are_ignored_and_listed(box_sorting, exported, tmp_path):
         for name in f["data"]:
             n = f["data"][name].attrs["num_samples"]
             f["data"][name]["obs"].create_dataset("robot0_joint_pos", data=np.zeros((n, 7)))
-            f["data"][name].create_dataset("rewards", data=np.zeros(n))
+            f["data"][name].create_dataset("states", data=np.zeros((n, 32)))
     recording = read_dataset(path)
     assert "ignored: robot0_joint_pos" in recording.mapping
+    assert (
+        "not read: actions, dones, next_obs, rewards, states (cip_bt learns from observations)"
+        in recording.mapping
+    )
     imported = recording.to_graph()
     assert np.array_equal(imported.action("s2").model.mean, box_sorting.action("s2").model.mean)
 
@@ -204,7 +215,6 @@ def test_a_missing_wrench_is_refused_naming_file_and_key(trials, tmp_path):
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ("rate", "recorded at 20 Hz; cip_bt tracks one sample per 50 Hz tick"),
         ("order", "quat_order 'abcd' is not one of ['wxyz', 'xyzw']"),
         ("length", "data/demo_1/obs/robot0_eef_pos: 10 samples, num_samples says"),
         ("position", "no 'robot0_eef_pos' (the end-effector position); it cannot be filled"),
@@ -216,7 +226,6 @@ def test_bad_files_are_refused_with_the_key(trials, tmp_path, change, message):
         tmp_path / "bad.h5",
         trials,
         wrench=True,
-        rate=20 if change == "rate" else 50,
         quat_order="abcd" if change == "order" else None,
     )
     with h5py.File(path, "a") as f:

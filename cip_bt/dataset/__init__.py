@@ -69,15 +69,20 @@ Trials must be sampled at the 50 Hz control rate.
 """
 
 from cip_bt.dataset.layout import FILLABLE, QUAT_ORDER, ObsMapping
-from cip_bt.dataset.read import DatasetError, Demonstration, Recording, read_dataset
+from cip_bt.dataset.limits import DEFAULT_LIMITS, DatasetLimits
+from cip_bt.dataset.read import read_dataset
+from cip_bt.dataset.recording import Demonstration, Recording
 from cip_bt.dataset.write import FORMAT, FORMAT_VERSION, export_dataset
+from cip_bt.errors import DatasetError
 
 __all__ = [
+    "DEFAULT_LIMITS",
     "FILLABLE",
     "FORMAT",
     "FORMAT_VERSION",
     "QUAT_ORDER",
     "DatasetError",
+    "DatasetLimits",
     "Demonstration",
     "ObsMapping",
     "Recording",

@@ -43,6 +43,11 @@ POS, QUAT, WRENCH_KEY, WIDTH, GRASP = (
 )
 QPOS, FORCE_KEY, TORQUE_KEY = "robot0_gripper_qpos", "robot0_eef_force", "robot0_eef_torque"
 
+WIDTHS: dict[str, int] = {
+    POS: 3, QUAT: 4, WRENCH_KEY: 6, WIDTH: 1, GRASP: 1, QPOS: 2, FORCE_KEY: 3, TORQUE_KEY: 3
+}
+"""The columns of each observation key reading may map onto the state."""
+
 STATE_LAYOUT: dict[str, list[str]] = {
     POS: ["x", "y", "z"],
     QUAT: ["qx", "qy", "qz", "qw"],
@@ -106,6 +111,11 @@ class ObsMapping:
     def keys(self) -> tuple[str, ...]:
         """The observation keys the state is read from."""
         return tuple(key for source in self.sources for key in source.keys)
+
+    @staticmethod
+    def width(key: str) -> int:
+        """The columns observation ``key`` must have (N, width)."""
+        return WIDTHS[key]
 
     def states(self, obs: Mapping[str, np.ndarray], n: int) -> np.ndarray:
         """The (n, 15) series from the arrays of the keys this mapping reads."""

@@ -1,185 +1,49 @@
-"""Read demonstration files: cip_bt's own, and robomimic-style files from elsewhere."""
+"""Read demonstration files: cip_bt's own, and robomimic-style files from elsewhere.
+
+The file is not trusted (:mod:`cip_bt.dataset.access`): every object is reached link by
+link and checked for its kind, every size it declares is checked against the limits
+(:mod:`cip_bt.dataset.limits`) before it is read, and whatever is malformed ends in
+:class:`~cip_bt.errors.DatasetError` naming the file and the key.
+"""
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cip_bt.dataset.layout import QUAT, ObsMapping, check_fill, resolve_mapping
-from cip_bt.dataset.write import FORMAT, FORMAT_VERSION, require_h5py
-from cip_bt.errors import DatasetError, GraphError
-from cip_bt.graph import Action, Edit, Node, TaskGraph
-from cip_bt.learning import ActionModel
+from cip_bt.dataset.access import FileAccess
+from cip_bt.dataset.attributes import integer, json_value, number, text
+from cip_bt.dataset.described import check_description, check_edits
+from cip_bt.dataset.layout import (
+    FORCE_KEY,
+    GRASP,
+    POS,
+    QPOS,
+    QUAT,
+    TORQUE_KEY,
+    WIDTH,
+    WRENCH_KEY,
+    ObsMapping,
+    check_fill,
+    resolve_mapping,
+)
+from cip_bt.dataset.limits import DEFAULT_LIMITS, DatasetLimits, check_count
+from cip_bt.dataset.recording import Demonstration, Recording
+from cip_bt.dataset.resample import METHOD, resample, resampled_length
+from cip_bt.dataset.write import FORMAT, READS_VERSIONS, require_h5py
+from cip_bt.errors import DatasetError
 from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.state import check_states
 
 DEFAULT_ACTION = "s1"
 """The action that demos of a file naming no actions belong to."""
 
-_DEMO = re.compile(r"^demo_(\d+)$")
-
-
-@dataclass(frozen=True)
-class Demonstration:
-    """One trial of a file.
-
-    Attributes:
-        name: its group, e.g. ``demo_0``.
-        action: the action it is a trial of.
-        trial: its index among that action's trials.
-        states: the 15-D series (N, 15), :mod:`cip_bt.state`'s layout.
-        rate_hz: its sample rate.
-    """
-
-    name: str
-    action: str
-    trial: int
-    states: np.ndarray = field(repr=False)
-    rate_hz: float
-
-
-@dataclass(frozen=True)
-class Recording:
-    """What a demonstration file holds.
-
-    Attributes:
-        path: the file.
-        demonstrations: every trial, in the file's demo order.
-        env_args: ``data.attrs['env_args']`` (robomimic's environment metadata).
-        graph: the task graph's structure as recorded (``data.attrs['graph']``), or None.
-        edits: the session log, the graph's edits (``data.attrs['edits']``).
-        models: per action the model arrays other than the trials (``models/<action>``).
-        mapping: which observation key became which state dimension, one line each.
-    """
-
-    path: Path
-    demonstrations: tuple[Demonstration, ...]
-    env_args: dict[str, Any]
-    graph: dict[str, Any] | None
-    edits: tuple[dict[str, Any], ...]
-    models: Mapping[str, Mapping[str, np.ndarray]]
-    mapping: tuple[str, ...]
-
-    @property
-    def scene(self) -> str | None:
-        """The scene (robomimic's ``env_name``) the demonstrations were recorded in."""
-        name = self.env_args.get("env_name")
-        return str(name) if name is not None else None
-
-    @property
-    def exact(self) -> bool:
-        """Whether every action's model is stored, so importing restores it bit for bit."""
-        return self.graph is not None and all(a in self.models for a in self.actions())
-
-    def actions(self) -> dict[str, list[Demonstration]]:
-        """The trials of each action, in trial order; actions in the order first met."""
-        out: dict[str, list[Demonstration]] = {}
-        for demo in self.demonstrations:
-            out.setdefault(demo.action, []).append(demo)
-        for demos in out.values():
-            demos.sort(key=lambda d: d.trial)
-        return out
-
-    def first_demonstration(self) -> np.ndarray:
-        """The first demonstration of the task, (N, 15).
-
-        For a recorded task graph: the first trial of the first action, continued
-        through every decision state or merge node that split it (``s1A`` then ``s1B``
-        for ``s1``), so splits made later give back the whole demonstration. Otherwise
-        ``demo_0``.
-        """
-        if self.graph is None:
-            return self.demonstrations[0].states.copy()
-        trials = self.actions()
-        actions = {a["name"]: a for a in self.graph["actions"]}
-        nodes = {n["id"]: n for n in self.graph["nodes"]}
-        current = next(a for a in actions.values() if nodes[a["source"]]["kind"] == "start")
-        parts = []
-        seen = set()
-        while current["name"] not in seen:  # a split's tail may lead back in a loop
-            seen.add(current["name"])
-            parts.append(trials[current["name"]][0].states)
-            node = nodes[current["target"]]
-            if node["kind"] not in ("decision", "merge"):
-                break
-            tail = f"{node['split_action']}B"
-            if tail not in actions or actions[tail]["source"] != node["id"]:
-                break
-            current = actions[tail]
-        return np.concatenate(parts)
-
-    def to_graph(
-        self,
-        *,
-        refit: bool = False,
-        seed: int = 0,
-        components_per_second: float | None = None,
-    ) -> TaskGraph:
-        """The task graph these demonstrations encode.
-
-        With the models stored (:attr:`exact`) and ``refit`` False, every model is
-        rebuilt from its stored arrays and the recorded trials: the graph equals the
-        exported one bit for bit. Otherwise each action is encoded again with
-        :meth:`ActionModel.fit` on its trials (DTW re-aligns every trial but the first,
-        so the models differ from the exported ones); the recorded structure (nodes,
-        actions, revision, edits) is kept. A file without a recorded graph must hold
-        the trials of one action: it becomes start -> s1 -> end.
-
-        Args:
-            refit: encode every action again even when its model is stored.
-            seed: the random state of a fit (a stored model's own seed wins).
-            components_per_second: GMM components per second of a fit; a stored
-                model's own value, else :meth:`ActionModel.fit`'s default (the
-                paper's one per second). ``cip-bt dataset import`` passes a teaching
-                session's value.
-        """
-        actions = self.actions()
-        fitted = {
-            name: self._model(name, demos, refit, seed, components_per_second)
-            for name, demos in actions.items()
-        }
-        if self.graph is None:
-            if len(fitted) != 1:
-                raise DatasetError(
-                    f"{self.path}: demos name {len(fitted)} actions ({', '.join(fitted)}) "
-                    "but data has no 'graph' attribute saying how they connect"
-                )
-            ((name, model),) = fitted.items()
-            return TaskGraph.from_action(model, name, task_name=self.scene or "task")
-        return _graph(self.path, self.graph, self.edits, fitted)
-
-    def _model(
-        self,
-        name: str,
-        demos: list[Demonstration],
-        refit: bool,
-        seed: int,
-        components_per_second: float | None,
-    ) -> ActionModel:
-        stored = self.models.get(name)
-        trials = [d.states for d in demos]
-        where = f"{self.path}: action {name!r}"
-        try:
-            if stored is not None and not refit and self.graph is not None:
-                return ActionModel.from_arrays({**stored, "trials": np.stack(trials)})
-            params: dict[str, Any] = {"rate_hz": demos[0].rate_hz, "seed": seed}
-            if components_per_second is not None:
-                params["components_per_second"] = components_per_second
-            if stored is not None:
-                params.update(
-                    components_per_second=float(stored["components_per_second"]),
-                    seed=int(stored["seed"]),
-                    noise_floor=np.asarray(stored["noise_floor"]),
-                )
-            return ActionModel.fit(trials, **params)
-        except (ValueError, KeyError) as exc:
-            raise DatasetError(f"{where} ({', '.join(d.name for d in demos)}): {exc}") from None
+_DEMO = re.compile(r"^demo_(\d{1,9})$")
+_MAPPED = (POS, QUAT, WRENCH_KEY, WIDTH, GRASP, QPOS, FORCE_KEY, TORQUE_KEY)
 
 
 def read_dataset(
@@ -187,27 +51,43 @@ def read_dataset(
     *,
     fill: Mapping[str, float] | None = None,
     rate_hz: float | None = None,
+    allow_external: bool = False,
+    external_root: str | Path | None = None,
+    limits: DatasetLimits | None = None,
 ) -> Recording:
     """Read a demonstration file written by :func:`export_dataset` or laid out like it.
+
+    Trials recorded at another rate than 50 Hz are resampled to it
+    (:mod:`cip_bt.dataset.resample`) and :attr:`Recording.mapping` says so.
 
     Args:
         path: the HDF5 file.
         fill: constants for dimensions no observation key provides, e.g.
             ``{"wrench": 0.0, "h": -1.0}`` (see :data:`~cip_bt.dataset.layout.FILLABLE`).
         rate_hz: the sample rate of a file that states none.
+        allow_external: follow external links, external storage and virtual datasets,
+            which are refused otherwise; even then only into ``external_root``.
+        external_root: the folder they may lead into; the file's own by default.
+        limits: sizes, counts and depths the file may declare (:data:`DEFAULT_LIMITS`).
 
     Raises:
-        DatasetError: not an HDF5 file, no demos, a needed key missing or malformed,
-            a rate other than the control rate; the message names the file and key.
+        DatasetError: not an HDF5 file, no demos, a needed key missing or malformed, data
+            outside the file, a limit exceeded; the message names the file and key.
     """
     h5py = require_h5py()
     path = Path(path)
+    limits = DEFAULT_LIMITS if limits is None else limits
+    if not isinstance(limits, DatasetLimits):
+        raise TypeError(f"limits must be DatasetLimits, got {type(limits).__name__}")
     if not path.is_file():
         raise DatasetError(f"{path}: no such file")
+    root = Path(external_root) if external_root is not None else None
     try:
         fill = check_fill(fill)
-        with h5py.File(path, "r") as handle:
-            return _read(handle, path, fill, rate_hz)
+        with FileAccess(
+            h5py, path, limits=limits, allow_external=allow_external, external_root=root
+        ) as access:
+            return _read(access, fill, rate_hz)
     except OSError as exc:
         raise DatasetError(f"{path}: not a readable HDF5 file ({exc})") from None
     except DatasetError:
@@ -216,42 +96,48 @@ def read_dataset(
         raise DatasetError(str(exc) if str(path) in str(exc) else f"{path}: {exc}") from None
 
 
-def _read(handle: Any, path: Path, fill: dict[str, float], rate_hz: float | None) -> Recording:
-    if "data" not in handle:
+def _read(access: FileAccess, fill: dict[str, float], rate_hz: float | None) -> Recording:
+    path, limits = access.path, access.limits
+    if access.group("data", missing_ok=True) is None:
         raise DatasetError(f"{path}: no 'data' group (robomimic's layout keeps demos there)")
-    data = handle["data"]
-    if data.attrs.get("cip_bt_format") == FORMAT:
-        version = int(data.attrs.get("cip_bt_format_version", -1))
-        if version != FORMAT_VERSION:
-            raise DatasetError(
-                f"{path}: data.attrs['cip_bt_format_version'] is {version}; this cip_bt "
-                f"reads {FORMAT_VERSION}"
-            )
-    names = sorted((k for k in data if _DEMO.match(k)), key=lambda k: int(k[5:]))
+    _check_version(access)
+    members = access.members("data", limit=limits.max_demos, name="max_demos")
+    names = sorted((k for k in members if _DEMO.match(k)), key=lambda k: int(k[5:]))
     if not names:
         raise DatasetError(f"{path}: 'data' holds no demo_<k> groups")
-    env_args = _json(data.attrs, "env_args", path, default={})
-    graph = _json(data.attrs, "graph", path, default=None)
-    edits = _json(data.attrs, "edits", path, default=[])
-    first = _obs(data, names[0], path)
-    quat_order = _text(first[QUAT].attrs.get("quat_order") or data.attrs.get("quat_order"))
+    env_args = json_value(access, "data", "env_args", kind=dict) or {}
+    graph = json_value(access, "data", "graph", kind=dict)
+    edits = json_value(access, "data", "edits", kind=list) or []
+    check_edits(edits, f"{path}: data.attrs['edits']")
+    shapes = _shapes(access, names[0])
+    first = f"data/{names[0]}/obs"
+    quat_order = None
+    if QUAT in shapes:
+        quat_order = text(access, f"{first}/{QUAT}", "quat_order")
     mapping = resolve_mapping(
-        {k: first[k].shape for k in first},
-        quat_order=quat_order,
+        shapes,
+        quat_order=quat_order or text(access, "data", "quat_order"),
         fill=fill,
-        where=f"{path}: data/{names[0]}/obs",
+        where=f"{path}: {first}",
     )
-    default_rate = _rate(env_args, rate_hz)
+    default_rate = _rate(env_args, rate_hz, path)
+    lengths = _lengths(access, names, mapping, default_rate)
+    known = {a["name"] for a in graph["actions"]} if _has_actions(graph) else None
     demos = [
-        _demo(data, name, index, path, mapping, default_rate, graph)
+        _demo(access, name, index, mapping, default_rate, known, lengths[name])
         for index, name in enumerate(names)
     ]
-    models = {}
-    if "models" in handle:
-        models = {
-            action: {key: group[key][()] for key in group}
-            for action, group in handle["models"].items()
-        }
+    if graph is not None:
+        check_description(graph, f"{path}: data.attrs['graph']", (d.action for d in demos))
+    lines = mapping.lines + _unread(access, names[0])
+    models = _models(access)
+    resampled = [d for d in demos if d.recorded_hz is not None]
+    if resampled:
+        lines += (_resampled_line(resampled),)
+        if models:
+            lines += ("stored models not used: the trials were resampled, each action is "
+                      "encoded again",)
+            models = {}
     return Recording(
         path=path,
         demonstrations=tuple(demos),
@@ -259,101 +145,155 @@ def _read(handle: Any, path: Path, fill: dict[str, float], rate_hz: float | None
         graph=graph,
         edits=tuple(edits),
         models=models,
-        mapping=mapping.lines + _unread(data[names[0]]),
+        mapping=lines,
+        limits=limits,
     )
 
 
-def _demo(data, name, index, path, mapping: ObsMapping, rate, graph) -> Demonstration:
-    group = data[name]
-    obs = _obs(data, name, path)
-    where = f"{path}: data/{name}"
-    missing = [key for key in mapping.keys if key not in obs]
-    if missing:
-        raise DatasetError(f"{where}/obs: no {missing[0]!r} (data/demo_0 has it)")
-    arrays = {key: np.asarray(obs[key][()], dtype=np.float64) for key in mapping.keys}
-    lengths = {key: len(a) for key, a in arrays.items()}
-    n = int(group.attrs.get("num_samples", next(iter(lengths.values()), 0)))
-    for key, length in lengths.items():
-        if length != n:
-            raise DatasetError(f"{where}/obs/{key}: {length} samples, num_samples says {n}")
-    states = mapping.states(arrays, n)
-    check_states(states, name=f"{where}/obs")
-    demo_rate = float(group.attrs.get("rate_hz", rate if rate is not None else np.nan))
-    if not np.isfinite(demo_rate):
+def _check_version(access: FileAccess) -> None:
+    if text(access, "data", "cip_bt_format") != FORMAT:
+        return
+    version = integer(access, "data", "cip_bt_format_version")
+    if version not in READS_VERSIONS:
         raise DatasetError(
-            f"{where}: no sample rate (attrs 'rate_hz', or env_args.env_kwargs.control_freq); "
+            f"{access.path}: data.attrs['cip_bt_format_version'] is {version}; this cip_bt "
+            f"reads {', '.join(map(str, READS_VERSIONS))}"
+        )
+
+
+def _has_actions(graph: dict[str, Any] | None) -> bool:
+    return (
+        graph is not None
+        and isinstance(graph.get("actions"), list)
+        and all(isinstance(a, dict) and isinstance(a.get("name"), str) for a in graph["actions"])
+    )
+
+
+def _shapes(access: FileAccess, name: str) -> dict[str, tuple[int, ...]]:
+    """The shapes of the first demo's observations: the keys read must be numeric data."""
+    obs = f"data/{name}/obs"
+    if access.group(obs, missing_ok=True) is None:
+        raise DatasetError(f"{access.path}: data/{name} has no 'obs' group")
+    shapes = {}
+    for key in access.members(obs):
+        if key in _MAPPED:
+            shapes[key] = access.shape(f"{obs}/{key}")
+        else:  # never read: anything may be there
+            shapes[key] = ()
+    return shapes
+
+
+def _lengths(access, names, mapping: ObsMapping, default_rate) -> dict[str, int]:
+    """Each demo's samples, checked against the limits before any data is read."""
+    limits = access.limits
+    lengths: dict[str, int] = {}
+    total = 0
+    for name in names:
+        where = f"data/{name}"
+        n = integer(access, where, "num_samples", minimum=1)
+        if n is None:  # a foreign file: the length of its first mapped key
+            key = mapping.keys[0] if mapping.keys else POS
+            n = (access.shape(f"{where}/obs/{key}") or (0,))[0]
+        rate = number(access, where, "rate_hz") or default_rate or CONTROL_RATE_HZ
+        n_read = max(n, resampled_length(n, rate, CONTROL_RATE_HZ))
+        check_count(n_read, limits.max_samples, name="max_samples", where=f"{access.path}: {where}")
+        total += n_read
+        check_count(
+            total, limits.max_total_samples, name="max_total_samples", where=str(access.path)
+        )
+        lengths[name] = n
+    return lengths
+
+
+def _demo(access, name, index, mapping: ObsMapping, rate, known, n: int) -> Demonstration:
+    where = f"data/{name}"
+    here = f"{access.path}: {where}"
+    if access.group(f"{where}/obs", missing_ok=True) is None:
+        raise DatasetError(f"{access.path}: data/{name} has no 'obs' group")
+    arrays = {}
+    for key in mapping.keys:
+        at = f"{where}/obs/{key}"
+        if not access.has(at):
+            raise DatasetError(f"{here}/obs: no {key!r} (data/demo_0 has it)")
+        shape = access.shape(at)
+        width = mapping.width(key)
+        if len(shape) != 2 or shape[1] != width:
+            raise DatasetError(f"{here}/obs/{key}: expected shape (N, {width}), got {shape}")
+        if shape[0] != n:
+            raise DatasetError(f"{here}/obs/{key}: {shape[0]} samples, num_samples says {n}")
+        arrays[key] = np.asarray(access.read(at), dtype=np.float64)
+    states = mapping.states(arrays, n)
+    check_states(states, name=f"{here}/obs")  # validates; the stored values stay bit for bit
+    demo_rate = number(access, where, "rate_hz") or rate
+    if demo_rate is None:
+        raise DatasetError(
+            f"{here}: no sample rate (attrs 'rate_hz', or env_args.env_kwargs.control_freq); "
             "give it (rate_hz=, --rate HZ)"
         )
+    recorded = None
     if demo_rate != CONTROL_RATE_HZ:
-        raise DatasetError(
-            f"{where}: recorded at {demo_rate:g} Hz; cip_bt tracks one sample per "
-            f"{CONTROL_RATE_HZ:g} Hz tick, so resample the trials to {CONTROL_RATE_HZ:g} Hz first"
-        )
-    action = _text(group.attrs.get("action")) or DEFAULT_ACTION
-    if graph is not None and action not in {a.get("name") for a in graph.get("actions", [])}:
-        raise DatasetError(f"{where}: attrs['action'] {action!r} is not an action of the graph")
-    trial = int(group.attrs.get("trial", index))
-    return Demonstration(name=name, action=action, trial=trial, states=states, rate_hz=demo_rate)
+        states = check_states(resample(states, demo_rate, CONTROL_RATE_HZ), name=f"{here}/obs")
+        recorded = demo_rate
+    action = text(access, where, "action") or DEFAULT_ACTION
+    if known is not None and action not in known:
+        raise DatasetError(f"{here}: attrs['action'] {action!r} is not an action of the graph")
+    trial = integer(access, where, "trial")
+    return Demonstration(
+        name=name,
+        action=action,
+        trial=index if trial is None else trial,
+        states=states,
+        rate_hz=CONTROL_RATE_HZ,
+        recorded_hz=recorded,
+    )
 
 
-def _unread(demo) -> tuple[str, ...]:
-    """A line naming a demo's datasets besides ``obs`` (robomimic's actions, rewards...)."""
-    other = sorted(key for key in demo if key != "obs")
-    return (f"not read: {', '.join(other)} (cip_bt learns from observations)",) if other else ()
+def _models(access: FileAccess) -> dict[str, dict[str, np.ndarray]]:
+    if access.group("models", missing_ok=True) is None:
+        return {}
+    return {
+        action: {
+            key: access.read(f"models/{action}/{key}")
+            for key in access.members(f"models/{action}")
+        }
+        for action in access.members("models")
+    }
 
 
-def _obs(data, name: str, path: Path):
-    group = data[name]
-    if "obs" not in group:
-        raise DatasetError(f"{path}: data/{name} has no 'obs' group")
-    return group["obs"]
+def _unread(access: FileAccess, name: str) -> tuple[str, ...]:
+    """A line naming a demo's members besides ``obs`` (robomimic's actions, rewards...)."""
+    other = sorted(key for key in access.members(f"data/{name}") if key != "obs")
+    if not other:
+        return ()
+    return (f"not read: {', '.join(other)} (cip_bt learns from observations)",)
 
 
-def _rate(env_args: dict[str, Any], rate_hz: float | None) -> float | None:
+def _resampled_line(demos: list[Demonstration]) -> str:
+    rates = sorted({d.recorded_hz for d in demos if d.recorded_hz is not None})
+    which = demos[0].name if len(demos) == 1 else f"{len(demos)} demos ({demos[0].name}...)"
+    return (
+        f"resampled: {which} recorded at {', '.join(f'{r:g}' for r in rates)} Hz, "
+        f"now {CONTROL_RATE_HZ:g} Hz on the same time span; {METHOD}"
+    )
+
+
+def _rate(env_args: dict[str, Any], rate_hz: float | None, path: Path) -> float | None:
     if rate_hz is not None:
+        if isinstance(rate_hz, bool) or not isinstance(rate_hz, (int, float)):
+            raise TypeError(f"rate_hz must be a number, got {type(rate_hz).__name__}")
+        if not np.isfinite(rate_hz) or rate_hz <= 0:
+            raise ValueError(f"rate_hz must be a positive rate, got {rate_hz}")
         return float(rate_hz)
     kwargs = env_args.get("env_kwargs") or {}
+    if not isinstance(kwargs, dict):
+        raise DatasetError(f"{path}: data.attrs['env_args'].env_kwargs: expected an object")
     for key in ("rate_hz", "control_freq"):
-        if isinstance(kwargs.get(key), (int, float)):
-            return float(kwargs[key])
+        value = kwargs.get(key)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            if not np.isfinite(value) or value <= 0:
+                raise DatasetError(
+                    f"{path}: data.attrs['env_args'].env_kwargs.{key}: expected a positive "
+                    f"rate, got {value!r}"
+                )
+            return float(value)
     return None
-
-
-def _text(value: Any) -> str | None:
-    if value is None:
-        return None
-    return value.decode("utf-8") if isinstance(value, bytes) else str(value)
-
-
-def _json(attrs, key: str, path: Path, *, default: Any) -> Any:
-    if key not in attrs:
-        return default
-    try:
-        return json.loads(_text(attrs[key]) or "")
-    except json.JSONDecodeError as exc:
-        raise DatasetError(f"{path}: data.attrs[{key!r}] is not JSON ({exc})") from None
-
-
-def _graph(
-    path: Path,
-    described: dict[str, Any],
-    edits: tuple[dict[str, Any], ...],
-    models: dict[str, ActionModel],
-) -> TaskGraph:
-    where = f"{path}: data.attrs['graph']"
-    try:
-        nodes = [Node.from_dict(n) for n in described["nodes"]]
-        actions = [Action.from_dict(a, models[a["name"]]) for a in described["actions"]]
-        log = [Edit.from_dict(e) for e in edits]
-        return TaskGraph(
-            nodes,
-            actions,
-            name=described["name"],
-            parameters=described["parameters"],
-            revision=described["revision"],
-            edits=log,
-        )
-    except KeyError as exc:
-        raise DatasetError(f"{where}: missing field {exc} (or an action without demos)") from None
-    except (TypeError, GraphError) as exc:
-        raise DatasetError(f"{where}: {exc}") from None

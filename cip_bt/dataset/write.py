@@ -10,6 +10,7 @@ import numpy as np
 
 from cip_bt.atomic import atomic_path
 from cip_bt.dataset.layout import QUAT, QUAT_ORDER, STATE_LAYOUT, state_to_obs
+from cip_bt.dataset.transitions import action_attrs, env_args, next_obs, transitions
 from cip_bt.graph import TaskGraph
 from cip_bt.records import plain
 from cip_bt.state import DIMENSION_NAMES, STATE_DIM
@@ -17,11 +18,13 @@ from cip_bt.state import DIMENSION_NAMES, STATE_DIM
 FORMAT = "cip_bt-demonstrations"
 """The value of ``data.attrs['cip_bt_format']``: a file written by :func:`export_dataset`."""
 
-FORMAT_VERSION = 1
-"""The version of the layout :func:`export_dataset` writes and :func:`read_dataset` reads."""
+FORMAT_VERSION = 2
+"""The version of the layout :func:`export_dataset` writes. 2 added robomimic's
+transitions (``next_obs``, ``actions``, ``rewards``, ``dones``) and its integer
+``env_args['type']``; :func:`read_dataset` reads 1 and 2."""
 
-ENV_TYPE = "cip_bt"
-"""``env_args['env_type']``: cip_bt's simulation is not one of robomimic's environments."""
+READS_VERSIONS = (1, 2)
+"""The versions of cip_bt's own layout :func:`read_dataset` reads."""
 
 _COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
 
@@ -93,9 +96,7 @@ def _write(handle: Any, graph: TaskGraph, scene: str) -> None:
             group.create_dataset(key, data=array, **options)
     attrs = data.attrs
     attrs["total"] = total
-    attrs["env_args"] = json.dumps(
-        {"env_name": scene, "env_type": ENV_TYPE, "env_kwargs": {"scene": scene, "rate_hz": rate}}
-    )
+    attrs["env_args"] = json.dumps(env_args(scene, rate))
     attrs["cip_bt_format"] = FORMAT
     attrs["cip_bt_format_version"] = FORMAT_VERSION
     attrs["cip_bt_version"] = __version__
@@ -106,10 +107,15 @@ def _write(handle: Any, graph: TaskGraph, scene: str) -> None:
 
 
 def _write_demo(group: Any, states: np.ndarray, action: str, trial: int, rate: float) -> None:
-    obs = group.create_group("obs")
-    for key, value in state_to_obs(states).items():
-        obs.create_dataset(key, data=value, **_COMPRESSION)
-    obs[QUAT].attrs["quat_order"] = QUAT_ORDER
+    observations = state_to_obs(states)
+    for name, values in (("obs", observations), ("next_obs", next_obs(observations))):
+        obs = group.create_group(name)
+        for key, value in values.items():
+            obs.create_dataset(key, data=value, **_COMPRESSION)
+        obs[QUAT].attrs["quat_order"] = QUAT_ORDER
+    for key, value in transitions(states).items():
+        group.create_dataset(key, data=value, **(_COMPRESSION if value.ndim == 2 else {}))
+    group["actions"].attrs.update(action_attrs())
     group.attrs["num_samples"] = len(states)
     group.attrs["action"] = action
     group.attrs["trial"] = trial
