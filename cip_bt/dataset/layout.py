@@ -43,6 +43,9 @@ POS, QUAT, WRENCH_KEY, WIDTH, GRASP = (
 )
 QPOS, FORCE_KEY, TORQUE_KEY = "robot0_gripper_qpos", "robot0_eef_force", "robot0_eef_torque"
 
+OBS_KEYS = (POS, QUAT, WRENCH_KEY, WIDTH, GRASP, QPOS)
+"""The observation keys cip_bt writes, in the order it writes them (a policy's inputs)."""
+
 WIDTHS: dict[str, int] = {
     POS: 3, QUAT: 4, WRENCH_KEY: 6, WIDTH: 1, GRASP: 1, QPOS: 2, FORCE_KEY: 3, TORQUE_KEY: 3
 }
