@@ -137,7 +137,7 @@ def test_extra_keys_are_ignored_and_listed(box_sorting, exported, tmp_path):
     assert np.array_equal(imported.action("s2").model.mean, box_sorting.action("s2").model.mean)
 
 
-def _robomimic_file(path, trials, *, wrench=False, quat_order=None, rate=50):
+def _robomimic_file(path, trials, *, wrench=False, quat_order=None, rate=50, grasp=False):
     """Trials written under robomimic's usual names: quaternion x, y, z, w; two fingers."""
     with h5py.File(path, "w") as f:
         data = f.create_group("data")
@@ -158,6 +158,8 @@ def _robomimic_file(path, trials, *, wrench=False, quat_order=None, rate=50):
             obs["robot0_gripper_qpos"] = np.stack([g / 2, -g / 2], axis=1)
             obs["robot0_joint_pos"] = np.zeros((len(trial), 7))
             obs["object"] = np.zeros((len(trial), 10))
+            if grasp:
+                obs["robot0_grasp"] = trial[:, 14:15]
             if wrench:
                 obs["robot0_eef_force"] = trial[:, 7:10]
                 obs["robot0_eef_torque"] = trial[:, 10:13]
@@ -293,3 +295,45 @@ def test_without_h5py_the_error_says_how_to_install(monkeypatch):
 def test_a_graph_must_be_a_task_graph(tmp_path):
     with pytest.raises(TypeError, match="TaskGraph"):
         export_dataset({"s1": None}, tmp_path / "x.h5")
+
+
+def test_a_20_hz_file_is_resampled_to_50_hz_and_the_import_says_how(tmp_path):
+    """Position linear, orientation by slerp, h held: checked against the motion itself."""
+    n, rate = 41, 20.0  # 2 s at 20 Hz
+    t = np.arange(n) / rate
+    trial = np.zeros((n, 15))
+    trial[:, 0] = 0.4 + 0.1 * t  # straight line: linear interpolation is exact
+    angle = 0.5 * t  # a constant-rate turn about z: slerp is exact
+    trial[:, 3], trial[:, 6] = np.cos(angle / 2), np.sin(angle / 2)
+    trial[:, GRIPPER_WIDTH] = 0.08
+    trial[:, 14] = np.where(t >= 1.03, 1.0, -1.0)  # closes between two recorded samples
+    path = _robomimic_file(tmp_path / "lift20.h5", [trial], rate=20, grasp=True)
+    recording = read_dataset(path, fill={"wrench": 0.0})
+    (demo,) = recording.demonstrations
+    assert (demo.rate_hz, demo.recorded_hz) == (CONTROL_RATE_HZ, 20.0)
+    assert demo.states.shape == (101, 15)  # 2 s at 50 Hz, both ends kept
+    s = np.arange(101) / CONTROL_RATE_HZ
+    assert np.allclose(demo.states[:, 0], 0.4 + 0.1 * s, atol=1e-12)
+    assert np.allclose(demo.states[:, 3], np.cos(0.25 * s), atol=1e-12)
+    assert np.allclose(demo.states[:, 6], np.sin(0.25 * s), atol=1e-12)
+    # held: the status of the last recorded sample at or before each step (1.05 s on)
+    assert demo.states[:, 14].tolist() == [-1.0] * 53 + [1.0] * 48
+    assert recording.mapping[-1] == (
+        "resampled: demo_0 recorded at 20 Hz, now 50 Hz on the same time span; orientation "
+        "by quaternion slerp; position, wrench and g linearly; h held from the last recorded "
+        "sample"
+    )
+    assert recording.to_graph().action("s1").model.n_steps == 101
+
+
+def test_stored_models_are_not_used_for_resampled_trials(exported, tmp_path):
+    path = tmp_path / "box25.h5"
+    path.write_bytes(exported.read_bytes())
+    with h5py.File(path, "a") as f:
+        for name in f["data"]:
+            f["data"][name].attrs["rate_hz"] = 25.0
+    recording = read_dataset(path)
+    assert not recording.exact and recording.models == {}
+    assert recording.mapping[-1].startswith("stored models not used: the trials were resampled")
+    assert all(d.recorded_hz == 25.0 for d in recording.demonstrations)
+    assert len(recording.demonstrations[0].states) == 2 * 164 - 1

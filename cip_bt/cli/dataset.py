@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from cip_bt.cli.common import EXIT_OK, FILL_HELP, fills, graph_help, load
+from cip_bt.errors import CliError
 
 
 def cmd_dataset_export(args: argparse.Namespace) -> int:
@@ -29,7 +30,14 @@ def cmd_dataset_import(args: argparse.Namespace) -> int:
     from cip_bt.dataset import read_dataset
     from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
 
-    recording = read_dataset(args.file, fill=fills(args.fill), rate_hz=args.rate)
+    recording = read_dataset(
+        args.file,
+        fill=fills(args.fill),
+        rate_hz=args.rate,
+        allow_external=args.allow_external or args.external_root is not None,
+        external_root=args.external_root,
+        limits=_limits(args.limit),
+    )
     print(f"{recording.path}: {len(recording.demonstrations)} demos; observations mapped:")
     for line in recording.mapping:
         print(f"  {line}")
@@ -46,6 +54,17 @@ def cmd_dataset_import(args: argparse.Namespace) -> int:
     graph.save(out)
     print(f"saved to {out}")
     return EXIT_OK
+
+
+def _limits(settings: list[str] | None):
+    """``--limit NAME=N`` as DatasetLimits (a bad name or value is a CliError)."""
+    from cip_bt.dataset import DEFAULT_LIMITS
+
+    pairs = dict(item.partition("=")[::2] for item in settings or [])
+    try:
+        return DEFAULT_LIMITS.raised(pairs)
+    except ValueError as exc:
+        raise CliError(f"--limit: {exc}") from None
 
 
 def add_parsers(sub) -> None:
@@ -80,4 +99,12 @@ def add_parsers(sub) -> None:
     load_.add_argument("--rate", type=float, default=None, metavar="HZ",
                        help="sample rate of a file that states none")
     load_.add_argument("--seed", type=int, default=0, help="seed of a fit (default 0)")
+    load_.add_argument("--allow-external", action="store_true",
+                       help="follow external links, external storage and virtual datasets "
+                       "(refused otherwise), only to files in the file's own folder")
+    load_.add_argument("--external-root", default=None, metavar="DIR",
+                       help="with --allow-external: the folder they may lead into instead")
+    load_.add_argument("--limit", action="append", metavar="NAME=N",
+                       help="raise one of the reading limits (cip_bt.dataset.DatasetLimits), "
+                       "e.g. --limit max_total_samples=10000000")
     load_.set_defaults(func=cmd_dataset_import)

@@ -126,7 +126,7 @@ class FileAccess:
             if link is None:
                 return None
             if isinstance(link, self.h5py.HardLink):
-                node = _Node(node.obj[part], node.obj, part, node.file)
+                node = _Node(self._hard(node.obj, part, node.file), node.obj, part, node.file)
                 continue
             hops += 1
             check_count(
@@ -134,6 +134,17 @@ class FileAccess:
             )
             node = self._follow(link, node, where, hops)
         return node
+
+    def _hard(self, group: Any, name: str, file: Path) -> Any:
+        """The member ``name``; a dataset is opened with HDF5's prefixes for external
+        storage and virtual sources set to its file's folder, where they are checked."""
+        if group.get(name, getclass=True) is not self.h5py.Dataset:
+            return group[name]
+        access = self.h5py.h5p.create(self.h5py.h5p.DATASET_ACCESS)
+        folder = os.fsencode(str(file.parent) + os.sep)
+        access.set_efile_prefix(folder)
+        access.set_virtual_prefix(folder)
+        return self.h5py.Dataset(self.h5py.h5d.open(group.id, name.encode(), dapl=access))
 
     def _follow(self, link: Any, node: _Node, where: str, hops: int) -> _Node:
         if isinstance(link, self.h5py.SoftLink):
@@ -225,23 +236,14 @@ class FileAccess:
         return node
 
     def _storage(self, node: _Node, where: str) -> Any:
-        """The dataset to read: as opened, or reopened with the checked prefixes."""
+        """The dataset, once whatever it reads outside itself is checked."""
         dataset = node.obj
-        external = dataset.external
-        if not external and not dataset.is_virtual:
-            return dataset
-        if external:
-            for name, _offset, _size in external:
-                self._outside(where, f"a dataset whose data lies in {os.fsdecode(name)}",
-                              node.file, name)
-        else:
+        for name, _offset, _size in dataset.external or ():
+            self._outside(where, f"a dataset whose data lies in {os.fsdecode(name)}",
+                          node.file, name)
+        if dataset.is_virtual:
             self._check_virtual(node, where)
-        access = self.h5py.h5p.create(self.h5py.h5p.DATASET_ACCESS)
-        folder = os.fsencode(str(node.file.parent) + os.sep)
-        access.set_efile_prefix(folder)
-        access.set_virtual_prefix(folder)
-        parent = node.parent if node.parent is not None else self._files[node.file]
-        return self.h5py.Dataset(self.h5py.h5d.open(parent.id, node.name.encode(), dapl=access))
+        return dataset
 
     def _check_virtual(self, node: _Node, where: str) -> None:
         for source in node.obj.virtual_sources():
@@ -274,9 +276,11 @@ class FileAccess:
         if node is None or key not in node.obj.attrs:
             return None
         here = f"{self._at(where or '/')}.attrs[{key!r}]"
-        attribute = node.obj.attrs.get_id(key)
-        check_count(attribute.get_storage_size(), self.limits.max_attribute_bytes,
-                    name="max_attribute_bytes", where=here)
+        try:
+            size = node.obj.attrs.get_id(key).get_storage_size()
+        except RuntimeError:  # an empty attribute: HDF5 reports its size 0 as an error
+            size = 0
+        check_count(size, self.limits.max_attribute_bytes, name="max_attribute_bytes", where=here)
         try:
             value = node.obj.attrs[key]
         except (OSError, TypeError, ValueError) as exc:

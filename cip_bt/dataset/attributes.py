@@ -42,6 +42,10 @@ def text(access: FileAccess, where: str, key: str) -> str | None:
             raise DatasetError(f"{_where(access, where, key)}: not UTF-8 text") from None
     if not isinstance(value, str):
         raise DatasetError(f"{_where(access, where, key)}: expected text, got {value!r}"[:300])
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        raise DatasetError(f"{_where(access, where, key)}: not UTF-8 text") from None
     return value
 
 
@@ -83,7 +87,10 @@ def json_value(access: FileAccess, where: str, key: str, *, kind: type) -> Any:
         return None
     here = _where(access, where, key)
     if isinstance(raw, str):
-        raw = raw.encode("utf-8")
+        try:
+            raw = raw.encode("utf-8")
+        except UnicodeEncodeError:  # h5py decodes bad bytes with surrogates
+            raise DatasetError(f"{here}: is not JSON (not UTF-8 text)") from None
     if not isinstance(raw, bytes):
         raise DatasetError(f"{here}: expected JSON text, got {raw!r}"[:300])
     check_count(json_depth(raw), access.limits.max_json_depth, name="max_json_depth", where=here)

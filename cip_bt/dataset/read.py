@@ -284,7 +284,8 @@ def _rate(env_args: dict[str, Any], rate_hz: float | None, path: Path) -> float 
         if not np.isfinite(rate_hz) or rate_hz <= 0:
             raise ValueError(f"rate_hz must be a positive rate, got {rate_hz}")
         return float(rate_hz)
-    kwargs = env_args.get("env_kwargs") or {}
+    kwargs = env_args.get("env_kwargs")
+    kwargs = {} if kwargs is None else kwargs
     if not isinstance(kwargs, dict):
         raise DatasetError(f"{path}: data.attrs['env_args'].env_kwargs: expected an object")
     for key in ("rate_hz", "control_freq"):
