@@ -6,7 +6,8 @@ class keeps the built-in base it always had as a second base, so code that catch
 
 * ``ValueError``: :class:`GraphError` (and :class:`GraphFileError`, an invalid graph on
   disk), :class:`DatasetError`, :class:`RobotConfigError`, :class:`RobotCheckError`,
-  :class:`XmlMismatch`: input that cannot be used; the message names the argument,
+  :class:`XmlError` (and :class:`XmlMismatch`, an XML naming what its task graph does
+  not have): input that cannot be used; the message names the argument,
   the file or the field.
 * ``RuntimeError``: :class:`SessionError`, :class:`SimulationError`: a teaching session
   or a simulation that cannot go on.
@@ -42,6 +43,7 @@ __all__ = [
     "RobotFault",
     "SessionError",
     "SimulationError",
+    "XmlError",
     "XmlMismatch",
 ]
 
@@ -74,7 +76,12 @@ class RobotCheckError(CipBtError, ValueError):
     """A robot does not behave as cip_bt's behaviours need; the message says what to fix."""
 
 
-class XmlMismatch(CipBtError, ValueError):
+class XmlError(CipBtError, ValueError):
+    """A BehaviorTree.CPP XML that cannot be loaded: malformed, not BT.CPP v4, of a shape
+    cip_bt does not read, or beyond the limits of its depth and size."""
+
+
+class XmlMismatch(XmlError):
     """A BehaviorTree.CPP node's ports name something its task graph does not have."""
 
 

@@ -13,12 +13,12 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from cip_bt.btcpp.export import NODE_TYPES, chosen_key, to_xml, write_xml
+from cip_bt.btcpp.export import chosen_key, node_types, to_xml, write_xml
 from cip_bt.btcpp.load import from_xml
 
 _LAZY = {"register": "cip_bt.btcpp.nodes", "CipNodes": "cip_bt.btcpp.nodes"}
 
-__all__ = ["NODE_TYPES", "CipNodes", "chosen_key", "from_xml", "register", "to_xml", "write_xml"]
+__all__ = ["CipNodes", "chosen_key", "from_xml", "node_types", "register", "to_xml", "write_xml"]
 
 
 def __getattr__(name: str) -> Any:

@@ -2,31 +2,38 @@
 
 The XML has the shape of :func:`cip_bt.compiler.compile_tree`'s tree:
 
-* an action becomes ``<Sequence name="s1A">`` holding
-  ``<SubTree ID="CipAction" name="track s1A" action="s1A"/>`` (the guarded tracker)
-  and the subtree of the node it reaches;
+* an action becomes ``<Sequence name="s1A">`` holding ``<CipTrack.s1A name="track
+  s1A"/>`` (the guarded tracker of that action) and the subtree of the node it reaches;
 * a decision state becomes ``<Sequence name="ds1">`` holding
-  ``<SubTree ID="CipDecide" name="decide ds1" decision="ds1" modality="gripper"
+  ``<SubTree ID="CipDecide.ds1" name="decide ds1" modality="gripper"
   chosen="{ds1_chosen}"/>``, which writes the chosen action's name to the blackboard,
   and a BT.CPP ``Switch`` on that entry, which ticks exactly the chosen branch; its
   default child, ``CipNoBranch``, runs only if the choice matches no case (an XML
   edited apart from its task graph) and fails with the robot held;
 * an end state becomes ``<AlwaysSuccess name="end after s1B"/>``;
 * a merge node (several actions lead there) is where they go on as one: its subtree
-  is written once for each way in, as the py_trees tree holds it, and each copy's
-  ``CipAction`` names the one action of the graph.
+  is written once for each way in, as the py_trees tree holds it.
+
+Each action and each decision state is a node type of its own (``CipTrack.<action>``,
+``CipDecide.<decision>``), which :func:`cip_bt.btcpp.register` registers for the
+graph's actions and decision states only: an XML naming an action or a decision state
+the graph does not have is refused by BehaviorTree.CPP itself when the factory builds
+the tree ("Node not recognized"), before anything is ticked.
+
+Why a subtree for a decision: the Python bindings register node types without ports,
+and BT.CPP refuses attributes a node type does not declare, while a ``SubTree`` takes
+the ports its ``<TreeNodesModel>`` entry declares and remaps them into its own
+blackboard. So ``CipDecide.ds1`` is a one-leaf subtree whose leaf ``CipChoose.ds1``
+reads ``modality`` from that blackboard and writes ``chosen`` there, which the
+remapping carries to ``{ds1_chosen}``. The ``<TreeNodesModel>`` declares every node
+type that is not built into BT.CPP, with every port, in the form BT.CPP's own
+``writeTreeNodesModelXML`` writes, so Groot2 shows every node with its ports.
 
 A decision state that decides on several modalities has them joined by "+" in its
 ``modality`` port ("gripper+pose"). Graphs with loops (back edges with a retry limit)
 are refused: BT.CPP's ``RetryUntilSuccessful`` retries on any failure, an anomaly
 included, while a loop of the task tries again only when its back edge comes round,
 so a loop would need a control node of its own; run such a task in py_trees.
-
-Why subtrees: the Python bindings register node types without ports, and BT.CPP refuses
-attributes a node type does not declare, while a ``SubTree`` takes any port declared in
-the ``<TreeNodesModel>``. So ``CipAction`` and ``CipDecide`` are one-leaf subtrees
-(``CipTrack``, ``CipChoose``) whose leaves read the ports from their subtree's
-blackboard; Groot2 shows them as nodes with their ports.
 
 This module needs nothing but the standard library: exporting works without the
 ``btcpp`` extra.
@@ -42,39 +49,50 @@ from cip_bt.graph import Action, GraphError, Node, TaskGraph
 
 FORMAT = "4"
 """The ``BTCPP_format`` of the exported XML."""
-ACTION = "CipAction"
-"""Subtree ID of a guarded action tracker; port ``action``."""
-DECIDE = "CipDecide"
-"""Subtree ID of a decision state's choice; ports ``decision``, ``modality``, ``chosen``."""
 TRACK = "CipTrack"
-"""Stateful action inside ``CipAction``: tracks the action, one step per tick."""
+"""Prefix of an action's node type, ``CipTrack.<action>``: a stateful action that
+tracks the action under its guard, one step per tick."""
+DECIDE = "CipDecide"
+"""Prefix of a decision state's subtree, ``CipDecide.<decision>``; ports ``modality``
+and ``chosen``."""
 CHOOSE = "CipChoose"
-"""Synchronous action inside ``CipDecide``: measures and chooses (Eq. 6)."""
+"""Prefix of the leaf inside ``CipDecide.<decision>``, ``CipChoose.<decision>``: a
+synchronous action that measures and chooses (Eq. 6)."""
 NO_BRANCH = "CipNoBranch"
 """Synchronous action, a switch's default: holds the robot and fails."""
 MAX_CASES = 6
 """BT.CPP ships ``Switch2`` to ``Switch6``; a decision with more branches nests switches."""
 
-NODE_TYPES = (TRACK, CHOOSE, NO_BRANCH)
-"""The node types :func:`cip_bt.btcpp.register` registers in a factory."""
+_DECIDE_PORTS = [
+    ("input_port", "modality", "the modality it compares: pose, wrench or gripper (several "
+     "joined by +); it must be the task graph's"),
+    ("output_port", "chosen", "the name of the chosen outgoing action"),
+]
+_NO_BRANCH = "the choice matched no case of the switch: holds the robot and fails"
 
-_PORTS = {
-    ACTION: [("input_port", "action", "the task graph's action to track under its guard")],
-    DECIDE: [
-        ("input_port", "decision", "the task graph's decision state"),
-        (
-            "input_port",
-            "modality",
-            "the modality it compares: pose, wrench or gripper (several joined by +)",
-        ),
-        ("output_port", "chosen", "the name of the chosen outgoing action"),
-    ],
-}
-_LEAVES = {
-    TRACK: "follows the action's mean, monitored; holds the robot at an anomaly or halt",
-    CHOOSE: "measures and picks the outgoing action nearest on the modality (Eq. 6)",
-    NO_BRANCH: "the choice matched no case of the switch: holds the robot and fails",
-}
+
+def track_type(action: str) -> str:
+    """The node type that tracks ``action``."""
+    return f"{TRACK}.{action}"
+
+
+def decide_id(decision: str) -> str:
+    """The subtree ID of decision state ``decision``."""
+    return f"{DECIDE}.{decision}"
+
+
+def choose_type(decision: str) -> str:
+    """The node type inside ``decide_id(decision)`` that measures and chooses."""
+    return f"{CHOOSE}.{decision}"
+
+
+def node_types(graph: TaskGraph) -> tuple[str, ...]:
+    """The node types :func:`cip_bt.btcpp.register` registers for ``graph``."""
+    return (
+        *(track_type(a) for a in graph.actions),
+        *(choose_type(d.id) for d in graph.decisions),
+        NO_BRANCH,
+    )
 
 
 def chosen_key(decision: str) -> str:
@@ -89,7 +107,8 @@ def modality_label(node: Node) -> str:
 
 def tree_id(graph: TaskGraph) -> str:
     """The ID of the task's ``<BehaviorTree>``: the graph's name, unless that is taken."""
-    return graph.name if graph.name not in _PORTS else f"{graph.name}_task"
+    taken = {decide_id(d.id) for d in graph.decisions} | set(node_types(graph))
+    return graph.name if graph.name not in taken else f"{graph.name}_task"
 
 
 def to_xml(graph: TaskGraph) -> str:
@@ -122,10 +141,10 @@ def to_xml(graph: TaskGraph) -> str:
     )
     task = ET.SubElement(root, "BehaviorTree", {"ID": main})
     task.append(_node(graph, graph.start.id, after=""))
-    for subtree, leaf in ((ACTION, TRACK), (DECIDE, CHOOSE)):
-        definition = ET.SubElement(root, "BehaviorTree", {"ID": subtree})
-        ET.SubElement(definition, leaf, {"name": leaf})
-    root.append(_models())
+    for node in graph.decisions:
+        definition = ET.SubElement(root, "BehaviorTree", {"ID": decide_id(node.id)})
+        ET.SubElement(definition, choose_type(node.id), {"name": f"decide {node.id}"})
+    root.append(_models(graph))
     ET.indent(root, space="  ")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
@@ -149,9 +168,8 @@ def _node(graph: TaskGraph, node_id: str, *, after: str) -> ET.Element:
             sequence,
             "SubTree",
             {
-                "ID": DECIDE,
+                "ID": decide_id(node_id),
                 "name": f"decide {node_id}",
-                "decision": node_id,
                 "modality": modality_label(node),
                 "chosen": "{" + chosen_key(node_id) + "}",
             },
@@ -164,9 +182,7 @@ def _node(graph: TaskGraph, node_id: str, *, after: str) -> ET.Element:
 
 def _action(graph: TaskGraph, action: Action) -> ET.Element:
     sequence = ET.Element("Sequence", {"name": action.name})
-    ET.SubElement(
-        sequence, "SubTree", {"ID": ACTION, "name": f"track {action.name}", "action": action.name}
-    )
+    ET.SubElement(sequence, track_type(action.name), {"name": f"track {action.name}"})
     sequence.append(_node(graph, action.target, after=action.name))
     return sequence
 
@@ -187,16 +203,24 @@ def _switch(decision: str, branches: list[tuple[str, ET.Element]]) -> ET.Element
     return switch
 
 
-def _models() -> ET.Element:
+def _models(graph: TaskGraph) -> ET.Element:
+    """Every custom node type with its ports, sorted by ID as BT.CPP writes them."""
+    entries: list[tuple[str, str, list, str]] = [(NO_BRANCH, "Action", [], _NO_BRANCH)]
+    for action in graph.actions.values():
+        what = f"tracks {action.name} ({action.source} -> {action.target}) under its guard; "
+        entries.append((track_type(action.name), "Action", [], what + "holds at an anomaly"))
+    for node in graph.decisions:
+        what = f"measures and picks the branch of {node.id} nearest on {modality_label(node)}"
+        entries.append((choose_type(node.id), "Action", [], what + " (Eq. 6)"))
+        entries.append((decide_id(node.id), "SubTree", _DECIDE_PORTS, ""))
     models = ET.Element("TreeNodesModel")
-    for subtree, ports in _PORTS.items():
-        element = ET.SubElement(models, "SubTree", {"ID": subtree})
-        for direction, name, description in ports:
+    for identifier, kind, ports, description in sorted(entries):
+        element = ET.SubElement(models, kind, {"ID": identifier})
+        for direction, name, text in ports:
             port = ET.SubElement(element, direction, {"name": name, "type": "std::string"})
-            port.text = description
-    for leaf, description in _LEAVES.items():
-        element = ET.SubElement(models, "Action", {"ID": leaf})
-        ET.SubElement(element, "MetadataFields").append(
-            ET.Element("Metadata", {"description": description})
-        )
+            port.text = text
+        if description:
+            ET.SubElement(element, "MetadataFields").append(
+                ET.Element("Metadata", {"description": description})
+            )
     return models

@@ -20,8 +20,10 @@ import numpy as np
 import py_trees
 
 from cip_bt.behaviours import ActionSequence, DecisionSelector, TaskBoard
-from cip_bt.btcpp.export import ACTION, DECIDE, FORMAT, NO_BRANCH, modality_label
+from cip_bt.btcpp.export import DECIDE, NO_BRANCH, TRACK, modality_label
+from cip_bt.btcpp.xml_limits import MAX_XML_BEHAVIOURS, MAX_XML_DEPTH, check_xml
 from cip_bt.compiler import compile_action
+from cip_bt.errors import XmlError, XmlMismatch
 from cip_bt.graph import TaskGraph
 from cip_bt.robot import Robot
 
@@ -36,7 +38,13 @@ _LEAVES = {
     "AlwaysFailure": py_trees.behaviours.Failure,
 }
 _SWITCH = re.compile(r"^Switch([2-6])$")
-SUPPORTED = (*_CONTROLS, *_LEAVES, "SubTree", "Switch2..Switch6 after CipDecide")
+SUPPORTED = (
+    *_CONTROLS,
+    *_LEAVES,
+    "SubTree",
+    f"{TRACK}.<action>",
+    f"Switch2..Switch6 after {DECIDE}.<decision>",
+)
 """The node types :func:`from_xml` reads."""
 
 
@@ -74,6 +82,8 @@ def from_xml(
     board: TaskBoard | None = None,
     namespace: str | None = None,
     monitoring: bool = True,
+    max_depth: int = MAX_XML_DEPTH,
+    max_behaviours: int = MAX_XML_BEHAVIOURS,
 ) -> py_trees.behaviour.Behaviour:
     """Build the py_trees tree of a BT.CPP v4 XML written by :func:`to_xml`.
 
@@ -89,30 +99,26 @@ def from_xml(
         board: where the records go (as for ``compile_tree``); a new one by default.
         namespace: its namespace, ``/cip_bt/<graph name>`` by default.
         monitoring: False runs every action without anomaly detection.
+        max_depth: the deepest nesting the XML may expand to, subtrees included
+            (:data:`~cip_bt.btcpp.xml_limits.MAX_XML_DEPTH`).
+        max_behaviours: the most behaviours the XML may expand to, each use of a
+            subtree counted whole (:data:`~cip_bt.btcpp.xml_limits.MAX_XML_BEHAVIOURS`).
 
     Returns:
         The root behaviour; the records are on ``board`` (reset it between runs).
 
     Raises:
         TypeError: ``text`` is not a string or ``graph`` not a TaskGraph.
-        ValueError: the XML is malformed, not BT.CPP v4, uses a node type that is not
-            supported, or disagrees with the graph; the message names the element.
+        XmlError: the XML is malformed, not BT.CPP v4, too large or too deep (checked
+            before anything is built), or uses a node type that is not supported.
+        XmlMismatch: the XML disagrees with the graph; the message names the element.
     """
     if not isinstance(text, str):
         raise TypeError(f"text must be XML text (str), got {type(text).__name__}")
     if not isinstance(graph, TaskGraph):
         raise TypeError(f"graph must be a TaskGraph, got {type(graph).__name__}")
     graph.validate()
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise ValueError(f"XML: {exc}") from None
-    if root.tag != "root" or root.get("BTCPP_format") != FORMAT:
-        raise ValueError(f'XML: expected <root BTCPP_format="{FORMAT}">, got <{root.tag}>')
-    trees = {tree.get("ID"): tree for tree in root.findall("BehaviorTree")}
-    main = root.get("main_tree_to_execute")
-    if main is None or main not in trees:
-        raise ValueError(f"XML: main_tree_to_execute {main!r} is not a <BehaviorTree> ID")
+    root, trees, main = check_xml(text, max_depth=max_depth, max_behaviours=max_behaviours)
     board = board or TaskBoard(namespace or f"/cip_bt/{graph.name}")
     builder = _Builder(graph, robot, board, trees, monitoring=bool(monitoring))
     return builder.tree(main, path="")
@@ -130,10 +136,10 @@ class _Builder:
     def tree(self, tree: str, *, path: str) -> py_trees.behaviour.Behaviour:
         here = f"{path}/BehaviorTree[{tree}]"
         if tree in self.open:
-            raise ValueError(f"{here}: the subtree includes itself")
+            raise XmlError(f"{here}: the subtree includes itself")
         children = list(self.trees[tree])
         if len(children) != 1:
-            raise ValueError(f"{here}: needs exactly one child, has {len(children)}")
+            raise XmlError(f"{here}: needs exactly one child, has {len(children)}")
         self.open.append(tree)
         try:
             return self.build(children[0], path=here)
@@ -146,10 +152,10 @@ class _Builder:
         here = f"{path}/{tag}[{name}]"
         if tag in _CONTROLS:
             children = list(element)
-            if tag == "Sequence" and children and _is_subtree(children[0], DECIDE):
+            if tag == "Sequence" and children and _decided(children[0]) is not None:
                 return self.decision(children, path=here)
             built = [self.build(c, path=here) for c in children]
-            if tag == "Sequence" and children and _is_subtree(children[0], ACTION):
+            if tag == "Sequence" and children and _tracked(children[0]) is not None:
                 return ActionSequence(name, children=built)  # what compile_tree builds
             composite, memory = _CONTROLS[tag]
             return composite(name, memory=memory, children=built)
@@ -157,52 +163,55 @@ class _Builder:
             return _LEAVES[tag](name=name)
         if tag == "SubTree":
             return self.subtree(element, path=here)
-        raise ValueError(
+        if _tracked(element) is not None:
+            return self.action(element, path=here)
+        raise XmlError(
             f"{here}: node type {tag!r} is not supported here; from_xml reads "
             f"{', '.join(SUPPORTED)}"
         )
 
+    def action(self, element: ET.Element, *, path: str) -> py_trees.behaviour.Behaviour:
+        action = self.graph.actions.get(_tracked(element) or "")
+        if action is None:
+            raise XmlMismatch(
+                f"{path}: action {_tracked(element)!r} is not in the task graph "
+                f"{sorted(self.graph.actions)}"
+            )
+        return compile_action(
+            action,
+            self.robot,
+            board=self.board,
+            alpha=self.graph.alpha,
+            consecutive=self.graph.consecutive,
+            monitoring=self.monitoring,
+        )
+
     def subtree(self, element: ET.Element, *, path: str) -> py_trees.behaviour.Behaviour:
         subtree = element.get("ID")
-        if subtree == ACTION:
-            action = self.graph.actions.get(_attribute(element, "action", path))
-            if action is None:
-                raise ValueError(
-                    f"{path}: action {element.get('action')!r} is not in the task graph "
-                    f"{sorted(self.graph.actions)}"
-                )
-            return compile_action(
-                action,
-                self.robot,
-                board=self.board,
-                alpha=self.graph.alpha,
-                consecutive=self.graph.consecutive,
-                monitoring=self.monitoring,
-            )
-        if subtree == DECIDE:
-            raise ValueError(f"{path}: {DECIDE} must open a Sequence, followed by its Switch")
+        if _decided(element) is not None:
+            raise XmlError(f"{path}: {subtree} must open a Sequence, followed by its Switch")
         if subtree is None or subtree not in self.trees:
-            raise ValueError(f"{path}: no <BehaviorTree ID={subtree!r}> in the XML")
+            raise XmlError(f"{path}: no <BehaviorTree ID={subtree!r}> in the XML")
         ports = sorted(set(element.attrib) - {"ID", "name"})
         if ports:
-            raise ValueError(f"{path}: ports of subtree {subtree!r} are not supported: {ports}")
+            raise XmlError(f"{path}: ports of subtree {subtree!r} are not supported: {ports}")
         return self.tree(subtree, path=path)
 
     def decision(self, children: list[ET.Element], *, path: str) -> DecisionSelector:
         if len(children) != 2:
-            raise ValueError(f"{path}: a decision is {DECIDE} and its Switch, nothing else")
+            raise XmlError(f"{path}: a decision is {DECIDE} and its Switch, nothing else")
         decide, branches = children
-        here = f"{path}/SubTree[{decide.get('name', DECIDE)}]"
-        decision = _attribute(decide, "decision", here)
+        here = f"{path}/SubTree[{decide.get('name', decide.get('ID'))}]"
+        decision = _decided(decide) or ""
         node = self.graph.nodes.get(decision)
         if node is None or node.kind != "decision":
-            raise ValueError(
+            raise XmlMismatch(
                 f"{here}: {decision!r} is not a decision state of the task graph "
                 f"{[d.id for d in self.graph.decisions]}"
             )
         modality = _attribute(decide, "modality", here)
         if modality != modality_label(node):
-            raise ValueError(
+            raise XmlMismatch(
                 f"{here}: modality {modality!r}, but {decision} decides on {modality_label(node)!r}"
             )
         expected = [a.name for a in self.graph.outgoing(decision)]
@@ -213,7 +222,7 @@ class _Builder:
             cases = _cases(branches, variable, path=path)
         labels = [label for label, _ in cases]
         if sorted(labels) != sorted(expected):
-            raise ValueError(
+            raise XmlMismatch(
                 f"{path}: {decision} switches on {labels}; its branches in the task graph "
                 f"are {expected}"
             )
@@ -232,15 +241,15 @@ def _cases(switch: ET.Element, variable: str, *, path: str) -> list[tuple[str, E
     here = f"{path}/{switch.tag}[{switch.get('name', switch.tag)}]"
     match = _SWITCH.match(switch.tag)
     if match is None:
-        raise ValueError(f"{here}: expected Switch2..Switch6 after {DECIDE}")
+        raise XmlError(f"{here}: expected Switch2..Switch6 after {DECIDE}")
     if switch.get("variable") != variable:
-        raise ValueError(
+        raise XmlError(
             f"{here}: switches on {switch.get('variable')!r}, but the decision writes {variable!r}"
         )
     n = int(match.group(1))
     children = list(switch)
     if len(children) != n + 1:
-        raise ValueError(f"{here}: needs {n + 1} children ({n} cases and a default)")
+        raise XmlError(f"{here}: needs {n + 1} children ({n} cases and a default)")
     cases = [(_attribute(switch, f"case_{i}", here), children[i - 1]) for i in range(1, n + 1)]
     default = children[n]
     if default.tag == NO_BRANCH:
@@ -248,12 +257,23 @@ def _cases(switch: ET.Element, variable: str, *, path: str) -> list[tuple[str, E
     return cases + _cases(default, variable, path=here)
 
 
-def _is_subtree(element: ET.Element, subtree: str) -> bool:
-    return element.tag == "SubTree" and element.get("ID") == subtree
+def _tracked(element: ET.Element) -> str | None:
+    """The action a ``CipTrack.<action>`` element tracks; None for any other element."""
+    prefix = f"{TRACK}."
+    return element.tag[len(prefix) :] if element.tag.startswith(prefix) else None
+
+
+def _decided(element: ET.Element) -> str | None:
+    """The decision state of a ``<SubTree ID="CipDecide.<decision>">``; None otherwise."""
+    prefix = f"{DECIDE}."
+    subtree = element.get("ID") or ""
+    if element.tag != "SubTree" or not subtree.startswith(prefix):
+        return None
+    return subtree[len(prefix) :]
 
 
 def _attribute(element: ET.Element, name: str, path: str) -> str:
     value = element.get(name)
     if not value:
-        raise ValueError(f"{path}: attribute {name!r} is missing")
+        raise XmlError(f"{path}: attribute {name!r} is missing")
     return value

@@ -4,13 +4,22 @@ Each BT.CPP node delegates to the behaviour :func:`cip_bt.compiler.compile_tree`
 put in its place, so tracking, monitoring, the decision rule (Eq. 6) and the handling
 of robot faults are the py_trees ones, not copies:
 
-* ``CipTrack`` (a stateful action) ticks the action's ``AnomalyGuard(TrackAction)``
-  from :func:`~cip_bt.compiler.compile_action` once per BT.CPP tick; a halt (``haltTree``
-  or a reactive parent preempting it) stops the guard, which holds the robot once.
-* ``CipChoose`` ticks the decision state's ``DecisionSelector`` (its children are
-  placeholders; the switch of the XML runs the chosen branch) and writes the choice to
-  the ``chosen`` port.
+* ``CipTrack.<action>`` (a stateful action, one per action of the graph) ticks the
+  action's ``AnomalyGuard(TrackAction)`` from :func:`~cip_bt.compiler.compile_action`
+  once per BT.CPP tick; a halt (``haltTree`` or a reactive parent preempting it) stops
+  the guard, which holds the robot once.
+* ``CipChoose.<decision>`` (one per decision state) ticks the decision state's
+  ``DecisionSelector`` (its children are placeholders; the switch of the XML runs the
+  chosen branch) and writes the choice to the ``chosen`` entry of its subtree.
 * ``CipNoBranch`` holds the robot and fails: the choice matched no case.
+
+Node types are registered per action and per decision state because the bindings
+cannot register ports for Python nodes (``register_simple_action(name, tick)`` only):
+a node type that is the action is the one way BT.CPP itself can refuse, when the
+factory builds the tree, an XML that names an action or decision state the graph does
+not have. The one parameter left, a decision's ``modality``, and its output ``chosen``
+pass through the blackboard of the ``CipDecide.<decision>`` subtree, whose ports the
+XML's ``<TreeNodesModel>`` declares.
 """
 
 from __future__ import annotations
@@ -29,7 +38,7 @@ from cip_bt.behaviours import (
     unique_namespace,
 )
 from cip_bt.behaviours.robot_io import RobotIO
-from cip_bt.btcpp.export import CHOOSE, NO_BRANCH, NODE_TYPES, TRACK
+from cip_bt.btcpp.export import NO_BRANCH, choose_type, node_types, track_type
 from cip_bt.btcpp.load import decision_selector
 from cip_bt.compiler import compile_action
 from cip_bt.errors import CipBtError, XmlMismatch
@@ -89,34 +98,29 @@ class CipNodes(BoardRecords):
         }
         self.first_action = graph.outgoing(graph.start.id)[0].name
 
-    # -- CipTrack ---------------------------------------------------------------------
+    # -- CipTrack.<action> ---------------------------------------------------------------
 
-    def track_start(self, node: bt.TreeNode) -> bt.NodeStatus:
+    def tracker(self, action: str) -> tuple[Callable, Callable, Callable]:
+        """The start, running and halted callbacks of ``CipTrack.<action>``."""
+        guard = self.guards[action]
+        return (
+            lambda node: self._start(guard),
+            lambda node: self._tick(guard),
+            lambda node: self._halt(guard),
+        )
+
+    def _start(self, guard: AnomalyGuard) -> bt.NodeStatus:
         """The action starts: reset its guard (and the records, for the first action)."""
-        guard = self._guard(node)
         if guard.tracker.action == self.first_action:
             self.board.reset()
         if guard.status == Status.RUNNING:
             raise XmlMismatch(f"action {guard.tracker.action!r} is already running in this tree")
         return self._tick(guard)
 
-    def track_running(self, node: bt.TreeNode) -> bt.NodeStatus:
-        """One step of the running action."""
-        return self._tick(self._guard(node))
-
-    def track_halted(self, node: bt.TreeNode) -> None:
+    def _halt(self, guard: AnomalyGuard) -> None:
         """BT.CPP halted the running action: stopping the guard holds the robot."""
-        guard = self._guard(node)
         if guard.status == Status.RUNNING:
             guard.stop(Status.INVALID)
-
-    def _guard(self, node: bt.TreeNode) -> AnomalyGuard:
-        action = _port(node, "action")
-        if action not in self.guards:
-            raise XmlMismatch(
-                f"the XML names action {action!r}; the task graph has {sorted(self.guards)}"
-            )
-        return self.guards[action]
 
     def _tick(self, guard: AnomalyGuard) -> bt.NodeStatus:
         try:
@@ -131,26 +135,25 @@ class CipNodes(BoardRecords):
 
     # -- CipChoose, CipNoBranch -----------------------------------------------------
 
-    def choose(self, node: bt.TreeNode) -> bt.NodeStatus:
-        """Measure, choose (Eq. 6) and write the chosen action to the ``chosen`` port."""
-        decision = _port(node, "decision")
-        if decision not in self.selectors:
-            raise XmlMismatch(
-                f"the XML names decision state {decision!r}; the task graph has "
-                f"{sorted(self.selectors)}"
-            )
+    def chooser(self, decision: str) -> Callable[[bt.TreeNode], bt.NodeStatus]:
+        """The callback of ``CipChoose.<decision>``."""
         selector = self.selectors[decision]
-        modality = _port(node, "modality")
-        if modality != selector.modality:
-            raise XmlMismatch(
-                f"the XML says {decision} decides on {modality!r}; the task graph says "
-                f"{selector.modality!r}"
-            )
-        selector.tick_once()
-        if selector.status != Status.SUCCESS or selector.decision is None:
-            return bt.NodeStatus.FAILURE  # the selector held the robot, published a fault
-        node.config().blackboard.set_string("chosen", selector.decision.chosen)
-        return bt.NodeStatus.SUCCESS
+
+        def choose(node: bt.TreeNode) -> bt.NodeStatus:
+            """Measure, choose (Eq. 6) and write the chosen action to ``chosen``."""
+            modality = _port(node, "modality")
+            if modality != selector.modality:
+                raise XmlMismatch(
+                    f"the XML says {decision} decides on {modality!r}; the task graph says "
+                    f"{selector.modality!r}"
+                )
+            selector.tick_once()
+            if selector.status != Status.SUCCESS or selector.decision is None:
+                return bt.NodeStatus.FAILURE  # the selector held the robot, published a fault
+            node.config().blackboard.set_string("chosen", selector.decision.chosen)
+            return bt.NodeStatus.SUCCESS
+
+        return choose
 
     def no_branch(self, node: bt.TreeNode) -> bt.NodeStatus:
         """The switch found no case for the choice: hold the robot and fail."""
@@ -199,7 +202,10 @@ def register(
 
     Afterwards ``factory.create_tree_from_text(to_xml(graph))`` builds the task; tick it
     once per control period, the robot advancing between ticks. The returned handle has
-    the records of the run.
+    the records of the run. The node types are :func:`~cip_bt.btcpp.export.node_types`:
+    one per action and per decision state, without ports (the bindings register none
+    for Python nodes; a decision's ports are its subtree's, see the module
+    documentation), so the factory refuses an XML naming any other action or decision.
 
     Args:
         factory: a ``behaviortreepy.BehaviorTreeFactory`` without CIP node types yet.
@@ -216,18 +222,22 @@ def register(
         raise TypeError(f"factory must be a behaviortreepy.BehaviorTreeFactory, got {factory!r}")
     nodes = CipNodes(graph, robot, namespace=namespace, monitoring=monitoring)
     try:
-        factory.register_simple_stateful_action(
-            TRACK,
-            nodes.guarded(nodes.track_start),
-            nodes.guarded(nodes.track_running),
-            nodes.guarded(nodes.track_halted),
-        )
-        factory.register_simple_action(CHOOSE, nodes.guarded(nodes.choose))
+        for action in graph.actions:
+            start, running, halted = nodes.tracker(action)
+            factory.register_simple_stateful_action(
+                track_type(action),
+                nodes.guarded(start),
+                nodes.guarded(running),
+                nodes.guarded(halted),
+            )
+        for node in graph.decisions:
+            choose = nodes.guarded(nodes.chooser(node.id))
+            factory.register_simple_action(choose_type(node.id), choose)
         factory.register_simple_action(NO_BRANCH, nodes.guarded(nodes.no_branch))
     except RuntimeError as exc:
         raise ValueError(
-            f"factory: {exc}; register {', '.join(NODE_TYPES)} once per factory "
-            "(one factory per task)"
+            f"factory: {exc}; register the node types of one task graph once per factory "
+            f"({', '.join(node_types(graph))})"
         ) from exc
     return nodes
 

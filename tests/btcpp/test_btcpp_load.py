@@ -8,6 +8,7 @@ from cip_bt.behaviours import TaskBoard, unique_namespace
 from cip_bt.btcpp import from_xml, to_xml
 from cip_bt.btcpp.compare import box_robot, run_py_trees
 from cip_bt.compiler import compile_tree
+from cip_bt.errors import XmlError
 from cip_bt.testing import tick_until_done
 
 
@@ -93,9 +94,9 @@ def test_the_edited_xml_runs_alike_in_btcpp(box_graph):
     [
         (('<AlwaysSuccess name="end after s2" />', "<Parallel />"), r"node type 'Parallel'"),
         (('modality="gripper"', 'modality="pose"'), "decides on 'gripper'"),
-        (('action="s2"', 'action="s9"'), r"action 's9' is not in the task graph"),
+        (("CipTrack.s2 ", "CipTrack.s9 "), r"action 's9' is not in the task graph"),
         (('case_2="s2"', 'case_2="s3"'), r"switches on \['s1B', 's3'\]"),
-        (('decision="ds1"', 'decision="s1A"'), "not a decision state"),
+        (('ID="CipDecide.ds1"', 'ID="CipDecide.s1A"'), "not a decision state"),
         (('variable="{ds1_chosen}"', 'variable="{other}"'), "switches on '{other}'"),
         (('BTCPP_format="4"', 'BTCPP_format="3"'), 'expected <root BTCPP_format="4">'),
         (('main_tree_to_execute="box-sorting"', 'main_tree_to_execute="x"'), "'x' is not"),
@@ -106,7 +107,7 @@ def test_an_xml_that_cannot_be_loaded_says_where(box_graph, edit, message):
     robot = box_robot(box_graph, "wide-light")
     text = to_xml(box_graph)
     assert edit[0] in text
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(XmlError, match=message):
         from_xml(text.replace(*edit), box_graph, robot)
 
 

@@ -210,9 +210,7 @@ def test_robot_faults_fail_the_task_held_as_in_py_trees(box_graph, script, reaso
     ("edit", "reason", "held_at"),
     [
         (('modality="gripper"', 'modality="pose"'), "decides on 'pose'", 163),
-        (('action="s1A"', 'action="s9"'), "names action 's9'", 0),
         (('case_2="s2"', 'case_2="s3"'), "matches no case", 163),
-        (('decision="ds1"', 'decision="ds7"'), "names decision state 'ds7'", 163),
     ],
 )
 def test_an_xml_that_disagrees_with_the_graph_fails_held(box_graph, edit, reason, held_at):
@@ -275,3 +273,29 @@ def test_a_groot2_publisher_watches_the_task(box_graph):
     status, _ = tick(tree, robot)
     assert status == bt.NodeStatus.SUCCESS and [d.chosen for d in nodes.trace] == ["s2"]
     del publisher
+
+
+@pytest.mark.parametrize(
+    ("edit", "refusal"),
+    [
+        (("<CipTrack.s2 ", "<CipTrack.s9 "), "Node not recognized: CipTrack.s9"),
+        (("<CipChoose.ds1 ", "<CipChoose.ds7 "), "Node not recognized: CipChoose.ds7"),
+        (('SubTree ID="CipDecide.ds1"', 'SubTree ID="CipDecide.ds7"'), "CipDecide.ds7"),
+        (('modality="gripper" ', ""), "mandatory port called [modality]"),
+    ],
+)
+def test_an_xml_naming_what_the_graph_lacks_is_refused_when_the_tree_is_built(
+    box_graph, edit, refusal
+):
+    """BehaviorTree.CPP's own checks refuse it in create_tree, before any tick."""
+    robot = box_robot(box_graph, "wide-light")
+    factory = bt.BehaviorTreeFactory()
+    nodes = register(factory, box_graph, robot)
+    text = to_xml(box_graph)
+    assert edit[0] in text
+    with pytest.raises(RuntimeError) as refused:
+        factory.create_tree_from_text(text.replace(*edit))
+    print(f"BT.CPP: {refused.value}")
+    assert refusal in str(refused.value)
+    assert robot.t == 0 and robot.holds == [] and nodes.trace == [] and nodes.fault is None
+    assert factory.create_tree_from_text(text).tick_once() == RUNNING  # the export builds

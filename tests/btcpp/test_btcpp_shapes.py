@@ -23,7 +23,7 @@ def test_a_graph_with_a_loop_is_refused_with_the_reason(loop_graph):
 def test_a_shared_rest_is_written_once_for_each_way_in(merge_graph):
     root = ET.fromstring(to_xml(merge_graph))
     task = root.find("BehaviorTree")
-    tracked = [e.get("action") for e in task.iter("SubTree") if e.get("ID") == "CipAction"]
+    tracked = [e.tag[9:] for e in task.iter() if e.tag.startswith("CipTrack.")]
     assert sorted(tracked) == ["s1A", "s1BA", "s1BB", "s1BB", "s4"]
 
 
@@ -42,7 +42,7 @@ def test_several_modalities_are_one_port(extended_graph, s2_model):
     extended_graph.add_branch("ds1", s2_model, anomaly=anomaly)
     text = to_xml(extended_graph)
     task = ET.fromstring(text).find("BehaviorTree")
-    (decide,) = [e for e in task.iter("SubTree") if e.get("ID") == "CipDecide"]
+    (decide,) = [e for e in task.iter("SubTree") if e.get("ID") == "CipDecide.ds1"]
     assert decide.get("modality") == "gripper+wrench"
     robot = FakeRobot(initial=extended_graph.action("s1A").model.mean[0])
     assert from_xml(text, extended_graph, robot) is not None
