@@ -8,22 +8,24 @@ such a file, or a robomimic-style file from elsewhere, and
 starts a session from a file's first demonstration. Needs h5py (``cip-bt[hdf5]``).
 
 The layout follows robomimic's "Dataset Structure" (robomimic documentation,
-docs/datasets/overview.md): a ``data`` group with the attributes ``total`` (samples in
-all demos) and ``env_args`` (JSON with ``env_name``, ``env_type``, ``env_kwargs``), one
-group ``data/demo_<k>`` per trajectory with the attribute ``num_samples`` and an
-``obs`` group holding one dataset per observation key, and a ``mask`` group of filter
-keys, each a list of demo names. Observation names and conventions follow robosuite's,
-which robomimic's datasets use: ``robot0_eef_pos``, ``robot0_eef_quat`` with the
-quaternion scalar-last (x, y, z, w; robosuite's ``transform_utils.convert_quat``), and
-``robot0_gripper_qpos`` as the two finger joint positions of the Panda hand, the first
-positive and the second negative (robosuite's ``PandaGripper.init_qpos``).
+docs/datasets/overview.md) so that robomimic 0.3.0's ``SequenceDataset`` and training
+script read it with their defaults: a ``data`` group with the attributes ``total``
+(samples in all demos) and ``env_args`` (JSON with ``env_name``, an integer ``type``,
+``env_kwargs``), one group ``data/demo_<k>`` per trajectory with the attribute
+``num_samples``, its ``obs`` and ``next_obs`` groups holding one dataset per
+observation key, and its ``actions``, ``rewards`` and ``dones``; a ``mask`` group of
+filter keys, each a list of demo names. Observation names and conventions follow
+robosuite's, which robomimic's datasets use: ``robot0_eef_pos``, ``robot0_eef_quat``
+with the quaternion scalar-last (x, y, z, w; robosuite's ``transform_utils.convert_quat``),
+and ``robot0_gripper_qpos`` as the two finger joint positions of the Panda hand, the
+first positive and the second negative (robosuite's ``PandaGripper.init_qpos``).
 
-What cip_bt writes::
+What cip_bt writes (format 2)::
 
-    data                       attrs: total, env_args {env_name: scene, env_type: "cip_bt",
-                                      env_kwargs: {scene, rate_hz}}, cip_bt_format,
-                                      cip_bt_format_version, cip_bt_version, quat_order,
-                                      state_layout, graph (JSON), edits (JSON)
+    data                       attrs: total, env_args {env_name: scene, type: 2 (robomimic's
+                                      GYM_TYPE), env_kwargs: {scene, rate_hz, simulator}},
+                                      cip_bt_format, cip_bt_format_version, cip_bt_version,
+                                      quat_order, state_layout, graph (JSON), edits (JSON)
       demo_<k>                 attrs: num_samples, action, trial, rate_hz, quat_order,
                                       state_layout
         obs/robot0_eef_pos       (N, 3)  x, y, z [m]
@@ -32,16 +34,21 @@ What cip_bt writes::
         obs/robot0_gripper_width (N, 1)  g, finger distance [m]
         obs/robot0_grasp         (N, 1)  h, grasp status in {-1, 0, 1}
         obs/robot0_gripper_qpos  (N, 2)  (+g/2, -g/2), for robomimic's low-dim configs
+        next_obs/<key>                   obs one step on; the last step's is itself
+        actions                  (N, 15) the setpoint the tracker commands at each step:
+                                         the next sample (the last step: itself), in the
+                                         state's layout (quaternion w first)
+        rewards                  (N,)    1 at the last step, 0 before
+        dones                    (N,)    1 at the last step, 0 before
     mask/<action>              demo names (bytes) of that action's trials, in trial order
     models/<action>/<key>      the model arrays of ActionModel.to_arrays but the trials
 
 The demos are numbered across actions in the graph's order, each action's trials in
-their order (``demo_0`` is the first action's demonstration). A demo has no
-``actions``, ``rewards``, ``dones`` or ``states``: cip_bt learns from measured states
-alone, the command being the next state of the learned mean, so there is no separate
-action signal to record (robomimic's training needs actions; derive them if you train
-there). ``env_type`` is not one of robomimic's environment types: robomimic cannot
-create the scene for rollouts.
+their order (``demo_0`` is the first action's demonstration). There are no ``states``:
+a saved graph keeps the measured 15-D samples, not the simulator's state, and robomimic
+reads ``states`` only to replay a demo in its own simulator, which cannot host cip_bt's
+scene (nor can ``env_args`` create it: train with rollouts off). Format 1 (no
+``next_obs``, ``actions``, ``rewards``, ``dones``; a text ``env_type``) is still read.
 
 What round-trips: a file written by :func:`export_dataset` holds each action's model,
 so importing it restores the graph exactly: nodes, actions, revision, parameters, edits,
@@ -63,9 +70,18 @@ sensor noise floor as its spread, so on a robot whose sensor reads otherwise the
 execution stops at once with an anomaly in that modality. The grasp status also drives
 the gripper (:class:`~cip_bt.robot.GripperRule` closes when h leaves -1): with ``h``
 filled with -1 the gripper is never commanded to close, so a file whose task grasps
-needs a recorded grasp status. Datasets of a demo besides ``obs`` (robomimic's
-``actions``, ``rewards``, ``dones``, ``states``) are not read, and the mapping says so.
-Trials must be sampled at the 50 Hz control rate.
+needs a recorded grasp status. Datasets of a demo besides ``obs`` are not read, and the
+mapping says so. Trials at another rate than 50 Hz (robomimic's robosuite datasets are
+20 Hz) are resampled to 50 Hz (:mod:`cip_bt.dataset.resample`: slerp for the
+orientation, linear for the rest, h held), a mapping line says so, and stored models
+are then not used.
+
+A file is not trusted: data outside it (external storage, virtual datasets, external
+links) is refused unless ``allow_external`` (and then read only inside the file's
+folder), every size it declares is checked against :class:`DatasetLimits` before it is
+read, and every malformed attribute, type, shape or graph ends in
+:class:`~cip_bt.errors.DatasetError` naming the file and key
+(:mod:`cip_bt.dataset.access`, :mod:`cip_bt.dataset.limits`, docs/datasets.md).
 """
 
 from cip_bt.dataset.layout import FILLABLE, QUAT_ORDER, ObsMapping
