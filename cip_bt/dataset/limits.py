@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,7 +62,7 @@ class DatasetLimits:
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"DatasetLimits.{field.name}: expected an int >= 1, got {value!r}")
 
-    def raised(self, settings: dict[str, str | int]) -> DatasetLimits:
+    def raised(self, settings: Mapping[str, str | int]) -> DatasetLimits:
         """These limits with some replaced, e.g. ``{"max_total_samples": "10000000"}``.
 
         Raises:
