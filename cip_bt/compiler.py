@@ -387,7 +387,7 @@ _SEQUENTIAL = SimpleNamespace(uuid4=_next_id)
 
 @contextmanager
 def sequential_ids() -> Iterator[None]:
-    """Behaviours built inside get ``id``s from a random base plus a counter.
+    """Behaviours built inside get their ``id`` from a random base plus a counter.
 
     py_trees gives every behaviour ``uuid.uuid4()`` (an OS random read each), looking
     ``uuid`` up in ``py_trees.behaviour``; inside this block that name stands for an

@@ -31,8 +31,8 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
     Every way a running task stops holds the robot exactly once and leaves the task
     INVALID, so the next tick starts it at step 0: a preemption (``stop(INVALID)``
     while RUNNING, e.g. a higher-priority branch), ``BehaviourTree.shutdown()`` and
-    :meth:`close`. ``BehaviourTree.interrupt()`` does not stop the task (see the
-    README's "Stopping a task").
+    :meth:`close`. ``BehaviourTree.interrupt()`` does not stop the task (see
+    "Stopping a task" in docs/embedding.md).
 
     The records live on the blackboard under :attr:`namespace`, written by a client
     named ``cip_bt/<name>``. ``shutdown()`` and :meth:`close` (also ``with TaskTree(...)
@@ -53,6 +53,9 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         name: the behaviour's name; the graph's name by default.
         monitoring: False runs every action without anomaly detection (as when a user,
             not the robot, decides where decision states go).
+
+    Attributes:
+        compiled: the :class:`~cip_bt.compiler.CompiledTree` whose root is the child.
     """
 
     def __init__(

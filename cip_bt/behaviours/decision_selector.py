@@ -25,7 +25,7 @@ class DecisionSelector(StopOnShutdown, FlatIterate, py_trees.composites.Selector
     modality is computed (orientations are first put on the same hemisphere). The
     nearest child, over all children (the argmin of Eq. 6 however many branches the
     state has), is ticked until it finishes; the others stay INVALID. The choice and
-    the distances are in :attr:`feedback_message` and appended to the board's trace.
+    the distances are in its ``feedback_message`` and appended to the board's trace.
 
     A decision state may decide on several modalities, when its branches differ in
     more than one (a branch added for an anomaly of another modality). Each modality's
@@ -71,6 +71,10 @@ class DecisionSelector(StopOnShutdown, FlatIterate, py_trees.composites.Selector
         scale: per-dimension divisor, shape (15,); ones (raw Eq. 6) by default.
         board: where decisions and faults are recorded.
         children: the branches, one per outgoing action.
+
+    Attributes:
+        modality: the modality label, as given ("pose+gripper").
+        modalities: the modalities of the label, as a tuple (``("pose", "gripper")``).
     """
 
     def __init__(

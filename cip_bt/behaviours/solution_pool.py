@@ -177,6 +177,12 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
             entry-point search (not the paper's pool; off by default).
         board: where faults are published; by default a board of its own at a fresh
             namespace, released by ``shutdown()`` (or when the pool is collected).
+
+    Attributes:
+        reason: why the latest execution failed; empty while it has not.
+        fault: the :class:`~cip_bt.records.FaultRecord` of the latest execution, or None.
+        transitions: every switch of the latest execution, in order.
+        board: the :class:`~cip_bt.behaviours.board.TaskBoard` faults are published on.
     """
 
     def __init__(

@@ -42,6 +42,9 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
     Attributes:
         starts: how many times it has started (``initialise()``) since it was built;
             in a loop it starts once per pass, so a host can tell the passes apart.
+        last_step: the step measured in the latest tick; None before the first.
+        last_measurement: the sample measured in the latest tick; None before the first.
+        fault: the :class:`~cip_bt.records.FaultRecord` of this execution, or None.
     """
 
     def __init__(

@@ -75,7 +75,7 @@ def from_xml(
     namespace: str | None = None,
     monitoring: bool = True,
 ) -> py_trees.behaviour.Behaviour:
-    """Build the py_trees tree of a BT.CPP v4 XML written by :func:`to_xml`.
+    """Build the py_trees tree of a BT.CPP v4 XML written by :func:`~cip_bt.btcpp.export.to_xml`.
 
     The XML may be rearranged: branches reordered, nodes renamed, the task put under
     the standard control nodes listed in :data:`SUPPORTED`, other ``<BehaviorTree>``

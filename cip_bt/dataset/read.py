@@ -188,7 +188,8 @@ def read_dataset(
     fill: Mapping[str, float] | None = None,
     rate_hz: float | None = None,
 ) -> Recording:
-    """Read a demonstration file written by :func:`export_dataset` or laid out like it.
+    """Read a demonstration file written by :func:`~cip_bt.dataset.export_dataset`, or laid
+    out like it.
 
     Args:
         path: the HDF5 file.

@@ -19,7 +19,8 @@ FORMAT = "cip_bt-demonstrations"
 """The value of ``data.attrs['cip_bt_format']``: a file written by :func:`export_dataset`."""
 
 FORMAT_VERSION = 1
-"""The version of the layout :func:`export_dataset` writes and :func:`read_dataset` reads."""
+"""The version of the layout :func:`export_dataset` writes and
+:func:`~cip_bt.dataset.read_dataset` reads."""
 
 ENV_TYPE = "cip_bt"
 """``env_args['env_type']``: cip_bt's simulation is not one of robomimic's environments."""

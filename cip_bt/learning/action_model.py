@@ -75,12 +75,13 @@ class ActionModel:
 
     Build one with :meth:`fit` (or :meth:`refine`, :meth:`split`, :meth:`from_arrays`);
     the constructor only stores read-only copies of learned arrays. A model is
-    immutable: its arrays cannot be written to and its attributes cannot be set.
+    immutable: its arrays cannot be written to and its attributes cannot be set. The
+    thresholds are :attr:`thresholds`, Eq. 4's values before the floor
+    :attr:`raw_thresholds` (both read-only mappings).
 
     Attributes:
         mean: mean trajectory, shape (N, 15); quaternions unit and on one hemisphere.
         cov: covariances, shape (N, 15, 15), noise floor included.
-        thresholds: anomaly threshold epsilon per modality name (a read-only mapping).
         n_steps: N, the number of time steps.
         trials: the aligned training trials, each (N, 15), as a tuple.
         rate_hz: sample rate of the trials.
@@ -88,7 +89,6 @@ class ActionModel:
         seed: random state of the k-means initialisation of EM.
         noise_floor: per-dimension sensor-resolution standard deviation, shape (15,).
         whitening: per-step block-diagonal whitening matrices, shape (N, 15, 15).
-        raw_thresholds: Eq. 4's value per modality before the floor (read-only).
         threshold_floor: whether :data:`MIN_THRESHOLDS` bounds the thresholds from below
             (every rule but ``eq4``).
         threshold_rule: the name of the rule that made the thresholds (one of

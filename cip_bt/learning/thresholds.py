@@ -64,7 +64,7 @@ MIN_THRESHOLDS: dict[str, float] = {
 
 For a sample of the learned Gaussian the squared distance of a modality with k
 dimensions follows a chi-square law with k degrees of freedom; these are its
-``1 - MIN_THRESHOLD_PROBABILITY`` quantiles (pose 4.93, wrench 4.70, gripper 3.72).
+``1 - MIN_THRESHOLD_PROBABILITY`` quantiles (pose 4.93, wrench 4.74, gripper 3.72).
 Eq. 4 takes the largest distance of the training trials; with two nearly identical
 trials that maximum can fall below what the model's own spread produces, and sensor
 noise alone would then fire. The floor grows with the number of dimensions because a

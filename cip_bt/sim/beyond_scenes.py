@@ -64,6 +64,12 @@ class LatePart(Scene):
 
     The part is carried kinematically: each tick it is put where the conveyor has
     brought it, moving at the conveyor's speed, then it is left to rest at the spot.
+
+    Attributes:
+        trigger_radius: how near the pick spot the tool centre point sends the part [m].
+        trigger_height: how high above the part's top it may be then [m].
+        travel: how far the conveyor carries the part to the pick spot [m].
+        speed: the conveyor's speed [m/s].
     """
 
     name = "late-part"

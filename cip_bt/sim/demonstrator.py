@@ -317,7 +317,7 @@ def demonstrate(
         manner: the demonstrating person's habits; the demonstrator's own by default.
 
     Returns:
-        The measured 50 Hz state series, shape (N, 15): one sample after each tick.
+        The measured 50 Hz state series, shape (N, 15), one sample after each tick.
     """
     measured, _ = demonstrate_with_plan(world, seed=seed, back_to=back_to, manner=manner)
     return measured

@@ -38,7 +38,7 @@ time at 10 solver iterations, and the fingers then hold a box at the same width
 whatever the seed (2.00 +- 0.01 cm apart for the wide and small box over seeds 0-4,
 against 2.00-2.09 cm with the cone). With the pyramid, Bullet's multibody solver sets
 up the rows of spinning friction (the Panda's fingers have 0.1 in the URDF) but never
-solves them, so they act only with the cone; see :func:`_drop_unsolved_friction`."""
+solves them, so they act only with the cone; see ``_drop_unsolved_friction``."""
 
 
 class World:

@@ -14,7 +14,7 @@ def fmt_p(p: float) -> str:
 
 
 def rate_cell(cell: Mapping[str, Any]) -> str:
-    """``rate % (k/n, 95 % CI lo-hi %)`` of a :meth:`StudyResult.successes` cell."""
+    """``rate % (k/n, 95 % CI lo-hi %)`` of a :meth:`~cip_bt.study.StudyResult.successes` cell."""
     low, high = cell["ci95"]
     return (
         f"{100 * cell['rate']:.0f} % ({cell['successes']}/{cell['programs']}; "

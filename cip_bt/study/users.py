@@ -6,38 +6,36 @@ parameter has a stream of its own (seeded by the user's seed and the parameter's
 so adding a parameter changes no other. A study can fix a parameter for every user
 (``StudyConfig.fixed``, e.g. the turn strategy in the ``turn`` sweep).
 
-============== ================================ ==========================================
-parameter      distribution                     reasoning
-============== ================================ ==========================================
-speed          lognormal, median 1, sigma 0.2,  people guide a robot at their own pace;
-               within [0.6, 1.6]                speed is a positive factor, log-symmetric
-pause_max      uniform 0.15-0.8 s               the longest pause between phases (a pause
-                                                is drawn from 0.05 s to it)
-via_scale      uniform 0.5-4                    via points scatter 2-16 mm around the
-                                                demonstrator's (4 mm at 1)
-approach_      uniform over the circle          no direction is preferred
-azimuth
-approach_      uniform 0-6 cm                   0 comes straight down; 6 cm is a clearly
-offset                                          slanted final approach
-approach_      uniform 5-15 cm                  where the descent to the grasp starts
-height
-grasp_depth    uniform 3-12 mm                  below the top; the fingertips' clearance
-                                                above the table caps it for the 2 cm block
-grasp_along    uniform -0.35..0.35              fraction of half the object's extent along
-                                                the finger pads: off-centre, never at the
-                                                end (the block must not slip)
-turn           uniform over lift, carry, place  when the block is turned (reorientation)
-path           uniform over direct, via-other   by way of the other target
-                                                (contact-sorting)
-tremor         uniform 0-0.8 mm RMS             8-12 Hz physiological tremor of a hand
-                                                guiding the arm; its inertia damps it
-patience       uniform over 3..6 rounds         checking rounds a user runs at most,
-                                                within the common budget
-cue            uniform over the five cues       the visible event a UIP user presses at
-                                                (:mod:`~cip_bt.study.perception`); no
-                                                data say which one people use, so none is
-                                                preferred
-============== ================================ ==========================================
+================= ================================ ==========================================
+parameter         distribution                     reasoning
+================= ================================ ==========================================
+speed             lognormal, median 1, sigma 0.2,  people guide a robot at their own pace;
+                  within [0.6, 1.6]                speed is a positive factor, log-symmetric
+pause_max         uniform 0.15-0.8 s               the longest pause between phases (a pause
+                                                   is drawn from 0.05 s to it)
+via_scale         uniform 0.5-4                    via points scatter 2-16 mm around the
+                                                   demonstrator's (4 mm at 1)
+approach_azimuth  uniform over the circle          no direction is preferred
+approach_offset   uniform 0-6 cm                   0 comes straight down; 6 cm is a clearly
+                                                   slanted final approach
+approach_height   uniform 5-15 cm                  where the descent to the grasp starts
+grasp_depth       uniform 3-12 mm                  below the top; the fingertips' clearance
+                                                   above the table caps it for the 2 cm block
+grasp_along       uniform -0.35..0.35              fraction of half the object's extent along
+                                                   the finger pads: off-centre, never at the
+                                                   end (the block must not slip)
+turn              uniform over lift, carry, place  when the block is turned (reorientation)
+path              uniform over direct, via-other   by way of the other target
+                                                   (contact-sorting)
+tremor            uniform 0-0.8 mm RMS             8-12 Hz physiological tremor of a hand
+                                                   guiding the arm; its inertia damps it
+patience          uniform over 3..6 rounds         checking rounds a user runs at most,
+                                                   within the common budget
+cue               uniform over the five cues       the visible event a UIP user presses at
+                                                   (:mod:`~cip_bt.study.perception`); no
+                                                   data say which one people use, so none is
+                                                   preferred
+================= ================================ ==========================================
 
 The reaction time of each button press is drawn per press
 (:data:`~cip_bt.study.perception.REACTION_TIME`). Nothing here depends on the task or the
