@@ -21,6 +21,7 @@ FORBIDDEN = (
     "cip_bt.teaching",
     "cip_bt.sim",
     "cip_bt.cli",
+    "cip_bt.__main__",  # python -m cip_bt: the command line
 )
 """What the library must not import."""
 

@@ -10,8 +10,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "cip_bt"
-NOT_LIBRARY = {"cli", "demo", "evaluation", "sim", "study", "teaching"}
-"""The command line and the experiments: checked by their own tests, not by mypy."""
+NOT_LIBRARY = {"__main__", "cli", "demo", "evaluation", "sim", "study", "teaching"}
+"""The command line (with ``python -m cip_bt``) and the experiments: checked by their own
+tests, not by mypy."""
 
 
 def library() -> list[str]:
