@@ -1,9 +1,11 @@
 """The documentation builds strictly and says what the code does.
 
 The site (``docs/``, Sphinx with MyST and autodoc) is built with warnings as errors and
-every cross-reference resolved, into a temporary folder. Every public module has its
-page in the API reference; no page names a folder of the machine that wrote it. The
-transcripts and pictures the pages show are checked by ``tests/test_docs_facts.py``.
+every cross-reference resolved, into a temporary folder. The README's example runs and
+prints what the README says it prints, and every file it links to is there; every
+public module has its page in the API reference; no page names a folder of the machine
+that wrote it. The transcripts and pictures the pages show are checked by
+``tests/test_docs_facts.py``.
 """
 
 from __future__ import annotations
@@ -52,6 +54,38 @@ def test_every_public_module_has_a_page_of_the_api_reference():
         for p in (ROOT / "cip_bt").rglob("*.py")
     }
     assert names == {name for name in files if not name.endswith("__main__")}
+
+
+def _readme_example() -> tuple[str, str]:
+    """The README's Python example and the output the README says it prints."""
+    text = (ROOT / "README.md").read_text()
+    (code,) = re.findall(r"```python\n(.*?)```", text, re.S)
+    (printed,) = re.findall(r"It prints `([^`]*)`", text)
+    return code, printed
+
+
+def test_the_readme_example_prints_what_the_readme_says():
+    code, printed = _readme_example()
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=tempfile.gettempdir(), env=_env(),
+        capture_output=True, text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    lines = [line for line in done.stdout.splitlines() if not line.startswith("pybullet build")]
+    assert lines == [printed]
+
+
+def test_every_file_the_readme_links_to_is_there():
+    text = (ROOT / "README.md").read_text()
+    targets = re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text)
+    local = [t for t in targets if "://" not in t]
+    assert local and not [t for t in local if not (ROOT / t).exists()]
+
+
+def test_the_readme_starts_with_the_two_commands_for_a_fresh_machine():
+    lines = (ROOT / "README.md").read_text().splitlines()
+    block = lines[lines.index("```bash") + 1 : lines.index("```bash") + 3]
+    assert [line.split()[0] for line in block] == ["scripts/demo.sh", "scripts/test.sh"]
 
 
 def _docstring_after(source: str, name: str) -> str:
