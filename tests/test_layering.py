@@ -22,6 +22,7 @@ FORBIDDEN = (
     "cip_bt.sim",
     "cip_bt.cli",
     "cip_bt.figures",
+    "cip_bt.__main__",  # python -m cip_bt: the command line
 )
 """What the library must not import."""
 

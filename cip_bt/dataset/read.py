@@ -54,7 +54,8 @@ def read_dataset(
     external_root: str | Path | None = None,
     limits: DatasetLimits | None = None,
 ) -> Recording:
-    """Read a demonstration file written by :func:`export_dataset` or laid out like it.
+    """Read a demonstration file written by :func:`~cip_bt.dataset.export_dataset`, or laid
+    out like it.
 
     Trials recorded at another rate than 50 Hz are resampled to it
     (:mod:`cip_bt.dataset.resample`) and :attr:`Recording.mapping` says so.
