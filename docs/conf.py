@@ -95,6 +95,9 @@ nitpick_ignore = [
     ("py:class", "enum.Enum"),
     ("py:class", "pathlib.Path"),
     ("py:func", "tempfile.mkstemp"),
+    ("py:class", "xml.etree.ElementTree.Element"),
+    # matplotlib (the experiments' figures)
+    ("py:class", "matplotlib.figure.Figure"),
     # numpy (numpy.typing.ArrayLike unfolds into the private classes)
     ("py:class", "numpy.dtype"),
     ("py:class", "numpy.ndarray"),

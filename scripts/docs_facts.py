@@ -177,8 +177,9 @@ SLOW = ("demo", "demo-box-sorting-3", "demo-late-part")
 
 # -- comparing ---------------------------------------------------------------------------
 
-_INSTALL = (re.compile(r"^(\S+ +)\S*?(cip_bt/data/trees/)", re.MULTILINE), r"\1.../\2")
-"""Where cip_bt is installed, in ``cip-bt trees``: the docs show ``.../cip_bt/...``."""
+_INSTALL = (re.compile(r"^(\S+ +)\S*?((?:cip_bt/data/)?trees/)", re.MULTILINE), r"\1.../\2")
+"""Where the shipped trees are, in ``cip-bt trees``: the docs show ``.../trees/...`` (a
+checkout's top) or ``.../cip_bt/data/trees/...`` (an installed wheel)."""
 _WALL_TIMES = [
     # the demo's, in its last line
     (re.compile(r"(demonstrations? asked; )\d+ s$", re.MULTILINE), r"\1<wall> s"),

@@ -38,8 +38,9 @@ _NUMERIC = "fiu"
 
 
 @dataclass(frozen=True)
-class _Node:
-    """An object of some file, and how it was reached."""
+class Reached:
+    """An object of a file, and how it was reached: through ``parent`` under ``name``,
+    in ``file`` (an external link leads into another file)."""
 
     obj: Any
     parent: Any
@@ -92,7 +93,7 @@ class FileAccess:
 
     # -- reaching objects -------------------------------------------------------------
 
-    def node(self, where: str) -> _Node | None:
+    def node(self, where: str) -> Reached | None:
         """The object at ``where`` (a path from the file's root), None if there is none."""
         return self._walk(self.handle, self._own, where.strip("/").split("/"), where, hops=0)
 
@@ -118,7 +119,7 @@ class FileAccess:
         return self.node(where) is not None
 
     def _walk(self, group: Any, file: Path, parts: list[str], where: str, *, hops: int):
-        node = _Node(group, None, "", file)
+        node = Reached(group, None, "", file)
         for part in (p for p in parts if p):
             if not isinstance(node.obj, self.h5py.Group):
                 raise DatasetError(f"{self.path}: {where}: a dataset where a group belongs")
@@ -126,7 +127,7 @@ class FileAccess:
             if link is None:
                 return None
             if isinstance(link, self.h5py.HardLink):
-                node = _Node(self._hard(node.obj, part, node.file), node.obj, part, node.file)
+                node = Reached(self._hard(node.obj, part, node.file), node.obj, part, node.file)
                 continue
             hops += 1
             check_count(
@@ -146,7 +147,7 @@ class FileAccess:
         access.set_virtual_prefix(folder)
         return self.h5py.Dataset(self.h5py.h5d.open(group.id, name.encode(), dapl=access))
 
-    def _follow(self, link: Any, node: _Node, where: str, hops: int) -> _Node:
+    def _follow(self, link: Any, node: Reached, where: str, hops: int) -> Reached:
         if isinstance(link, self.h5py.SoftLink):
             start = self._files[node.file] if link.path.startswith("/") else node.obj
             found = self._walk(start, node.file, link.path.split("/"), where, hops=hops)
@@ -224,7 +225,7 @@ class FileAccess:
         except OSError as exc:
             raise DatasetError(f"{self._at(where)}: cannot be read ({exc})") from None
 
-    def _dataset(self, where: str) -> _Node:
+    def _dataset(self, where: str) -> Reached:
         node = self.node(where)
         if node is None:
             raise DatasetError(f"{self._at(where)}: missing")
@@ -235,7 +236,7 @@ class FileAccess:
             raise DatasetError(f"{self._at(where)}: holds {dtype}, not numbers")
         return node
 
-    def _storage(self, node: _Node, where: str) -> Any:
+    def _storage(self, node: Reached, where: str) -> Any:
         """The dataset, once whatever it reads outside itself is checked."""
         dataset = node.obj
         for name, _offset, _size in dataset.external or ():
@@ -245,7 +246,7 @@ class FileAccess:
             self._check_virtual(node, where)
         return dataset
 
-    def _check_virtual(self, node: _Node, where: str) -> None:
+    def _check_virtual(self, node: Reached, where: str) -> None:
         for source in node.obj.virtual_sources():
             what = f"a virtual dataset reading {source.file_name}:{source.dset_name}"
             if "%" in source.file_name or "%" in source.dset_name:
@@ -272,7 +273,7 @@ class FileAccess:
 
     def attribute(self, where: str, key: str) -> Any:
         """Attribute ``key`` of the object at ``where`` (None if absent), size checked."""
-        node = self.node(where) if where else _Node(self.handle, None, "", self._own)
+        node = self.node(where) if where else Reached(self.handle, None, "", self._own)
         if node is None or key not in node.obj.attrs:
             return None
         here = f"{self._at(where or '/')}.attrs[{key!r}]"

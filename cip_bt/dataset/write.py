@@ -21,10 +21,10 @@ FORMAT = "cip_bt-demonstrations"
 FORMAT_VERSION = 2
 """The version of the layout :func:`export_dataset` writes. 2 added robomimic's
 transitions (``next_obs``, ``actions``, ``rewards``, ``dones``) and its integer
-``env_args['type']``; :func:`read_dataset` reads 1 and 2."""
+``env_args['type']``; :func:`~cip_bt.dataset.read_dataset` reads 1 and 2."""
 
 READS_VERSIONS = (1, 2)
-"""The versions of cip_bt's own layout :func:`read_dataset` reads."""
+"""The versions of cip_bt's own layout :func:`~cip_bt.dataset.read_dataset` reads."""
 
 _COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
 

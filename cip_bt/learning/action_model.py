@@ -91,7 +91,6 @@ class ActionModel:
         seed: random state of the k-means initialisation of EM.
         noise_floor: per-dimension sensor-resolution standard deviation, shape (15,).
         whitening: per-step block-diagonal whitening matrices, shape (N, 15, 15).
-        raw_thresholds: Eq. 4's value per modality before the floor (read-only).
         threshold_rule: the name of the rule that made the thresholds (one of
             :data:`~cip_bt.learning.thresholds.THRESHOLD_RULES`; kept by :meth:`refine`
             and :meth:`split`).
