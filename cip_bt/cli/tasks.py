@@ -54,7 +54,8 @@ def cmd_teach(args: argparse.Namespace) -> int:
     check_scene(args.scene)
     out = Path(args.out or f"out/{args.scene}")
     if args.web:
-        return _save_taught(*_teach_web(args, out), out)
+        session, ended = _teach_web(args, out)
+        return _save_taught(session, ended, out)
     teacher = TerminalTeacher(seed=args.seed)
     demonstrator = _recorded_teacher(args, teacher) if args.from_dataset else teacher
     ended = None
@@ -185,7 +186,7 @@ def run_record(execution, *, graph, scene: str, wall_s: float, code: int) -> dic
     and ``exit_code``; for a graph with loops also ``retries`` (each restart) and
     ``retry_limit`` (the limit that ended the run, or None).
     """
-    from cip_bt.robot import CONTROL_RATE_HZ
+    from cip_bt.state import CONTROL_RATE_HZ
 
     done = execution.to_dict()
     return {

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ElementTree
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +22,7 @@ import yaml
 
 from cip_bt.data import ROBOTS_DIR
 from cip_bt.errors import RobotConfigError
-from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import CONTROL_RATE_HZ
 
 DEFAULT_ROBOT = ROBOTS_DIR / "panda.yaml"
 """The Panda description used unless another file is given."""
@@ -238,7 +238,7 @@ class _Fields:
 
     def params(self, cls: type, raw: dict[str, Any], key: str) -> Any:
         """A section whose fields are all finite positive numbers, as ``cls``."""
-        names = list(cls.__dataclass_fields__)
+        names = [item.name for item in fields(cls)]
         section = self.section(raw, key, names)
         values = {}
         for name in names:

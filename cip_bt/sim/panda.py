@@ -21,13 +21,14 @@ import pybullet as pb
 import pybullet_data
 
 from cip_bt.errors import SimulationError
-from cip_bt.robot import CONTROL_RATE_HZ, GripperRule
+from cip_bt.robot import GripperRule
 from cip_bt.sim.config import RobotConfig
 from cip_bt.sim.controller import ImpedanceController
 from cip_bt.sim.gripper import Gripper
 from cip_bt.sim.sensors import WristSensor
 from cip_bt.sim.setpoint import SetpointInterpolator
 from cip_bt.state import (
+    CONTROL_RATE_HZ,
     GRASP_STATUS,
     GRIPPER_WIDTH,
     ORIENTATION,
@@ -188,15 +189,15 @@ class SimRobot:
         c = self.client
         hand = self.config.sensor_joint
         links = [hand] + list(self.config.finger_joints)
-        masses = []
+        masses_of: list[float] = []
         centres = []
         for link in links:
             info = pb.getDynamicsInfo(self.body, link, physicsClientId=c)
             joint = pb.getJointInfo(self.body, link, physicsClientId=c)
             offset = np.zeros(3) if link == hand else np.asarray(joint[14])
-            masses.append(info[0])
+            masses_of.append(info[0])
             centres.append(offset + np.asarray(info[3]))
-        masses = np.asarray(masses)
+        masses = np.asarray(masses_of)
         com = (masses[:, None] * np.asarray(centres)).sum(axis=0) / masses.sum()
         com[1] = 0.0  # symmetric fingers
         link_com = np.asarray(pb.getDynamicsInfo(self.body, hand, physicsClientId=c)[3])

@@ -17,7 +17,7 @@ from cip_bt.records import (
     RetryLimitRecord,
     RetryRecord,
 )
-from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.state import CONTROL_RATE_HZ
 from cip_bt.task_tree import TaskTree
 
 if TYPE_CHECKING:
@@ -178,6 +178,7 @@ def running_action(tree: TaskTree) -> tuple[str, int] | None:
     """
     for node in tree.decorated.iterate():
         if isinstance(node, TrackAction) and node.status == Status.RUNNING:
+            assert node.last_step is not None  # a RUNNING tracker has measured a step
             return node.action, int(node.last_step)
     return None
 

@@ -18,8 +18,7 @@ from typing import TYPE_CHECKING, Any
 from py_trees.common import Status
 
 from cip_bt.behaviours import AnomalyGuard
-from cip_bt.robot import CONTROL_RATE_HZ
-from cip_bt.state import MODALITIES
+from cip_bt.state import CONTROL_RATE_HZ, MODALITIES
 from cip_bt.web.hub import Hub
 from cip_bt.web.svg import graph_source, statuses, tree_source
 

@@ -1,5 +1,5 @@
-"""mypy finds no error in cip_bt.web (the teaching and simulation it imports are not
-checked here: tests/test_types.py leaves them out)."""
+"""mypy finds no error in cip_bt.web even with untyped definitions disallowed (the rest
+of cip_bt, checked by tests/test_types.py, is followed silently)."""
 
 from __future__ import annotations
 
