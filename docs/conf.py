@@ -112,6 +112,12 @@ nitpick_ignore = [
     ("py:class", "py_trees.composites.Sequence"),
     ("py:class", "py_trees.decorators.Decorator"),
     ("py:class", "py_trees.trees.BehaviourTree"),
+    # aiohttp (the web app's server)
+    ("py:class", "aiohttp.web_app.Application"),
+    ("py:class", "aiohttp.web_request.Request"),
+    ("py:class", "aiohttp.web_response.Response"),
+    ("py:class", "aiohttp.web_response.StreamResponse"),
+    ("py:exc", "aiohttp.web_exceptions.HTTPException"),
     # BehaviorTree.CPP's Python bindings, graphviz, pinocchio
     ("py:class", "behaviortreepy._behaviortreepy.BehaviorTreeFactory"),
     ("py:class", "behaviortreepy._behaviortreepy.NodeStatus"),

@@ -62,13 +62,11 @@ class CameraView:
     quality: int = 80
 
 
-Snapshot = tuple[str, list[tuple[int, Any, Any, list[float]]]]
-"""The world's condition, and every body's id, base position, base orientation and
-joint positions."""
 
 
-def snapshot(world: World) -> Snapshot:
-    """What the mirror needs to show ``world`` as it is now."""
+def snapshot(world: World) -> tuple[str, list[tuple[int, Any, Any, list[float]]]]:
+    """What the mirror needs to show ``world`` as it is now: its condition, and every
+    body's id, base position, base orientation and joint positions."""
     client = world.client
     bodies = []
     for index in range(pb.getNumBodies(physicsClientId=client)):
@@ -167,7 +165,7 @@ class MirrorCamera:
         self._lock = threading.Condition()
         self._frame = b""
         self._frame_id = 0
-        self._poses: Snapshot | None = None
+        self._poses: tuple[str, list] | None = None
         self._poses_id = 0
         self._taken = 0.0
         self._closed = False
