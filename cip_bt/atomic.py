@@ -16,7 +16,12 @@ import secrets
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-__all__ = ["atomic_path", "create_temporary", "fsync_folder", "write_atomically"]
+try:
+    import fcntl
+except ImportError:  # not POSIX: no folder locks
+    fcntl = None  # type: ignore[assignment]
+
+__all__ = ["atomic_path", "create_temporary", "folder_lock", "fsync_folder", "write_atomically"]
 
 
 def write_atomically(
@@ -98,3 +103,27 @@ def fsync_folder(folder: str | Path) -> None:
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+@contextlib.contextmanager
+def folder_lock(folder: str | Path, *, exclusive: bool) -> Iterator[int | None]:
+    """Hold ``folder`` locked with ``flock``: exclusively to write, shared to read.
+
+    Yields the folder's descriptor (to fsync it), or None where folders cannot be
+    locked (not POSIX, or a folder that cannot be opened for a shared lock).
+    """
+    if os.name != "posix" or fcntl is None:
+        yield None
+        return
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        if exclusive:
+            raise
+        yield None
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        yield fd
+    finally:
+        os.close(fd)  # releases the lock

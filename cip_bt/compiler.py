@@ -66,6 +66,7 @@ from cip_bt.behaviours import (
 )
 from cip_bt.graph import Action, TaskGraph
 from cip_bt.learning import AnomalyMonitor
+from cip_bt.policies import TaskPolicies, with_policies
 from cip_bt.robot import Robot
 
 
@@ -76,8 +77,11 @@ def compile_tree(
     namespace: str | None = None,
     board: TaskBoard | None = None,
     monitoring: bool | Mapping[str, bool] = True,
+    policies: TaskPolicies | None = None,
 ) -> py_trees.behaviour.Behaviour:
-    """Build the behaviour tree of ``graph``; its root is the first action's sequence.
+    """Build the behaviour tree of ``graph``; its root is the first action's sequence
+    (in a :class:`~cip_bt.behaviours.PolicySelector` with the policy behaviours, when
+    ``policies`` name any other than hold).
 
     Args:
         graph: the task graph; validated first.
@@ -89,6 +93,8 @@ def compile_tree(
             one to be able to release its keys with ``board.close()``.
         monitoring: False to switch anomaly detection off everywhere, or a mapping of
             action names to switches (actions not named stay monitored).
+        policies: what the robot does at an anomaly while the question waits
+            (:class:`~cip_bt.policies.TaskPolicies`); None holds, as CIP does.
 
     Returns:
         The root behaviour.
@@ -96,7 +102,10 @@ def compile_tree(
     graph.validate()
     if board is None:
         board = TaskBoard(namespace or f"/cip_bt/{graph.name}")
-    return CompiledTree.of_valid(graph, robot, board=board, monitoring=monitoring).root
+    compiled = CompiledTree.of_valid(
+        graph, robot, board=board, monitoring=monitoring, policies=policies
+    )
+    return compiled.root
 
 
 class CompiledTree:
@@ -111,6 +120,8 @@ class CompiledTree:
         robot: what the behaviours command and measure.
         board: the board every behaviour publishes on.
         monitoring: as for :func:`compile_tree`.
+        policies: as for :func:`compile_tree`; the policy behaviours are built anew
+            at each compilation (a few nodes).
 
     Attributes:
         root: the root behaviour of the latest compilation.
@@ -124,10 +135,12 @@ class CompiledTree:
         *,
         board: TaskBoard,
         monitoring: bool | Mapping[str, bool] = True,
+        policies: TaskPolicies | None = None,
     ) -> None:
         graph.validate()
         self.robot = robot
         self.board = board
+        self.policies = policies
         self.built = 0
         self._kept: dict[tuple, list[py_trees.behaviour.Behaviour]] = {}
         self.root = self._compile(graph, _switches(graph, monitoring))
@@ -140,11 +153,13 @@ class CompiledTree:
         *,
         board: TaskBoard,
         monitoring: bool | Mapping[str, bool] = True,
+        policies: TaskPolicies | None = None,
     ) -> CompiledTree:
         """The compiled tree of a graph the caller has just validated."""
         compiled = cls.__new__(cls)
         compiled.robot = robot
         compiled.board = board
+        compiled.policies = policies
         compiled.built = 0
         compiled._kept = {}
         compiled.root = compiled._compile(graph, _switches(graph, monitoring))
@@ -190,6 +205,9 @@ class CompiledTree:
         self._kept = {}  # a failed build keeps nothing it may have relinked
         with sequential_ids(), _collector_paused():
             root = compiler.node(graph.start.id)
+            root = with_policies(
+                root, graph, self.policies, robot=self.robot, board=self.board
+            )
         self._kept = compiler.made
         self.built = compiler.built
         return root

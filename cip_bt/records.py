@@ -181,3 +181,46 @@ class RetryLimitRecord:
             f"retry limit reached: {self.action} led back to {self.loop} once more after "
             f"{self.retries} retries"
         )
+
+
+@dataclass(frozen=True)
+class PolicyRecord:
+    """What a policy did with the robot after an anomaly, while the question waits.
+
+    Published when the policy takes the robot (``status`` "running", before its first
+    command) and again when it ends ("done", or "stopped" when it was stopped or a
+    fault ended it). The robot is held at the end either way.
+
+    Attributes:
+        policy: the policy ("retreat" or "reject").
+        action: the action whose anomaly it answered.
+        t_anomaly: the step of that anomaly.
+        pose: the named pose the policy went to last ("safe", "start", ...).
+        status: "running", "done" or "stopped".
+        measurements: the samples measured while the policy moved the robot, one per
+            tick, shape (M, 15): what happened after the anomaly. Never a completion of
+            the action: a policy does not resume it.
+    """
+
+    policy: str
+    action: str
+    t_anomaly: int
+    pose: str
+    status: str
+    measurements: np.ndarray = field(repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain types for logs and YAML (the measurements summarised by their count)."""
+        return {
+            "policy": self.policy,
+            "action": self.action,
+            "t_anomaly": int(self.t_anomaly),
+            "pose": self.pose,
+            "status": self.status,
+            "n_measurements": int(len(self.measurements)),
+        }
+
+    def describe(self) -> str:
+        """One line for a person."""
+        verb = {"reject": "rejected the part", "retreat": "retreated"}.get(self.policy, self.policy)
+        return f"{verb} after the anomaly in {self.action}; at {self.pose} ({self.status})"

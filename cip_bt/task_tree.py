@@ -17,6 +17,7 @@ from cip_bt.behaviours import (
 )
 from cip_bt.compiler import CompiledTree
 from cip_bt.graph import TaskGraph
+from cip_bt.policies import TaskPolicies
 from cip_bt.robot import Robot
 
 
@@ -53,6 +54,10 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         name: the behaviour's name; the graph's name by default.
         monitoring: False runs every action without anomaly detection (as when a user,
             not the robot, decides where decision states go).
+        policies: what the robot does at an anomaly while its question waits
+            (:class:`~cip_bt.policies.TaskPolicies`: hold, retreat, reject and
+            continue); None holds where it stopped. The task's :attr:`policy` says
+            what a policy did.
 
     Attributes:
         compiled: the :class:`~cip_bt.compiler.CompiledTree` whose root is the child.
@@ -66,15 +71,19 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         namespace: str | None = None,
         name: str | None = None,
         monitoring: bool = True,
+        policies: TaskPolicies | None = None,
     ) -> None:
         self.graph = graph
         self.robot = robot
         self.monitoring = bool(monitoring)
+        self.policies = policies
         name = name or graph.name
         self.board = TaskBoard(namespace or unique_namespace(), name=f"cip_bt/{name}")
         # Cleanup if it is dropped unclosed; holds the board, never the task.
         self._release = weakref.finalize(self, self.board.close)
-        self.compiled = CompiledTree(graph, robot, board=self.board, monitoring=self.monitoring)
+        self.compiled = CompiledTree(
+            graph, robot, board=self.board, monitoring=self.monitoring, policies=policies
+        )
         super().__init__(name=name, child=self.compiled.root)
         self.compiled_revision = graph.revision
         self._tip: py_trees.behaviour.Behaviour | None = None
@@ -141,6 +150,8 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
                 reasons.append(f"fault in {self.fault.node}: {self.fault.reason}")
             if self.retry_limit is not None:
                 reasons.append(self.retry_limit.describe())
+            if self.policy is not None:
+                reasons.append(self.policy.describe())
             if reasons:
                 self.feedback_message = "; ".join(reasons)
         elif status == Status.SUCCESS:

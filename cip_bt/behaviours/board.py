@@ -10,6 +10,7 @@ from cip_bt.records import (
     AnomalyRecord,
     DecisionRecord,
     FaultRecord,
+    PolicyRecord,
     RetryLimitRecord,
     RetryRecord,
 )
@@ -24,8 +25,8 @@ def unique_namespace(prefix: str = "cip_bt") -> str:
 
 class TaskBoard:
     """Read and write access to one task tree's keys: ``anomaly``, ``fault``, ``trace``,
-    ``retries`` (the loops restarted in the run) and ``retry_limit`` (the loop whose
-    limit ended it).
+    ``retries`` (the loops restarted in the run), ``retry_limit`` (the loop whose
+    limit ended it) and ``policy`` (what a policy did with the robot after an anomaly).
 
     One board serves every behaviour of a compiled tree, so two trees with different
     namespaces never see each other's records. Every record is written by assignment
@@ -42,7 +43,7 @@ class TaskBoard:
             ``cip_bt<namespace>`` by default.
     """
 
-    KEYS = ("anomaly", "fault", "trace", "retries", "retry_limit")
+    KEYS = ("anomaly", "fault", "trace", "retries", "retry_limit", "policy")
 
     def __init__(self, namespace: str, *, name: str | None = None) -> None:
         if not isinstance(namespace, str) or not namespace.strip("/"):
@@ -114,6 +115,15 @@ class TaskBoard:
     def retry_limit(self) -> RetryLimitRecord | None:
         """The retry limit that ended the current run, or None."""
         return self._get("retry_limit")
+
+    @property
+    def policy(self) -> PolicyRecord | None:
+        """What a policy did after the run's anomaly, or None."""
+        return self._get("policy")
+
+    def publish_policy(self, record: PolicyRecord) -> None:
+        """Publish what a policy does (or did) with the robot after the anomaly."""
+        self._set("policy", record)
 
     def record_retry(self, record: RetryRecord) -> None:
         """Add a restarted loop to the run's retries (a new list, so the write is seen)."""
@@ -187,7 +197,19 @@ class BoardRecords:
         """The retry limit that ended the current (or last) run, or None."""
         return self.board.retry_limit
 
+    @property
+    def policy(self) -> PolicyRecord | None:
+        """What a policy did with the robot after the run's anomaly, or None (hold)."""
+        return self.board.policy
+
 
 def _cleared() -> dict[str, object]:
     """The records of a run that has not started."""
-    return {"anomaly": None, "fault": None, "trace": [], "retries": [], "retry_limit": None}
+    return {
+        "anomaly": None,
+        "fault": None,
+        "trace": [],
+        "retries": [],
+        "retry_limit": None,
+        "policy": None,
+    }

@@ -11,7 +11,8 @@
   and every edit;
 * :mod:`~cip_bt.graph.schema`: the fields of ``graph.yaml`` and their strict reading;
 * :mod:`~cip_bt.graph.files`: the saved folder: the bytes of its two files, one atomic
-  save, locks, loading.
+  save, locks, loading;
+* :mod:`~cip_bt.graph.lineage`: which action a split action's parts came from.
 
 Every name below is importable from here.
 """
@@ -26,6 +27,7 @@ from cip_bt.graph.invariants import (
     NODE_KINDS,
     ORIGINS,
 )
+from cip_bt.graph.lineage import ancestry, split_parents
 from cip_bt.graph.parts import Action, Edit, GraphParts, Node
 from cip_bt.graph.schema import SCHEMA_VERSION
 from cip_bt.graph.task_graph import TaskGraph
@@ -49,6 +51,8 @@ __all__ = [
     "MergeMatch",
     "Node",
     "TaskGraph",
+    "ancestry",
     "saved_files",
+    "split_parents",
     "split_step",
 ]
