@@ -7,8 +7,8 @@ class keeps the built-in base it always had as a second base, so code that catch
 * ``ValueError``: :class:`GraphError` (and :class:`GraphFileError`, an invalid graph on
   disk), :class:`DatasetError`, :class:`RobotConfigError`, :class:`RobotCheckError`,
   :class:`XmlError` (and :class:`XmlMismatch`, an XML naming what its task graph does
-  not have): input that cannot be used; the message names the argument,
-  the file or the field.
+  not have), :class:`InboxError` (a kept question that cannot be answered as asked):
+  input that cannot be used; the message names the argument, the file or the field.
 * ``RuntimeError``: :class:`SessionError`, :class:`SimulationError`: a teaching session
   or a simulation that cannot go on.
 * :class:`RobotFault`: a robot call failed inside a behaviour (the robot has been held);
@@ -38,6 +38,7 @@ __all__ = [
     "GraphError",
     "GraphFileError",
     "GraphFileWarning",
+    "InboxError",
     "RobotCheckError",
     "RobotConfigError",
     "RobotFault",
@@ -88,6 +89,12 @@ class XmlMismatch(XmlError):
 class SessionError(CipBtError, RuntimeError):
     """A teaching step that cannot go on (for example, the robot could not be brought
     back to the state where a decision state goes, or nothing was taught yet)."""
+
+
+class InboxError(CipBtError, ValueError):
+    """A question of the inbox that cannot be answered as asked: unknown, closed, or
+    refused against the graph as it is now (its action or step is gone, or its situation
+    is no longer unknown); the message says why. Nothing was changed."""
 
 
 class SimulationError(CipBtError, RuntimeError):
