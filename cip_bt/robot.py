@@ -116,6 +116,17 @@ class GripperRule:
         self._closed = None
         self._last_h = None
 
+    def state(self) -> tuple[bool | None, float | None, float]:
+        """What the rule remembers: whether it closed, the last h and the last g."""
+        return self._closed, self._last_h, self._last_g
+
+    def restore(self, state: tuple[bool | None, float | None, float]) -> None:
+        """Remember what :meth:`state` returned, as if the same targets had come."""
+        closed, last_h, last_g = state
+        self._closed = None if closed is None else bool(closed)
+        self._last_h = None if last_h is None else float(last_h)
+        self._last_g = float(last_g)
+
     def update(self, target: np.ndarray) -> GripperCommand:
         """Return the gripper command for the 15-D ``target``."""
         g = float(target[GRIPPER_WIDTH])

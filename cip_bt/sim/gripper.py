@@ -69,6 +69,21 @@ class Gripper:
         self.status = NO_OBJECT
         self._still = _STILL_SAMPLES
 
+    def state(self) -> dict[str, float | bool]:
+        """The drive's command and the status's memory, for :meth:`restore`."""
+        return {
+            "close": self.command.close, "width": self.command.width, "status": self.status,
+            "still": self._still, "held_width": self._held_width,
+        }
+
+    def restore(self, state: dict[str, float | bool]) -> None:
+        """Command and remember as :meth:`state` said (the fingers' joints are set apart)."""
+        self.command = GripperCommand(close=bool(state["close"]), width=float(state["width"]))
+        self.status = float(state["status"])
+        self._still = int(state["still"])
+        self._held_width = float(state["held_width"])
+        self._drive()
+
     def apply(self, command: GripperCommand) -> None:
         """Follow ``command``; an open width within the deadband of the last is ignored."""
         width = self._clip(command.width)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from operator import itemgetter
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -241,6 +241,47 @@ class SimRobot:
         self._sample[:] = 0.0
         self._sample[ORIENTATION] = HEMISPHERE
         self._form_sample(position=position, rotation=rotation)
+
+    def state(self) -> dict[str, Any]:
+        """The robot as it is now, as plain values: its joints, gripper, the gripper
+        rule's memory, the wrist filter, the time and the sample. :meth:`restore` puts it
+        back, held where it is (the setpoint at the measured pose)."""
+        states = pb.getJointStates(self.body, self._arm + list(self.config.finger_joints),
+                                   physicsClientId=self.client)
+        closed, last_h, last_g = self.gripper_rule.state()
+        return {
+            "joints": [float(s[0]) for s in states],
+            "velocities": [float(s[1]) for s in states],
+            "gripper": self.gripper.state(),
+            "rule": {"closed": closed, "last_h": last_h, "last_g": last_g},
+            "filtered": [float(v) for v in self.sensor.filtered],
+            "time_steps": int(self._time_steps),
+            "sample": [float(v) for v in self._sample],
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Put the robot back as :meth:`state` found it, held at its measured pose.
+
+        Raises:
+            ValueError: the state does not fit this robot (joint count, sample size).
+        """
+        joints = list(self._arm) + list(self.config.finger_joints)
+        if len(state["joints"]) != len(joints) or len(state["sample"]) != STATE_DIM:
+            raise ValueError(f"a robot state of {len(joints)} joints and a {STATE_DIM}-D "
+                             "sample is needed")
+        for index, angle, speed in zip(joints, state["joints"], state["velocities"],
+                                       strict=True):
+            pb.resetJointState(self.body, index, float(angle), float(speed),
+                               physicsClientId=self.client)
+        self.gripper.restore(state["gripper"])
+        rule = state["rule"]
+        self.gripper_rule.restore((rule["closed"], rule["last_h"], rule["last_g"]))
+        self.sensor.filtered = np.array(state["filtered"], dtype=np.float64)
+        self._time_steps = int(state["time_steps"])
+        self._read_state()
+        self._stepped = False
+        self._sample[:] = state["sample"]
+        self.hold()
 
     # ------------------------------------------------------------- protocol
     def measure(self) -> np.ndarray:

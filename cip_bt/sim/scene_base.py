@@ -197,6 +197,32 @@ class Scene(ABC):
             pb.removeBody(getattr(self, name), physicsClientId=self.client)
             setattr(self, name, box(self.client, **spec))
 
+    def snapshot(self) -> dict[str, Any]:
+        """The movable objects as they are now (pose and velocity, plain values), for
+        :meth:`restore`."""
+        bodies = []
+        for name in self._movables:
+            body = getattr(self, name)
+            position, orientation = pb.getBasePositionAndOrientation(
+                body, physicsClientId=self.client
+            )
+            linear, angular = pb.getBaseVelocity(body, physicsClientId=self.client)
+            bodies.append({"name": name, "position": list(position),
+                           "orientation": list(orientation), "linear": list(linear),
+                           "angular": list(angular)})
+        return {"bodies": bodies}
+
+    def restore(self, snapshot: dict[str, Any]) -> None:
+        """Put the movable objects back as :meth:`snapshot` found them (after a reset
+        with the same condition and seed)."""
+        for entry in snapshot["bodies"]:
+            body = getattr(self, entry["name"])
+            pb.resetBasePositionAndOrientation(
+                body, entry["position"], entry["orientation"], physicsClientId=self.client
+            )
+            pb.resetBaseVelocity(body, entry["linear"], entry["angular"],
+                                 physicsClientId=self.client)
+
     # Shared helpers.
     def _movable(
         self, name: str, *, size: tuple[float, float, float], mass: float,

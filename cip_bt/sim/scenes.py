@@ -2,12 +2,14 @@
 
 :mod:`cip_bt.sim.scene_base` holds what every scene is made of (:class:`Scene`,
 :class:`Task`, :class:`Pose`); :mod:`cip_bt.sim.paper_scenes` the paper's scenes;
-:mod:`cip_bt.sim.beyond_scenes` the scenes beyond its limits.
+:mod:`cip_bt.sim.beyond_scenes` the scenes beyond its limits; :mod:`cip_bt.sim.conveyor`
+box sorting on a running belt.
 """
 
 from __future__ import annotations
 
 from cip_bt.sim.beyond_scenes import BoxSortingThree, LatePart
+from cip_bt.sim.conveyor import ConveyorSorting
 from cip_bt.sim.paper_scenes import BoxSorting, ContactSorting, Reorientation
 from cip_bt.sim.scene_base import (
     ALUMINIUM_DENSITY,
@@ -30,6 +32,7 @@ __all__ = [
     "BoxSorting",
     "BoxSortingThree",
     "ContactSorting",
+    "ConveyorSorting",
     "LatePart",
     "Pose",
     "Reorientation",
@@ -40,6 +43,9 @@ __all__ = [
 ]
 
 SCENES: dict[str, type[Scene]] = {
-    cls.name: cls for cls in (BoxSorting, Reorientation, ContactSorting, BoxSortingThree, LatePart)
+    cls.name: cls
+    for cls in (
+        BoxSorting, Reorientation, ContactSorting, BoxSortingThree, LatePart, ConveyorSorting
+    )
 }
 """Scene names and their classes."""

@@ -50,6 +50,8 @@ class World:
         gui: whether the world is shown in a window.
         realtime: if True, :meth:`step` waits so that simulated time keeps pace with
             the wall clock (for watching in the GUI); False runs as fast as it can.
+        steps: the ticks stepped since the world was built, resets included (what a
+            whole session spent in simulated time).
     """
 
     def __init__(
@@ -67,6 +69,7 @@ class World:
             _check_display()
         self.gui = gui
         self.realtime = False
+        self.steps = 0
         self._pace_origin: tuple[float, float] | None = None
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.client < 0:
@@ -124,6 +127,7 @@ class World:
         """
         self._check_open()
         self.robot.run_tick()
+        self.steps += 1
         if self._scene.moves:
             self._scene.advance(self.time, self.robot.measure()[:3])
         if self.realtime:

@@ -27,6 +27,7 @@ CONDITIONS = {
         "small-heavy",
     ),
     "late-part": ("on-time", "late"),
+    "conveyor": ("wide-light", "wide-heavy", "small-light", "small-heavy"),
 }
 
 
