@@ -129,6 +129,12 @@ class CipSession:
         self.log_edit()
         return self.graph
 
+    def resume(self, graph: TaskGraph) -> TaskGraph:
+        """Go on teaching ``graph`` (a saved one, say), as if :meth:`teach` made it."""
+        self.graph = graph
+        self.tree = TaskTree(graph, self.world.robot, namespace=f"/cip_bt/{self.task_name}")
+        return graph
+
     def run(
         self,
         condition: str,
@@ -143,14 +149,13 @@ class CipSession:
             condition: the scene's condition.
             seed: the scene's placement; a fresh one by default.
             learn: False executes only (an evaluation run).
-            watch: called after every tick (to record what the monitors saw); what it
-                returns is ignored.
+            watch: called after every tick, the last one included (to record what the
+                monitors saw); what it returns is ignored.
         """
         tree = self._require_tree()
         world = self.world
         world.reset(condition, self.next_seed() if seed is None else seed)
-        until = None if watch is None else (lambda: bool(watch()) and False)
-        execution = execute(tree, world, until=until)
+        execution = execute(tree, world, after_tick=watch)
         self.executions.append(execution)
         self.log.add("run", execution.describe(), **execution.to_dict())
         if execution.anomaly is not None:
@@ -221,6 +226,12 @@ class CipSession:
         graph = self._require_graph()
         choice = Choice(self.teacher.choose(anomaly, world=self.world, graph=graph))
         self.log.add("choice", f"  the user answers: {choice.value}", choice=choice.value)
+        self.apply(choice, anomaly, start=start)
+        return choice
+
+    def apply(self, choice: Choice, anomaly: AnomalyRecord, *, start: int = 1) -> None:
+        """Do ``choice`` about ``anomaly``, the robot where it stopped (abort: nothing)."""
+        graph = self._require_graph()
         if choice == Choice.EXTEND and graph.branch_decision(anomaly) is not None:
             self.add_branch(anomaly, start=start)
         elif choice == Choice.EXTEND:
@@ -229,7 +240,6 @@ class CipSession:
             self.refine_auto(anomaly)
         elif choice == Choice.REFINE_USER:
             self.refine_user(anomaly)
-        return choice
 
     def extend(self, anomaly: AnomalyRecord, *, start: int = 1) -> str:
         """Graph extension (Sect. 4.3); returns the new decision state's id."""

@@ -140,8 +140,13 @@ def tick_in_world(
     world: World,
     *,
     until: Callable[[], bool] | None = None,
+    after_tick: Callable[[], object] | None = None,
 ) -> tuple[Status, int]:
     """Tick ``root`` with ``world.step()`` between ticks until it ends (or ``until()``).
+
+    ``after_tick`` (what it returns is ignored) is called after every tick, the last
+    one included, before ``until`` and before the world steps: a recorder sees the tick
+    in which the task ended (at an anomaly, say) as well.
 
     A run still going after :data:`MAX_TICKS` or stopped by ``until`` is stopped
     (INVALID), which holds the robot. So is a run during which anything raises (a
@@ -154,6 +159,8 @@ def tick_in_world(
         while ticks < MAX_TICKS:
             root.tick_once()
             ticks += 1
+            if after_tick is not None:
+                after_tick()
             if root.status != Status.RUNNING or (until is not None and until()):
                 break
             world.step()
@@ -189,6 +196,7 @@ def execute(
     *,
     stop_at: tuple[str, int] | tuple[str, int, int] | None = None,
     until: Callable[[], bool] | None = None,
+    after_tick: Callable[[], object] | None = None,
 ) -> Execution:
     """Execute a task graph's tree in ``world``, already reset to the run's condition.
 
@@ -204,6 +212,8 @@ def execute(
         until: called after every tick while the task runs (before the world steps);
             True stops the run there as ``stop_at`` does. With ``stop_at``, either
             stops it.
+        after_tick: called after every tick, the last one included (see
+            :func:`tick_in_world`).
 
     The run always starts at step 0: a tree left RUNNING by its caller is stopped
     first (holding the robot). Whatever raises during the run (``world.step()``, say)
@@ -222,7 +232,7 @@ def execute(
         def stop() -> bool:
             return reached() or (until is not None and until())
 
-    status, ticks = tick_in_world(tree, world, until=stop)
+    status, ticks = tick_in_world(tree, world, until=stop, after_tick=after_tick)
     if status != Status.RUNNING:
         settle(world)
     anomaly = tree.anomaly
