@@ -24,6 +24,7 @@ FORBIDDEN = (
     "cip_bt.figures",
     "cip_bt.__main__",  # python -m cip_bt: the command line
     "cip_bt.web",
+    "cip_bt.conveyor",
 )
 """What the library must not import."""
 

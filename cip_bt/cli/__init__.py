@@ -13,6 +13,9 @@ Subcommands::
     cip-bt study   --sweep NAME [--users N] ...          one of the study's sweeps
     cip-bt dataset export GRAPH FILE.h5                  trials and log to HDF5
     cip-bt dataset import FILE.h5 --out DIR              a task graph from HDF5
+    cip-bt policy  GRAPH [--default reject] ...          what it does at an anomaly
+    cip-bt inbox   list|show|answer|dismiss|clear GRAPH  questions answered later
+    cip-bt conveyor [--parts N] [--seed N]               a running belt, unattended
 
 GRAPH is a folder with ``graph.yaml`` and ``models.npz``, or, when no such folder
 exists, the name of a shipped task graph (``cip-bt trees`` lists them). ``teach`` and
@@ -28,7 +31,8 @@ about, with a non-zero exit status (``--debug`` shows the traceback instead).
 The package: :mod:`~cip_bt.cli.parser` builds the parser from the groups of
 subcommands, each a module with its ``cmd_*`` functions and ``add_parsers``:
 :mod:`~cip_bt.cli.tasks` (demo, teach, run, render, trees), :mod:`~cip_bt.cli.study`,
-:mod:`~cip_bt.cli.dataset` and :mod:`~cip_bt.cli.export`; :mod:`~cip_bt.cli.common`
+:mod:`~cip_bt.cli.dataset`, :mod:`~cip_bt.cli.export`, :mod:`~cip_bt.cli.policy`,
+:mod:`~cip_bt.cli.inbox` and :mod:`~cip_bt.cli.conveyor`; :mod:`~cip_bt.cli.common`
 holds what they share.
 """
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cip_bt.cli import dataset, evaluate, export, study, tasks
+from cip_bt.cli import conveyor, dataset, evaluate, export, inbox, policy, study, tasks
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -24,4 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
     dataset.add_parsers(sub)
     export.add_parsers(sub)
     evaluate.add_parsers(sub)
+    inbox.add_parsers(sub)
+    policy.add_parsers(sub)
+    conveyor.add_parsers(sub)
     return parser

@@ -23,6 +23,7 @@ from cip_bt.cli.common import (
     render,
     warn_scene,
 )
+from cip_bt.cli.policy import run_policies
 from cip_bt.errors import CliError
 
 
@@ -158,7 +159,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         args.scene, condition=args.condition, seed=args.seed, gui=args.gui, robot=args.robot
     ) as world:
         world.realtime = args.gui
-        tree = TaskTree(graph, world.robot)
+        tree = TaskTree(graph, world.robot, policies=run_policies(args, graph))
         if not args.json:
             print(
                 f"running {graph.name} (revision {graph.revision}) on "
@@ -317,6 +318,9 @@ def _add_run(sub) -> None:
         "--json", action="store_true",
         help="print one JSON object: success, path, anomaly, fault, duration, exit_code",
     )
+    run.add_argument("--policy", choices=("hold", "retreat", "reject"), default=None,
+                     help="what the robot does at an anomaly (default: the folder's "
+                     "policies.json, else hold; see cip-bt policy)")
     _add_web(run, "watch the runs in the browser: a local web app (runs started")
     run.set_defaults(func=cmd_run)
 
