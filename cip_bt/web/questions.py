@@ -1,4 +1,4 @@
-"""The robot's questions and their answers, as explicit objects.
+r"""The robot's questions and their answers, as explicit objects.
 
 A teaching session asks (:meth:`QuestionBox.ask`) and waits; the page or a script
 answers (:meth:`QuestionBox.answer`) by the question's id. A question stays pending
@@ -7,8 +7,11 @@ mid-question leaves it pending (the robot held), and any client that connects la
 sees it in :meth:`QuestionBox.pending`.
 
 Every question has the same shape whatever it asks (:class:`Question`: id, kind, text,
-choices, context), so questions kept to be answered later can go through the same
-box: ``pending()`` already lists them all, and ``answer`` is keyed by id.
+choices, context), so questions kept to be answered later go through the same box: a
+session :meth:`~QuestionBox.post`\ s the inbox's questions (kind ``inbox``, ids
+``inbox-q1``, ...) beside its own, waits for whichever is answered first
+(:meth:`~QuestionBox.wait_any`) and withdraws the others; ``pending()`` lists them all,
+and ``answer`` is keyed by id.
 """
 
 from __future__ import annotations
@@ -23,9 +26,9 @@ from typing import Any
 from cip_bt.errors import CipBtError
 from cip_bt.web.errors import RequestError
 
-KINDS = ("anomaly", "merge", "demonstration", "next")
+KINDS = ("anomaly", "merge", "demonstration", "next", "inbox")
 """What a question asks: what to do at an anomaly, whether to merge a new action,
-how to demonstrate, and what the session does next."""
+how to demonstrate, what the session does next, and an anomaly kept in the inbox."""
 
 
 class Stopped(CipBtError, RuntimeError):
@@ -124,32 +127,74 @@ class QuestionBox:
             Stopped: the box stopped before an answer came (the question is withdrawn).
             ValueError: an unknown kind, no choices, or two choices with one id.
         """
+        question = self.post(kind, text, choices, context=context)
+        return self.wait_any([question.id])[1]
+
+    def post(
+        self,
+        kind: str,
+        text: str,
+        choices: Sequence[Option],
+        *,
+        context: dict[str, Any] | None = None,
+        question_id: str | None = None,
+    ) -> Question:
+        """Put a question up without waiting (see :meth:`wait_any`); returns it.
+
+        Args:
+            question_id: its id (``inbox-q3``); a fresh ``q<n>`` by default.
+
+        Raises:
+            Stopped: the box has stopped.
+            ValueError: an unknown kind, no choices, two choices with one id, or an id
+                that is pending already.
+        """
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         ids = [c.id for c in choices]
         if not ids or len(set(ids)) != len(ids):
             raise ValueError(f"choices must be at least one, with distinct ids: {ids}")
         question = Question(
-            id=f"q{next(_ids)}", kind=kind, text=text, choices=tuple(choices),
+            id=question_id or f"q{next(_ids)}", kind=kind, text=text, choices=tuple(choices),
             context=dict(context or {}), asked=time.time(),
         )
         with self._lock:
             if self._stopped:
                 raise Stopped("the session is stopping")
+            if question.id in self._pending:
+                raise ValueError(f"a question {question.id!r} is pending already")
             self._pending[question.id] = question
         self._changed()
+        return question
+
+    def wait_any(self, question_ids: Sequence[str]) -> tuple[str, str]:
+        """Wait until one of the posted questions ``question_ids`` is answered; returns
+        its id and the choice. That one is withdrawn; the others stay pending.
+
+        Raises:
+            Stopped: the box stopped first (every one of them is withdrawn).
+        """
+        wanted = list(question_ids)
         try:
             with self._lock:
-                while question.id not in self._answers and not self._stopped:
+                while not self._stopped:
+                    done = next((q for q in wanted if q in self._answers), None)
+                    if done is not None:
+                        wanted = [done]
+                        return done, self._answers.pop(done)
                     # a timeout keeps Ctrl-C responsive in the waiting thread
                     self._lock.wait(0.5)
-                if question.id not in self._answers:
-                    raise Stopped("the session is stopping")
-                return self._answers.pop(question.id)
+                raise Stopped("the session is stopping")
         finally:
-            with self._lock:
-                self._pending.pop(question.id, None)
-            self._changed()
+            self.withdraw(*wanted)
+
+    def withdraw(self, *question_ids: str) -> None:
+        """Take questions down unanswered (an answer already given is dropped too)."""
+        with self._lock:
+            for question_id in question_ids:
+                self._pending.pop(question_id, None)
+                self._answers.pop(question_id, None)
+        self._changed()
 
     def answer(self, question_id: str, choice: str) -> Question:
         """Answer a pending question; returns it.

@@ -87,3 +87,39 @@ def test_a_question_needs_distinct_choices_and_a_known_kind():
         box.ask("riddle", "?", CHOICES)
     with pytest.raises(ValueError, match="distinct"):
         box.ask("next", "?", [Option("a", "a"), Option("a", "b")])
+
+
+def test_posted_questions_wait_together_and_the_first_answered_is_returned():
+    box = QuestionBox()
+    kept = box.post("inbox", "kept q3", CHOICES, question_id="inbox-q3")
+    live = box.post("next", "quit?", [Option("quit", "quit")])
+    assert [q.id for q in box.pending()] == ["inbox-q3", live.id] and kept.kind == "inbox"
+    with pytest.raises(ValueError, match="'inbox-q3' is pending already"):
+        box.post("inbox", "again", CHOICES, question_id="inbox-q3")
+    results: list = []
+    thread = threading.Thread(target=lambda: results.append(box.wait_any(["inbox-q3", live.id])))
+    thread.start()
+    box.answer("inbox-q3", "abort")
+    thread.join(5)
+    assert results == [("inbox-q3", "abort")]
+    assert [q.id for q in box.pending()] == [live.id]  # the other stays up until withdrawn
+    box.withdraw(live.id)
+    assert box.pending() == []
+
+
+def test_a_stop_withdraws_every_posted_question_it_waited_for():
+    box = QuestionBox()
+    first = box.post("inbox", "kept", CHOICES, question_id="inbox-q1")
+    results: list = []
+
+    def wait() -> None:
+        try:
+            box.wait_any([first.id])
+        except Stopped as exc:
+            results.append(exc)
+
+    thread = threading.Thread(target=wait)
+    thread.start()
+    box.stop()
+    thread.join(5)
+    assert isinstance(results[0], Stopped) and box.pending() == []
