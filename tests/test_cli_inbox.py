@@ -103,3 +103,11 @@ def test_inbox_commands_refuse_what_is_not_there(folder, tmp_path, capsys):
     assert main(["inbox", "answer", str(folder), "q1", "extend"]) == EXIT_ERROR
     assert "--scene is needed: graph 'grasp' is not named after a scene" in (
         capsys.readouterr().err)
+
+
+def test_inbox_answer_needs_an_id_and_a_choice_unless_the_page_answers(folder, capsys):
+    assert main(["inbox", "answer", str(folder)]) == EXIT_ERROR
+    assert "give the question's ID and the CHOICE (or --web" in capsys.readouterr().err
+    assert main(["inbox", "answer", str(folder), "q1", "--web"]) == EXIT_ERROR
+    assert "with --web the page says which question to answer" in capsys.readouterr().err
+    assert load_inbox(folder, graph="grasp").get("q1").is_open

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-from cip_bt.cli.common import EXIT_OK, check_scene, load
+from cip_bt.cli.common import EXIT_ERROR, EXIT_OK, check_scene, load
+from cip_bt.cli.tasks import _add_web
 from cip_bt.errors import CliError, InboxError
 
 
@@ -78,6 +80,10 @@ def cmd_inbox_answer(args: argparse.Namespace) -> int:
     from cip_bt.inbox import group_questions, save_inbox
     from cip_bt.teaching.later import answer_question
 
+    if args.web:
+        return _answer_web(args)
+    if args.id is None or args.choice is None:
+        raise CliError("give the question's ID and the CHOICE (or --web to answer on the page)")
     graph, inbox = _load(args.graph)
     question = _get(inbox, args.id)
     scene = _scene(args, graph.name)
@@ -94,6 +100,27 @@ def cmd_inbox_answer(args: argparse.Namespace) -> int:
     print(done.describe())
     print(graph.summary())
     return EXIT_OK
+
+
+def _answer_web(args: argparse.Namespace) -> int:
+    """``inbox answer GRAPH --web``: the inbox on the page, answered there."""
+    from cip_bt.cli.tasks import _web_options
+
+    if args.id is not None:
+        raise CliError("with --web the page says which question to answer: give no ID")
+    options = _web_options(args)
+    from cip_bt.web.inbox import answer_in_browser
+
+    graph, _ = _load(args.graph)
+    session, ended = answer_in_browser(
+        folder=Path(args.graph), scene=_scene(args, graph.name), seed=args.seed,
+        options=options, robot=args.robot,
+    )
+    if ended is not None:
+        print(f"cip-bt inbox: {ended}; what was answered is saved in {args.graph}",
+              file=sys.stderr)
+    print(session.graph.summary() if session.graph else "")
+    return EXIT_ERROR if ended in ("interrupted", "terminated") else EXIT_OK
 
 
 def cmd_inbox_dismiss(args: argparse.Namespace) -> int:
@@ -214,14 +241,17 @@ def add_parsers(sub) -> None:
     answer = commands.add_parser(
         "answer", help="answer one question in the restored scene; saves graph and inbox")
     answer.add_argument("graph", help="the graph's folder")
-    answer.add_argument("id", help="the question's id")
-    answer.add_argument("choice", choices=("extend", "refine_user", "refine_auto"),
+    answer.add_argument("id", nargs="?", default=None, help="the question's id")
+    answer.add_argument("choice", nargs="?", default=None,
+                        choices=("extend", "refine_user", "refine_auto"),
                         help="a new action for the situation, or a refinement (the rest "
                         "shown by the user, or the robot finishing it)")
     _simulation_options(answer)
     answer.add_argument("--merge", choices=("ask", "yes", "no"), default="no",
                         help="what to say if the new action's end matches a state of the "
                         "task (default no; ask: on the terminal)")
+    _add_web(answer, "answer the inbox in the browser: a local web app (the questions and "
+             "the demonstrations")
     answer.set_defaults(func=cmd_inbox_answer)
     dismiss = commands.add_parser("dismiss", help="close a question unanswered")
     dismiss.add_argument("graph", help="the graph's folder")

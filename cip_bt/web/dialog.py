@@ -92,7 +92,6 @@ def teach_in_browser(
     from cip_bt.sim import make_world
     from cip_bt.teaching import CipSession
 
-    ended: str | None = None
     with make_world(scene, seed=seed, robot=robot) as world:
         holder: list[CipSession] = []
         bridge = WebBridge(world, mode="teach", title=f"teaching {scene}", options=options,
@@ -103,16 +102,23 @@ def teach_in_browser(
         session = CipSession(bridge.world, teaching, seed=seed)
         holder.append(session)
         bridge.follow_log(session.log, echo=print)
-        with bridge.serving():
-            try:
-                teach_dialog(session, bridge, out)
-            except Stopped:
-                ended = "stopped"
-            except Terminated:
-                ended = "terminated"
-            except KeyboardInterrupt:
-                ended = "interrupted"
+        ended = served(bridge, lambda: teach_dialog(session, bridge, out))
     return session, ended
+
+
+def served(bridge: WebBridge, dialog: Callable[[], None]) -> str | None:
+    """Run ``dialog`` while ``bridge`` serves the page; returns what ended it early
+    (``"stopped"``, ``"terminated"``, ``"interrupted"``), or None when it returned."""
+    with bridge.serving():
+        try:
+            dialog()
+        except Stopped:
+            return "stopped"
+        except Terminated:
+            return "terminated"
+        except KeyboardInterrupt:
+            return "interrupted"
+    return None
 
 
 def run_dialog(

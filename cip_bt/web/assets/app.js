@@ -56,6 +56,7 @@ function onUpdate(update) {
   if (update.trace) mergeTrace(update.trace);
   showHeader(state);
   showQuestion(state);
+  showInbox(state);
   showTeleop(state);
   showCamera(state);
   showGraph(state);
@@ -75,8 +76,13 @@ function showHeader(state) {
 
 // -- the question -----------------------------------------------------------------------
 
+function liveQuestion(state) {
+  // the inbox's questions have a panel of their own; this one shows the live ones
+  return (state.questions || []).find((q) => q.kind !== 'inbox') || null;
+}
+
 function showQuestion(state) {
-  const question = state.question;
+  const question = liveQuestion(state);
   const id = question ? question.id : null;
   $('question-panel').classList.toggle('asking', Boolean(question));
   if (id === page.questionId) return;
@@ -105,7 +111,39 @@ function showQuestion(state) {
 }
 
 function showContext(question) {
-  const ratios = (question.context.anomaly || question.context.match || {}).ratios;
+  showRatios($('question-context'), (question.context.anomaly || question.context.match || {}).ratios);
+}
+
+function showInbox(state) {
+  const kept = (state.questions || []).filter((q) => q.kind === 'inbox');
+  const ids = kept.map((q) => q.id).join(' ');
+  $('inbox-panel').hidden = kept.length === 0 && !page.inboxShown;
+  if (ids === page.inboxIds) return;
+  page.inboxIds = ids;
+  page.inboxShown = page.inboxShown || kept.length > 0;
+  $('inbox-count').textContent = kept.length ? String(kept.length) : '';
+  const list = $('inbox');
+  list.replaceChildren();
+  for (const question of kept) {
+    const item = document.createElement('li');
+    item.id = question.id;
+    const text = document.createElement('p');
+    const group = question.context.group || [];
+    text.textContent = `${group.join(', ')}: ${question.text}`;
+    item.appendChild(text);
+    showRatios(item, (question.context.anomaly || {}).ratios);
+    for (const choice of question.choices) {
+      const button = document.createElement('button');
+      button.dataset.choice = choice.id;
+      button.textContent = choice.label;
+      button.onclick = () => answerKept(question.id, choice.id);
+      item.appendChild(button);
+    }
+    list.appendChild(item);
+  }
+}
+
+function showRatios(parent, ratios) {
   if (!ratios) return;
   const table = document.createElement('table');
   table.className = 'ratios';
@@ -116,7 +154,13 @@ function showContext(question) {
     cell.textContent = value.toFixed(2);
     if (value > 1) cell.className = 'over';
   }
-  $('question-context').appendChild(table);
+  parent.appendChild(table);
+}
+
+async function answerKept(questionId, choice) {
+  for (const button of $('inbox').querySelectorAll('button')) button.disabled = true;
+  const result = await post(`/api/questions/${questionId}/answer`, { choice });
+  if (!result.ok) for (const button of $('inbox').querySelectorAll('button')) button.disabled = false;
 }
 
 async function answer(questionId, choice) {
@@ -137,7 +181,7 @@ const held = new Set();
 let slow = false, sending = false, moving = false, ending = false;
 
 function recording() { return Boolean(page.state && page.state.teleop && page.state.teleop.recording); }
-function demonstrationAsked() { return Boolean(page.state && page.state.question && page.state.question.kind === 'demonstration'); }
+function demonstrationAsked() { const q = page.state && liveQuestion(page.state); return Boolean(q && q.kind === 'demonstration'); }
 
 function showTeleop(state) {
   const on = recording();
@@ -197,7 +241,7 @@ document.addEventListener('keydown', (event) => {
     if (KEYS[key]) { event.preventDefault(); held.add(key); }
     return;
   }
-  const question = page.state && page.state.question;
+  const question = page.state && liveQuestion(page.state);
   if (question && !event.repeat) {
     const choice = question.choices.find((c) => c.key && c.key === key);
     if (choice) answer(question.id, choice.id);
