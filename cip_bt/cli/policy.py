@@ -83,7 +83,9 @@ def _changes(args: argparse.Namespace, policies) -> dict:
         numbers = _numbers(values, item)
         if len(numbers) not in (3, 7):
             raise CliError(f"--pose {item!r}: 3 numbers (a position) or 7 (and a quaternion)")
-        poses[name] = NamedPose(tuple(numbers[:3]), tuple(numbers[3:]) or None)
+        x, y, z, *turn = numbers
+        quaternion = (turn[0], turn[1], turn[2], turn[3]) if turn else None
+        poses[name] = NamedPose((x, y, z), quaternion)
     if poses != dict(policies.poses):
         changes["poses"] = poses
     if args.action:
