@@ -35,6 +35,8 @@ def cmd_study(args: argparse.Namespace) -> int:
         print(f"== wrote {rewrite_report(Path(args.report))}")
         return EXIT_OK
     config = _config(args)
+    if args.cip_inbox:
+        return _cip_inbox(args, config, ProgressLines(print))
     backend = backend_of(args, workers=config.workers)
     started = time.perf_counter()
     progress = ProgressLines(print)
@@ -52,6 +54,20 @@ def cmd_study(args: argparse.Namespace) -> int:
         print(result.table())
         print(f"== {result.campaign.summary()}")
     print(f"== {time.perf_counter() - started:.0f} s; results in {out}")
+    return EXIT_OK
+
+
+def _cip_inbox(args: argparse.Namespace, config, progress) -> int:
+    """``cip-bt study --cip-inbox``: live CIP against CIP with an inbox, user by user."""
+    from cip_bt.study.inbox_variant import run_inbox_comparison, run_inbox_program
+
+    if args.sweep is not None:
+        raise CliError("--cip-inbox runs its own comparison: give no --sweep")
+    out = Path(args.out or "out/study-inbox")
+    backend = backend_of(args, workers=config.workers, program=run_inbox_program)
+    comparison = run_inbox_comparison(config, backend=backend, progress=progress, out=out)
+    print(comparison.table())
+    print(f"== {comparison.seconds:.0f} s; results in {out / 'inbox_variant.json'}")
     return EXIT_OK
 
 
@@ -129,6 +145,12 @@ def add_parsers(sub) -> None:
         help="comma-separated tasks (default reorientation,contact-sorting)",
     )
     add("--sweep", choices=SWEEP_NAMES, default=None, help="run this sweep")
+    add(
+        "--cip-inbox",
+        action="store_true",
+        help="compare live CIP with CIP whose questions wait in an inbox, answered after "
+        "each round (answers and demonstrations needed)",
+    )
     add_backend_options(add)
     add(
         "--report",
