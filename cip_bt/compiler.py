@@ -66,7 +66,7 @@ from cip_bt.behaviours import (
 )
 from cip_bt.graph import Action, TaskGraph
 from cip_bt.learning import AnomalyMonitor
-from cip_bt.robot import Robot
+from cip_bt.robot import Robot, check_robot_layout
 
 
 def compile_tree(
@@ -92,6 +92,10 @@ def compile_tree(
 
     Returns:
         The root behaviour.
+
+    Raises:
+        ValueError: the robot does not measure the graph's state layout (a graph taught
+            with a camera on a robot without one).
     """
     graph.validate()
     if board is None:
@@ -243,6 +247,7 @@ class _Compiler:
         switches: Mapping[str, bool],
         spare: dict[tuple, list[Behaviour]] | None,
     ) -> None:
+        check_robot_layout(robot, graph.layout, what=f"the graph {graph.name!r}")
         self.graph = graph
         self.robot = robot
         self.board = board

@@ -19,6 +19,7 @@ import numpy as np
 import py_trees
 
 from cip_bt.graph import TaskGraph
+from cip_bt.state import BASE_LAYOUT, StateLayout
 
 FORMATS = ("svg", "png")
 """The picture formats written next to the .dot source."""
@@ -81,7 +82,14 @@ def render_task_graph(graph: TaskGraph, path: str | Path) -> list[Path]:
 
 
 class DrawingOnly:
-    """A robot stand-in for trees that are only drawn: every call raises RuntimeError."""
+    """A robot stand-in for trees that are only drawn: every call raises RuntimeError.
+
+    Args:
+        layout: the state layout it stands in for (the drawn graph's).
+    """
+
+    def __init__(self, layout: StateLayout = BASE_LAYOUT) -> None:
+        self.layout = layout
 
     def measure(self) -> np.ndarray:
         """Refuse: a tree built for a picture measures nothing."""
@@ -101,7 +109,7 @@ def drawing_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
     :class:`DrawingOnly` for its robot: the same nodes, for pictures only."""
     from cip_bt.task_tree import TaskTree
 
-    return TaskTree(graph, DrawingOnly(), namespace=f"/cip_bt/render/{graph.name}")
+    return TaskTree(graph, DrawingOnly(graph.layout), namespace=f"/cip_bt/render/{graph.name}")
 
 
 def render_tree(

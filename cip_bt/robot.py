@@ -2,8 +2,13 @@
 
 Behaviours talk to a robot only through three calls:
 
-* ``measure()`` returns the current 15-D state sample (see :mod:`cip_bt.state`).
-* ``command(target)`` sets a new 15-D target. The pose part is the impedance
+* ``measure()`` returns the current state sample (see :mod:`cip_bt.state`): 15-D, or
+  of the robot's ``layout`` when it has one (:func:`robot_layout`): a robot with a
+  camera measures the :data:`~cip_bt.state.VISION_LAYOUT`, the 15 dimensions followed by
+  its camera's feature. :func:`cip_bt.vision.with_camera` makes such a robot of a
+  15-D one and a :class:`FeatureSource`.
+* ``command(target)`` sets a new 15-D target (whatever the layout: a camera's
+  feature is sensed, never commanded). The pose part is the impedance
   controller's setpoint; the gripper part ``(g, h)`` becomes a parallel-gripper command
   by the rule of :class:`GripperRule`; the wrench part is what the model expects and
   is used for monitoring only, never as a force command.
@@ -38,9 +43,10 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from cip_bt.state import BASE_LAYOUT, GRASP_STATUS, GRIPPER_WIDTH, StateLayout
+
 # the control rate lives with the state series it samples; robots are timed by it
 from cip_bt.state import CONTROL_RATE_HZ as CONTROL_RATE_HZ
-from cip_bt.state import GRASP_STATUS, GRIPPER_WIDTH
 from cip_bt.validation import check_scalar
 
 
@@ -49,7 +55,7 @@ class Robot(Protocol):
     """What behaviours need of a robot; see the module documentation for the timing."""
 
     def measure(self) -> np.ndarray:
-        """Return the current state sample, shape (15,)."""
+        """Return the current state sample, shape (15,) (or (D,) of the robot's layout)."""
         ...
 
     def command(self, target: np.ndarray) -> None:
@@ -59,6 +65,55 @@ class Robot(Protocol):
     def hold(self) -> None:
         """Stop at the current pose and keep the gripper as it is."""
         ...
+
+
+@runtime_checkable
+class FeatureSource(Protocol):
+    """A camera's feature for a robot (see :func:`cip_bt.vision.with_camera`).
+
+    ``feature()`` is read once per control tick, right after the robot's own sample: it
+    returns the feature of the latest frame (a camera slower than the ticks holds its
+    last value), as finite numbers, one per dimension its layout adds to the base.
+    """
+
+    layout: StateLayout
+    """The layout of the robot's samples with the feature: the base layout extended."""
+
+    def feature(self) -> np.ndarray:
+        """The latest frame's feature, shape (layout.dim - 15,), finite."""
+        ...
+
+
+def robot_layout(robot: object) -> StateLayout:
+    """The layout of the samples ``robot.measure()`` returns: the robot's ``layout``
+    attribute, the base layout for a robot without one.
+
+    Raises:
+        TypeError: a ``layout`` that is not a :class:`~cip_bt.state.StateLayout`.
+    """
+    layout = getattr(robot, "layout", BASE_LAYOUT)
+    if not isinstance(layout, StateLayout):
+        raise TypeError(f"robot.layout must be a StateLayout, got {type(layout).__name__}")
+    return layout
+
+
+def check_robot_layout(robot: object, layout: StateLayout, *, what: str = "the task") -> None:
+    """Raise ValueError unless ``robot`` measures ``layout``, or a layout that extends it
+    (a robot with a camera runs a task taught without one; its feature is not used).
+
+    Raises:
+        ValueError: the robot measures fewer or other dimensions than ``layout``; the
+            message names both layouts.
+        TypeError: as :func:`robot_layout`.
+    """
+    measured = robot_layout(robot)
+    if measured == layout or measured.extends(layout):
+        return
+    raise ValueError(
+        f"the robot measures the {measured.describe()} state, but {what} needs the "
+        f"{layout.describe()} state: give it what it lacks (a camera: "
+        "cip_bt.vision.with_camera)"
+    )
 
 
 @dataclass(frozen=True)

@@ -13,12 +13,23 @@ index       name                                  modality
 14          grasp status h                        gripper
 ==========  ====================================  ========
 
+A :class:`StateLayout` names the dimensions of a sample and their modalities. The
+constants above are the :data:`BASE_LAYOUT`; a robot with a camera measures the
+:data:`VISION_LAYOUT`, the base dimensions followed by the chromaticity ``cr, cg`` of the
+object its camera watches (modality ``vision``; :mod:`cip_bt.vision`). Every layout
+begins with the base dimensions, so the indices above hold in all of them, and a model,
+a graph or a robot carries its own layout.
+
 Quaternions are scalar-first. ``q`` and ``-q`` are the same rotation, so every
 trajectory is kept on one hemisphere and a measurement is flipped onto the hemisphere
 of its reference before any comparison.
 """
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 import numpy.typing as npt
@@ -66,6 +77,130 @@ QUATERNION_NORM_TOLERANCE = 0.05
 """A quaternion whose norm differs from 1 by more than this is rejected, not normalised."""
 
 
+@dataclass(frozen=True)
+class StateLayout:
+    """The dimensions of a state sample and the modalities they form.
+
+    A layout is a value: two layouts are equal when their name, dimensions and
+    modalities are. Every layout begins with the base layout's 15 dimensions and
+    modalities (the constants of this module), so what holds of indices there holds
+    in every layout; :data:`LAYOUTS` holds them by name.
+
+    Attributes:
+        name: what saved files call it ("base", "vision").
+        dimension_names: the short name of each dimension, in order.
+        modalities: each modality's index slice, in order; together they cover every
+            dimension once.
+    """
+
+    name: str
+    dimension_names: tuple[str, ...]
+    modalities: Mapping[str, slice]
+
+    def __post_init__(self) -> None:
+        parts = dict(self.modalities)
+        covered = [i for part in parts.values() for i in range(part.start, part.stop)]
+        if covered != list(range(len(self.dimension_names))):
+            raise ValueError(f"layout {self.name!r}: modalities must cover each dimension once")
+        object.__setattr__(self, "modalities", MappingProxyType(parts))
+
+    def __hash__(self) -> int:
+        return hash((self.name, self.dimension_names, tuple(self.modalities)))
+
+    def __reduce__(self) -> tuple[type[StateLayout], tuple[str, tuple[str, ...], dict]]:
+        # A read-only mapping does not pickle; its dict does.
+        return (StateLayout, (self.name, self.dimension_names, dict(self.modalities)))
+
+    @property
+    def dim(self) -> int:
+        """The length of a sample."""
+        return len(self.dimension_names)
+
+    @property
+    def modality_names(self) -> tuple[str, ...]:
+        """The modalities, in order."""
+        return tuple(self.modalities)
+
+    @property
+    def sizes(self) -> tuple[int, ...]:
+        """How many dimensions each modality has, in order."""
+        return tuple(part.stop - part.start for part in self.modalities.values())
+
+    def describe(self) -> str:
+        """``name (D-D: modality, ...)``, for messages."""
+        return f"{self.name} ({self.dim}-D: {', '.join(self.modalities)})"
+
+    def check_modality(self, modality: str, *, name: str = "modality") -> str:
+        """Return ``modality`` if it is one of this layout's, else raise ``ValueError``."""
+        if modality not in self.modalities:
+            raise ValueError(
+                f"{name} must be one of {sorted(self.modalities)} (the {self.name} layout), "
+                f"got {modality!r}"
+            )
+        return modality
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain values: ``layout`` (the name), ``dimensions`` (their names, in order) and
+        ``modalities`` (each one's first and last-plus-one index), as saved graphs keep
+        it."""
+        return {
+            "layout": self.name,
+            "dimensions": list(self.dimension_names),
+            "modalities": {k: [part.start, part.stop] for k, part in self.modalities.items()},
+        }
+
+    def extends(self, other: StateLayout) -> bool:
+        """Whether this layout begins with ``other``'s dimensions and modalities."""
+        mine = list(self.modalities.items())[: len(other.modalities)]
+        return (
+            self.dimension_names[: other.dim] == other.dimension_names
+            and mine == list(other.modalities.items())
+        )
+
+
+
+BASE_LAYOUT = StateLayout("base", DIMENSION_NAMES, MODALITIES)
+"""The 15-D sample of the paper: pose, wrench, gripper."""
+
+VISION = slice(STATE_DIM, STATE_DIM + 2)
+"""The chromaticity ``cr = r / (r + g + b)``, ``cg = g / (r + g + b)`` of the watched
+object in a :data:`VISION_LAYOUT` sample (see :mod:`cip_bt.vision`)."""
+
+VISION_LAYOUT = StateLayout(
+    "vision", (*DIMENSION_NAMES, "cr", "cg"), {**MODALITIES, "vision": VISION}
+)
+"""The base sample and a camera's feature: 17-D, modalities pose, wrench, gripper, vision."""
+
+LAYOUTS: dict[str, StateLayout] = {layout.name: layout for layout in (BASE_LAYOUT, VISION_LAYOUT)}
+"""Every layout by name; the order is each one's code in saved arrays (new ones go last)."""
+
+
+def layout_named(name: str, *, where: str = "layout") -> StateLayout:
+    """The layout called ``name``; ValueError naming ``where`` and the known layouts."""
+    if name not in LAYOUTS:
+        raise ValueError(f"{where}: unknown state layout {name!r} (known: {', '.join(LAYOUTS)})")
+    return LAYOUTS[name]
+
+
+def layout_of_width(
+    width: int, *, where: str = "x", default: StateLayout | None = None
+) -> StateLayout:
+    """The layout whose samples have ``width`` dimensions (layouts differ in width);
+    ``default`` for a width no layout has, when given (a check then says what is wrong).
+
+    Raises:
+        ValueError: no layout has that width and there is no default; the message names
+            ``where`` and the widths.
+    """
+    for layout in LAYOUTS.values():
+        if layout.dim == width:
+            return layout
+    if default is not None:
+        return default
+    known = ", ".join(f"{layout.dim} ({layout.name})" for layout in LAYOUTS.values())
+    raise ValueError(f"{where} has {width} dimensions; a state sample has {known}")
+
+
 def modality_of(index: int) -> str:
     """Return the name of the modality that dimension ``index`` belongs to."""
     check_scalar(index, "index", int, min_val=0, max_val=STATE_DIM - 1)
@@ -98,8 +233,10 @@ def check_states(
     *,
     name: str = "x",
     min_steps: int = 1,
+    layout: StateLayout = BASE_LAYOUT,
 ) -> np.ndarray:
-    """Validate a state sample (15,) or a series (N, 15) and return it as float64.
+    """Validate a state sample (D,) or a series (N, D) of ``layout`` and return it as
+    float64 (D = 15 for the base layout).
 
     The quaternion part of every sample is normalised; the input is never modified.
 
@@ -107,17 +244,18 @@ def check_states(
         x: one sample or a series of samples.
         name: the argument name used in error messages.
         min_steps: the least number of samples a series must have.
+        layout: the samples' layout.
 
     Raises:
         ValueError: wrong shape, NaN or inf values, too few samples, or a quaternion
             whose norm is further than ``QUATERNION_NORM_TOLERANCE`` from 1.
     """
     arr = np.array(x, dtype=np.float64, copy=True)
-    if arr.ndim not in (1, 2) or arr.shape[-1] != STATE_DIM:
-        raise ValueError(
-            f"{name} must have shape ({STATE_DIM},) or (N, {STATE_DIM}), got {arr.shape}"
-        )
-    series = arr.reshape(-1, STATE_DIM)
+    dim = layout.dim
+    if arr.ndim not in (1, 2) or arr.shape[-1] != dim:
+        which = "" if layout == BASE_LAYOUT else f" (the {layout.describe()} layout)"
+        raise ValueError(f"{name} must have shape ({dim},) or (N, {dim}){which}, got {arr.shape}")
+    series = arr.reshape(-1, dim)
     if series.shape[0] < min_steps:
         raise ValueError(
             f"{name} must have at least {min_steps} samples, got {series.shape[0]}"
@@ -127,7 +265,7 @@ def check_states(
         step, dim = np.argwhere(~finite)[0]
         raise ValueError(
             f"{name} contains NaN or inf (first at step {step}, "
-            f"dimension {DIMENSION_NAMES[dim]})"
+            f"dimension {layout.dimension_names[dim]})"
         )
     norms = np.linalg.norm(series[:, ORIENTATION], axis=1)
     bad = np.abs(norms - 1.0) > QUATERNION_NORM_TOLERANCE

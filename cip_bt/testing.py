@@ -32,19 +32,24 @@ from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
 from cip_bt.learning.synthetic import demonstration_and_repetition, grasp_and_lift, time_warp
 from cip_bt.records import AnomalyRecord
+from cip_bt.robot import robot_layout
 from cip_bt.state import (
-    DIMENSION_NAMES,
+    BASE_LAYOUT,
     GRASP_STATUS,
     HOLDING,
+    LAYOUTS,
     MOVING,
     NO_OBJECT,
     ORIENTATION,
     QUATERNION_NORM_TOLERANCE,
     STATE_DIM,
+    StateLayout,
     check_states,
+    layout_of_width,
 )
 from cip_bt.task_tree import TaskTree
 from cip_bt.validation import check_scalar
+from cip_bt.vision import check_feature
 
 WIDE_OBJECT = 0.04
 """Width of the object of the first demonstration of :func:`grasp_task` [m]."""
@@ -73,12 +78,23 @@ class FakeRobot:
     command), changed by the scripts active at the current step. ``step()`` advances
     the step counter; a host loop calls it between ticks, as it would ``world.step()``.
 
+    A robot of the vision layout (an ``initial`` state of 17) measures the 15 commanded
+    dimensions and keeps its camera's feature as ``initial`` gave it, unless a script
+    changes it (``override("cr", ...)``, as another colour would).
+
     Args:
-        initial: the state before the first command, shape (15,).
+        initial: the state before the first command, shape (15,) or (17,).
+
+    Attributes:
+        layout: the layout of its samples, that of ``initial``'s width.
     """
 
     def __init__(self, initial: np.ndarray) -> None:
-        self.state = check_states(initial, name="initial")
+        width = np.shape(initial)[-1] if np.ndim(initial) else 0
+        self.layout: StateLayout = layout_of_width(width, default=BASE_LAYOUT)
+        self.state = check_states(initial, name="initial", layout=self.layout)
+        # what a command leaves as it is: the dimensions after the 15 commanded ones
+        self._feature = None if self.layout.dim == STATE_DIM else slice(STATE_DIM, None)
         self.t = 0
         self.commands: list[np.ndarray] = []
         self.holds: list[int] = []
@@ -91,7 +107,7 @@ class FakeRobot:
         self, dimension: int | str, offset: float, *, start: int = 0, stop: int | None = None
     ) -> FakeRobot:
         """Add ``offset`` to a dimension for steps ``start <= t < stop``."""
-        self._scripts.append(_Script(_index(dimension), float(offset), start, stop, False))
+        self._scripts.append(_Script(self._index(dimension), float(offset), start, stop, False))
         return self
 
     def override(
@@ -99,7 +115,7 @@ class FakeRobot:
     ) -> FakeRobot:
         """Measure ``value`` in a dimension for ``start <= t < stop``, whatever was
         commanded (a finger stopped by an object, a force from contact)."""
-        self._scripts.append(_Script(_index(dimension), float(value), start, stop, True))
+        self._scripts.append(_Script(self._index(dimension), float(value), start, stop, True))
         return self
 
     def fail(self, *, at: int, error: Exception | None = None) -> FakeRobot:
@@ -120,7 +136,7 @@ class FakeRobot:
             error = self._faults[self.t]
             if error is not None:
                 raise error
-            return np.full(STATE_DIM, np.nan)
+            return np.full(self.layout.dim, np.nan)
         x = self.state.copy()
         for script in self._scripts:
             if script.active(self.t):
@@ -138,7 +154,19 @@ class FakeRobot:
         # Kept as given, not copied: measure() copies, and behaviours command rows of
         # a model's mean, which nothing writes to.
         self.commands.append(target)
-        self.state = target
+        if self._feature is None:
+            self.state = target
+        else:
+            self.state = np.concatenate([target, self.state[self._feature]])
+
+    def _index(self, dimension: int | str) -> int:
+        names = self.layout.dimension_names
+        if isinstance(dimension, str):
+            if dimension not in names:
+                raise ValueError(f"dimension must be one of {names}, got {dimension!r}")
+            return names.index(dimension)
+        check_scalar(dimension, "dimension", int, min_val=0, max_val=len(names) - 1)
+        return int(dimension)
 
     def hold(self) -> None:
         """Record the hold; the state stays where it is."""
@@ -211,8 +239,11 @@ def check_robot(robot: object) -> None:
     ``measure()`` returns 15 finite numbers with a unit orientation quaternion and a
     grasp status h of -1, 0 or 1 (see :mod:`cip_bt.state`); that ``command(measure())``
     is accepted; and that ``hold()`` can be called twice in a row, as behaviours do
-    at every stop. It commands only the state the robot is in, but run it on a real
-    robot only where holding still is safe.
+    at every stop. A robot with a camera (a ``layout`` attribute, such as
+    :func:`cip_bt.vision.with_camera` makes) measures that layout: its 15 dimensions,
+    then a feature that must be a chromaticity (:func:`cip_bt.vision.check_feature`);
+    it is commanded the first 15. It commands only the state the robot is in, but run
+    it on a real robot only where holding still is safe.
 
     Raises:
         RobotCheckError: the first problem found, naming the call and what to fix.
@@ -223,15 +254,18 @@ def check_robot(robot: object) -> None:
                 f"the robot has no method {name}(); cip_bt drives a robot through "
                 "measure(), command(target) and hold() (see cip_bt.robot.Robot)"
             )
-    x = _checked_sample(robot, "robot.measure()")
+    layout = _layout_of(robot)
+    x = _checked_sample(robot, "robot.measure()", layout)
+    part = "" if layout == BASE_LAYOUT else "[:15]"
     try:
-        robot.command(x)  # type: ignore[attr-defined]
+        robot.command(x[:STATE_DIM])  # type: ignore[attr-defined]
     except Exception as exc:
         raise RobotCheckError(
-            f"robot.command(robot.measure()) raised {type(exc).__name__}: {exc}; command() "
-            "must accept a float64 array of shape (15,) as measure() returns it"
+            f"robot.command(robot.measure(){part}) raised {type(exc).__name__}: {exc}; "
+            "command() must accept a float64 array of shape (15,) as measure() returns "
+            "it (its first 15 values, for a robot with a camera)"
         ) from exc
-    _checked_sample(robot, "robot.measure() after command()")
+    _checked_sample(robot, "robot.measure() after command()", layout)
     for call in ("first", "second"):
         try:
             robot.hold()  # type: ignore[attr-defined]
@@ -240,10 +274,26 @@ def check_robot(robot: object) -> None:
                 f"robot.hold() raised {type(exc).__name__}: {exc} on the {call} call in a "
                 "row; hold() must stop where the robot is and be safe to repeat"
             ) from exc
-    _checked_sample(robot, "robot.measure() after hold()")
+    _checked_sample(robot, "robot.measure() after hold()", layout)
 
 
-def _checked_sample(robot: object, call: str) -> np.ndarray:
+def _layout_of(robot: object) -> StateLayout:
+    try:
+        layout = robot_layout(robot)
+    except Exception as exc:
+        raise RobotCheckError(
+            f"robot.layout: {type(exc).__name__}: {exc}; a robot without a camera has no "
+            "layout attribute, one with a camera cip_bt.state.VISION_LAYOUT"
+        ) from exc
+    if layout not in LAYOUTS.values():
+        raise RobotCheckError(
+            f"robot.layout is {layout.describe()}, not a layout cip_bt knows "
+            f"({', '.join(LAYOUTS)})"
+        )
+    return layout
+
+
+def _checked_sample(robot: object, call: str, layout: StateLayout) -> np.ndarray:
     try:
         raw = robot.measure()  # type: ignore[attr-defined]
     except Exception as exc:
@@ -255,18 +305,32 @@ def _checked_sample(robot: object, call: str) -> np.ndarray:
         x = np.asarray(raw, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise RobotCheckError(
-            f"{call} returned {type(raw).__name__}, not numbers; return a numpy array of 15 floats"
+            f"{call} returned {type(raw).__name__}, not numbers; return a numpy array of "
+            f"{layout.dim} floats"
         ) from exc
-    if x.shape != (STATE_DIM,):
+    if x.shape != (layout.dim,):
+        extra = "" if layout == BASE_LAYOUT else f", then {', '.join(layout.dimension_names[15:])}"
         raise RobotCheckError(
-            f"{call} returned shape {x.shape}, expected (15,): position x, y, z; "
+            f"{call} returned shape {x.shape}, expected ({layout.dim},): position x, y, z; "
             "orientation qw, qx, qy, qz; force; torque; gripper width g; grasp status h"
+            f"{extra}"
         )
-    bad = [DIMENSION_NAMES[i] for i in np.flatnonzero(~np.isfinite(x))]
+    names = layout.dimension_names
+    bad = [names[i] for i in np.flatnonzero(~np.isfinite(x))]
     if bad:
         raise RobotCheckError(
             f"{call} returned NaN or inf in {', '.join(bad)}; every value must be finite"
         )
+    _check_base(x, call)
+    if "vision" in layout.modalities:
+        try:
+            check_feature(x[layout.modalities["vision"]], where=f"{call}'s camera feature")
+        except ValueError as exc:
+            raise RobotCheckError(str(exc)) from None
+    return x
+
+
+def _check_base(x: np.ndarray, call: str) -> None:
     norm = float(np.linalg.norm(x[ORIENTATION]))
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise RobotCheckError(
@@ -280,16 +344,6 @@ def _checked_sample(robot: object, call: str) -> np.ndarray:
             f"{call} returned grasp status h = {h:g}; h must be -1 (no object), "
             "0 (closing or opening) or 1 (holding)"
         )
-    return x
-
-
-def _index(dimension: int | str) -> int:
-    if isinstance(dimension, str):
-        if dimension not in DIMENSION_NAMES:
-            raise ValueError(f"dimension must be one of {DIMENSION_NAMES}, got {dimension!r}")
-        return DIMENSION_NAMES.index(dimension)
-    check_scalar(dimension, "dimension", int, min_val=0, max_val=STATE_DIM - 1)
-    return int(dimension)
 
 
 def grasp_robot(model: ActionModel, condition: str) -> FakeRobot:

@@ -97,7 +97,7 @@ def test_round_trip_keeps_arrays_structure_and_decisions(extended_graph, tmp_pat
 def test_the_folder_holds_the_manifest_and_the_arrays_file_it_names(extended_graph, tmp_path):
     extended_graph.save(tmp_path)
     doc = document(tmp_path)
-    assert doc["schema_version"] == SCHEMA_VERSION == 4
+    assert doc["schema_version"] == SCHEMA_VERSION == 5
     models = (tmp_path / doc["models_file"]).read_bytes()
     assert doc["models_sha256"] == hashlib.sha256(models).hexdigest()
     assert doc["models_file"] == f"models-{doc['models_sha256'][:16]}.npz"
@@ -410,7 +410,7 @@ def test_schema_1_folders_load_and_migrate_by_a_save(box_sorting_v1):
     assert content(old) == content(shipped)
     old.save(box_sorting_v1)  # the migration
     doc = document(box_sorting_v1)
-    assert doc["schema_version"] == 4
+    assert doc["schema_version"] == 5
     # marked with the rule the shipped arrays were made with: Eq. 4 and the floors
     assert {a["threshold_rule"] for a in doc["actions"]} == {"eq4-floor"}
     assert sorted(p.name for p in box_sorting_v1.iterdir()) == ["graph.yaml", doc["models_file"]]
@@ -445,6 +445,7 @@ def test_saved_files_get_the_permissions_of_any_new_file(extended_graph, tmp_pat
 
 def _as_schema_3(doc: dict) -> None:
     doc["schema_version"] = 3
+    del doc["state"]
     for action in doc["actions"]:
         del action["threshold_rule"]
 
@@ -473,7 +474,7 @@ def test_schema_3_folders_are_marked_with_their_rule_by_a_save(extended_graph, t
     assert {a.model.threshold_rule for a in old.actions.values()} == {"eq4-floor"}
     old.save(tmp_path)  # the migration
     doc = document(tmp_path)
-    assert doc["schema_version"] == 4
+    assert doc["schema_version"] == 5
     assert {a["threshold_rule"] for a in doc["actions"]} == {"eq4-floor"}
     # schema 3 never names a rule
     corrupt(tmp_path, lambda d: (_as_schema_3(d), d["actions"][0].update(threshold_rule="eq4")))

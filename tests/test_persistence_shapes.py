@@ -51,7 +51,7 @@ def test_merges_loops_and_modalities_round_trip_exactly(shaped, merge_graph, tmp
         loaded.save(folder)
         assert (folder / "graph.yaml").read_bytes() == text
     doc = document(tmp_path / "0")
-    assert doc["schema_version"] == SCHEMA_VERSION == 4
+    assert doc["schema_version"] == SCHEMA_VERSION == 5
     nodes = {n["id"]: n for n in doc["nodes"]}
     assert nodes["ds1"]["modality"] == "gripper"
     assert nodes["ds1"]["modalities"] == ["gripper", "wrench"]
@@ -132,7 +132,7 @@ def test_schema_2_folders_load_run_unchanged_and_migrate_by_a_save(tmp_path):
     shutil.copytree(SCHEMA_2, folder)
     TaskGraph.load(folder).save(folder)  # the migration
     doc = document(folder)
-    assert doc["schema_version"] == 4
+    assert doc["schema_version"] == 5
     assert {a["threshold_rule"] for a in doc["actions"]} == {"eq4-floor"}
     assert sorted(p.name for p in folder.iterdir()) == ["graph.yaml", doc["models_file"]]
     migrated = TaskGraph.load(folder)

@@ -14,7 +14,7 @@ from cip_bt.behaviours.stopping import StopOnShutdown
 from cip_bt.behaviours.walk import FlatIterate
 from cip_bt.records import DecisionRecord, FaultRecord
 from cip_bt.robot import Robot
-from cip_bt.state import MODALITIES, ORIENTATION, STATE_DIM, quat_align
+from cip_bt.state import ORIENTATION, StateLayout, layout_of_width, quat_align
 
 
 class DecisionSelector(StopOnShutdown, FlatIterate, py_trees.composites.Selector):
@@ -62,13 +62,14 @@ class DecisionSelector(StopOnShutdown, FlatIterate, py_trees.composites.Selector
 
     Args:
         name: the behaviour's name (the decision state's id in compiled trees).
-        modality: the modality compared ("pose", "wrench" or "gripper"), or several
-            joined by "+" ("pose+gripper"); :attr:`modality` is that label and
-            :attr:`modalities` the tuple.
+        modality: the modality compared ("pose", "wrench", "gripper", or "vision" in
+            the vision layout), or several joined by "+" ("pose+gripper"); :attr:`modality`
+            is that label and :attr:`modalities` the tuple.
         robot: what is measured.
-        references: for each child, the full 15-D first mean sample of its first action.
+        references: for each child, the full first mean sample of its first action, all
+            of one layout (15-D, or 17-D with vision).
         labels: for each child, the name reported for it (its first action's name).
-        scale: per-dimension divisor, shape (15,); ones (raw Eq. 6) by default.
+        scale: per-dimension divisor, shape (D,); ones (raw Eq. 6) by default.
         board: where decisions and faults are recorded.
         children: the branches, one per outgoing action.
     """
@@ -92,25 +93,27 @@ class DecisionSelector(StopOnShutdown, FlatIterate, py_trees.composites.Selector
                 f"{len(references)} references, {len(labels)} labels, "
                 f"{len(self.children)} children"
             )
+        self._references = np.array([np.asarray(r, dtype=np.float64) for r in references])
+        layout = _layout(self._references, name)
         self.modalities = tuple(modality.split("+"))
-        unknown = [m for m in self.modalities if m not in MODALITIES]
+        known = layout.modalities
+        unknown = [m for m in self.modalities if m not in known]
         if unknown or len(set(self.modalities)) != len(self.modalities):
             raise ValueError(
-                f"{name}: modality must name distinct modalities of {list(MODALITIES)} "
+                f"{name}: modality must name distinct modalities of {list(known)} "
                 f"joined by '+', got {modality!r}"
             )
         self.modality = modality
         self.robot = robot
-        self.io = RobotIO(robot, node=name, board=board)
+        self.io = RobotIO(robot, node=name, board=board, layout=layout)
         self.board = board
         self.labels = list(labels)
-        self._part = np.concatenate([np.arange(STATE_DIM)[MODALITIES[m]] for m in self.modalities])
-        self._references = np.array([np.asarray(r, dtype=np.float64) for r in references])
-        if self._references.shape[1] != STATE_DIM:
-            raise ValueError(f"{name}: references must be 15-D samples")
-        self.scale = np.ones(STATE_DIM) if scale is None else np.asarray(scale, dtype=np.float64)
-        if self.scale.shape != (STATE_DIM,) or not (self.scale > 0).all():
-            raise ValueError(f"{name}: scale must be 15 positive numbers")
+        every = np.arange(layout.dim)
+        self._part = np.concatenate([every[known[m]] for m in self.modalities])
+        dim = layout.dim
+        self.scale = np.ones(dim) if scale is None else np.asarray(scale, dtype=np.float64)
+        if self.scale.shape != (dim,) or not (self.scale > 0).all():
+            raise ValueError(f"{name}: scale must be {dim} positive numbers")
         self.chosen: int | None = None
         self.decision: DecisionRecord | None = None
         self.fault: FaultRecord | None = None
@@ -170,3 +173,13 @@ class DecisionSelector(StopOnShutdown, FlatIterate, py_trees.composites.Selector
         else:
             self.stop(child.status)
         yield self
+
+
+def _layout(references: np.ndarray, name: str) -> StateLayout:
+    """The layout of the references' width; ValueError naming the selector otherwise."""
+    if references.ndim != 2:
+        raise ValueError(f"{name}: references must be state samples of one layout")
+    try:
+        return layout_of_width(references.shape[1], where=f"{name}: each reference")
+    except ValueError as exc:
+        raise ValueError(f"{exc} (references must be full state samples)") from None

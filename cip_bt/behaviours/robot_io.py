@@ -24,10 +24,8 @@ import numpy as np
 from cip_bt.behaviours.board import TaskBoard
 from cip_bt.errors import RobotFault
 from cip_bt.records import FaultRecord
-from cip_bt.robot import Robot
-from cip_bt.state import STATE_DIM
-
-_SAMPLE = (STATE_DIM,)
+from cip_bt.robot import Robot, robot_layout
+from cip_bt.state import BASE_LAYOUT, STATE_DIM, StateLayout
 
 
 def _described(exc: BaseException) -> str:
@@ -42,17 +40,31 @@ class RobotIO:
         node: the name of the behaviour, for the records.
         board: where records are published; None keeps them in the raised
             :class:`RobotFault` and the return values only.
+        layout: the layout of the samples the behaviour uses (its model's). A robot
+            whose layout extends it (a camera's feature after the 15 dimensions) is
+            measured in full and the sample cut to ``layout``.
     """
 
-    __slots__ = ("board", "node", "robot")
+    __slots__ = ("_shape", "_take", "board", "node", "robot")
 
-    def __init__(self, robot: Robot, *, node: str, board: TaskBoard | None = None) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        node: str,
+        board: TaskBoard | None = None,
+        layout: StateLayout = BASE_LAYOUT,
+    ) -> None:
         self.robot = robot
         self.node = node
         self.board = board
+        measured = robot_layout(robot)
+        wider = measured != layout and measured.extends(layout)
+        self._shape = (measured.dim,) if wider else (layout.dim,)
+        self._take = layout.dim if wider else None
 
     def measure(self, step: int) -> np.ndarray:
-        """The robot's current sample, shape (15,), all finite.
+        """The robot's current sample, all finite, of the behaviour's layout.
 
         Raises:
             RobotFault: ``measure()`` raised or returned something else; robot held.
@@ -61,14 +73,16 @@ class RobotIO:
             x = np.asarray(self.robot.measure(), dtype=np.float64)
         except Exception as exc:  # any robot failure must not reach the host tree
             raise self.fail(step, "measure", f"robot.measure() raised {_described(exc)}") from exc
-        if x.shape != _SAMPLE:
+        if x.shape != self._shape:
             raise self.fail(
-                step, "measure", f"robot.measure() returned shape {x.shape}, expected (15,)"
+                step,
+                "measure",
+                f"robot.measure() returned shape {x.shape}, expected {self._shape}",
             )
         # A sum is NaN or inf if any value is; much cheaper than np.isfinite per tick.
         if not math.isfinite(sum(x.tolist())):
             raise self.fail(step, "measure", "robot.measure() returned NaN or inf")
-        return x
+        return x if self._take is None else x[: self._take]
 
     def command(self, target: np.ndarray, step: int) -> None:
         """Send ``target``, a row of a series passed by :meth:`check_targets`.

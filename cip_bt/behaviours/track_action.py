@@ -20,7 +20,8 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
     """Command an action's GMR mean step by step and record what the robot measures.
 
     At step k (one per tick) it measures the state ``x_k``, records it, and commands the
-    mean sample ``k + 1`` for the next control period. :attr:`last_step` and
+    mean sample ``k + 1`` for the next control period (its 15 base dimensions: a vision
+    model's chromaticity is what the camera should see, not a command). :attr:`last_step` and
     :attr:`last_measurement` hold the step and sample of the latest tick, for the
     :class:`~cip_bt.behaviours.AnomalyGuard` above it. It is RUNNING until it has
     measured the last step, then SUCCESS.
@@ -59,19 +60,19 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
         check_scalar(start_step, "start_step", int, min_val=0, max_val=model.n_steps - 1)
         self.model = model
         self.robot = robot
-        self.io = RobotIO(robot, node=name, board=board)
+        self.io = RobotIO(robot, node=name, board=board, layout=model.layout)
         self.start_step = int(start_step)
         self.step = self.start_step
         self.last_step: int | None = None
         self.last_measurement: np.ndarray | None = None
         self.fault: FaultRecord | None = None
         self.starts = 0
-        self._mean = model.mean
+        self._mean = _commands(model)
         self._last = model.n_steps - 1
         self._refused: FaultRecord | None = None
         self._held = False
         # Allocated at the first run: a compiled tree has many actions, few running.
-        self._measured = np.empty((0, STATE_DIM))
+        self._measured = np.empty((0, model.layout.dim))
 
     def measurements(self) -> np.ndarray:
         """The samples measured in this execution, steps ``start_step .. last_step``."""
@@ -87,14 +88,14 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.last_measurement = None
         self.fault = None
         self._held = False
-        self._mean = self.model.mean
+        self._mean = _commands(self.model)
         self._refused = None
         try:
             self.io.check_targets(self._mean, self.step, what=f"the mean of {self.action}")
         except RobotFault as fault:
             self._refused = fault.record
         if len(self._measured) != self.model.n_steps:
-            self._measured = np.empty((self.model.n_steps, STATE_DIM))
+            self._measured = np.empty((self.model.n_steps, self.model.layout.dim))
         self._measured.fill(np.nan)
         self.feedback_message = f"tracking steps {self.step}..{self._last}"
 
@@ -148,3 +149,10 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.fault = record
         self.feedback_message = record.reason
         return Status.FAILURE
+
+
+def _commands(model: ActionModel) -> np.ndarray:
+    """The part of the mean that is commanded: the 15 base dimensions (a camera's
+    feature is sensed, never commanded), a view of the read-only mean."""
+    mean = model.mean
+    return mean if mean.shape[1] == STATE_DIM else mean[:, :STATE_DIM]

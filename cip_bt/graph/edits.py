@@ -58,12 +58,13 @@ from cip_bt.graph.invariants import (
     check_name,
     check_record,
     forward_links,
+    graph_layout,
     reachable,
 )
 from cip_bt.graph.parts import Action, Node, Position
 from cip_bt.learning import ActionModel
 from cip_bt.learning.distance import distances
-from cip_bt.state import MODALITIES, ORIENTATION, POSITION, check_modality, quat_align
+from cip_bt.state import ORIENTATION, POSITION, quat_align
 from cip_bt.validation import check_scalar
 
 Nodes = Mapping[str, Node]
@@ -194,7 +195,7 @@ def add_branch(
     branches: ``model`` leaves it for the end, and the state decides on ``modality``
     too if it did not yet (see :meth:`~cip_bt.graph.TaskGraph.add_branch`)."""
     try:
-        check_modality(modality)
+        graph_layout(actions.values()).check_modality(modality)
     except ValueError as exc:
         raise GraphError(f"anomaly modality: {exc}") from None
     new_actions, new = attach_action(nodes, actions, decision, model, name=name)
@@ -292,7 +293,7 @@ def split_action(
     current = actions[action]
     if modality is not None:
         try:
-            check_modality(modality)
+            current.model.layout.check_modality(modality)
         except ValueError as exc:
             raise GraphError(str(exc)) from None
     check_scalar(t, "t", int)
@@ -486,7 +487,7 @@ def branch_decision(
 
 
 def end_state(action: Action) -> np.ndarray:
-    """The mean of the action's last :data:`END_SAMPLES` mean samples, shape (15,)."""
+    """The mean of the action's last :data:`END_SAMPLES` mean samples, shape (D,)."""
     tail = np.array(action.model.mean[-END_SAMPLES:], dtype=np.float64)
     state = tail.mean(axis=0)
     q = quat_align(tail[:, ORIENTATION], tail[-1, ORIENTATION]).mean(axis=0)
@@ -495,11 +496,11 @@ def end_state(action: Action) -> np.ndarray:
 
 
 def step_ratios(action: Action, x: np.ndarray) -> np.ndarray:
-    """D_M / epsilon of ``x`` at every step of ``action``, shape (N, 3), in
-    :data:`~cip_bt.state.MODALITIES` order."""
+    """D_M / epsilon of ``x`` at every step of ``action``, shape (N, M), in the order
+    of its layout's modalities."""
     model = action.model
     d = distances(model.mean, model.whitening, np.broadcast_to(x, model.mean.shape))
-    return d / np.array([model.thresholds[m] for m in MODALITIES])
+    return d / np.array([model.thresholds[m] for m in model.layout.modalities])
 
 
 def merge_match(
@@ -540,7 +541,7 @@ def merge_match(
         action=action,
         into=into.name,
         step=step,
-        ratios={m: float(r) for m, r in zip(MODALITIES, ratios, strict=True)},
+        ratios={m: float(r) for m, r in zip(into.model.layout.modalities, ratios, strict=True)},
         node=node,
         loop=loop,
     )

@@ -5,8 +5,9 @@
 :func:`read_graph`, which speak a graph's parts (:class:`~cip_bt.graph.GraphParts`) and
 so sit below the graph.
 
-**Layout** (schema 4; :mod:`cip_bt.graph.schema` has the fields). ``graph.yaml`` is the
-manifest: the structure, the edit log, the name ``models-<hash>.npz`` of its arrays file
+**Layout** (schema 5; :mod:`cip_bt.graph.schema` has the fields). ``graph.yaml`` is the
+manifest: the structure, its models' state layout, the edit log, the name
+``models-<hash>.npz`` of its arrays file
 and that file's SHA-256, and a SHA-256 of its own content. The arrays file is an
 ``.npz`` archive with one ``<action>/<key>.npy`` member per array of
 :meth:`ActionModel.to_arrays <cip_bt.learning.ActionModel.to_arrays>`. Writing is
@@ -34,7 +35,7 @@ is not a graph this code would have saved.
 **Migration.** Schema 1 to 3 folders (``graph.yaml`` with ``schema_version: 1`` and
 ``models.npz``, or ``schema_version: 2`` or ``3``, as written by earlier versions) load
 unchanged; the migration is a save: ``TaskGraph.load(folder).save(folder)`` rewrites a
-folder as schema 4 (and removes a schema 1 folder's ``models.npz``).
+folder as schema 5 (and removes a schema 1 folder's ``models.npz``).
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ import yaml
 
 from cip_bt.atomic import fsync_folder, write_atomically
 from cip_bt.errors import GraphError, GraphFileError, GraphFileWarning
-from cip_bt.graph.invariants import check_parts
+from cip_bt.graph.invariants import check_parts, graph_layout
 from cip_bt.graph.parts import Action, GraphParts, model_summary
 from cip_bt.graph.schema import (
     MODELS_FILE,
@@ -115,8 +116,8 @@ def write_graph(graph: GraphParts, folder: str | Path) -> Path:
 
 
 def read_graph(folder: str | Path) -> GraphParts:
-    """The checked parts of a graph written by :func:`write_graph` (schema 4, or schemas 1
-    to 3 of old folders).
+    """The checked parts of a graph written by :func:`write_graph` (schema 5, or schemas 1
+    to 4 of old folders).
 
     Raises:
         GraphFileError: a missing folder or file; bytes that are not UTF-8 YAML; an
@@ -301,7 +302,7 @@ class Encoded:
 
 
 def encode_graph(graph: GraphParts) -> Encoded:
-    """The schema 4 files of ``graph`` (assumed checked: see ``check_parts``)."""
+    """The schema 5 files of ``graph`` (assumed checked: see ``check_parts``)."""
     models = write_arrays(graph_arrays(graph))
     digest = hashlib.sha256(models).hexdigest()
     return Encoded(document_text(graph, models), f"models-{digest[:16]}.npz", models)
@@ -324,6 +325,7 @@ def document_text(graph: GraphParts, models: bytes) -> bytes:
             "name": graph.name,
             "revision": graph.revision,
             "parameters": {k: float(v) for k, v in (graph.parameters or {}).items()},
+            "state": graph_layout(graph.actions).to_dict(),
             "models_file": f"models-{digest[:16]}.npz",
             "models_sha256": digest,
             "nodes": [n.to_dict() for n in graph.nodes],
@@ -392,6 +394,11 @@ def decode_graph(document: Document, models: bytes, label: str) -> GraphParts:
         if not own:
             raise GraphFileError(f"{label}: no arrays for action {name!r} (keys {name}/*)")
         model = _model(own, name, label)
+        if model.layout != document.layout:
+            raise GraphFileError(
+                f"{label}: action {name!r}: its arrays hold the {model.layout.describe()} "
+                f"state; {document.label} says {document.layout.describe()}"
+            )
         _agree(entry, model, document.label)
         actions.append(Action.from_dict(entry, model))
     if grouped:

@@ -10,9 +10,11 @@ being edited is unchanged.
 
 * names of actions and nodes: a letter, then letters, digits, ``_``, ``.`` or ``-``;
 * parameters: exactly ``consecutive`` (e, a positive integer) and ``alpha`` (in (0, 1));
-* models: :class:`~cip_bt.learning.ActionModel` with finite float64 arrays of the 15-D
-  state, and one sample rate and noise floor for the whole graph;
-* decision states: one or more distinct modalities (``modality`` the first), the split
+* models: :class:`~cip_bt.learning.ActionModel` with finite float64 arrays of their
+  layout's state, and one state layout, sample rate and noise floor for the whole
+  graph (the graph's layout is its models', :func:`graph_layout`);
+* decision states: one or more distinct modalities of the graph's layout (``modality``
+  the first), the split
   action and split step, a finite position; merge nodes: the split action and step and
   a position, no modality; start and end nodes carry none of these;
 * actions: an origin, a model as above, ``retries`` None or an int >= 1 (a back
@@ -45,7 +47,7 @@ from __future__ import annotations
 import math
 import re
 import weakref
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any, TypeVar
 
@@ -55,7 +57,7 @@ from cip_bt.errors import GraphError
 from cip_bt.graph.parts import Edit, GraphParts
 from cip_bt.learning import DEFAULT_CONSECUTIVE, ActionModel
 from cip_bt.records import plain
-from cip_bt.state import MODALITIES, STATE_DIM
+from cip_bt.state import BASE_LAYOUT, StateLayout
 from cip_bt.validation import check_scalar
 
 NODE_KINDS = ("start", "end", "decision", "merge")
@@ -160,7 +162,7 @@ def _valid_signature(model: ActionModel) -> tuple[float, bytes] | None:
 
 
 def check_model(model: Any, what: str) -> ActionModel:
-    """Raise GraphError unless ``model`` is a complete, finite model of the 15-D state.
+    """Raise GraphError unless ``model`` is a complete, finite model of its layout's state.
 
     A model that passed once is not checked again (models are immutable).
     """
@@ -176,16 +178,18 @@ def check_model(model: Any, what: str) -> ActionModel:
 
 def _check_model_fields(model: ActionModel, what: str) -> None:
     mean = model.mean
-    if not isinstance(mean, np.ndarray) or mean.ndim != 2 or mean.shape[1] != STATE_DIM:
+    layout = model.layout
+    dim = layout.dim
+    if not isinstance(mean, np.ndarray) or mean.ndim != 2 or mean.shape[1] != dim:
         raise GraphError(
-            f"{what} has a mean of shape {np.shape(mean)}; expected (N, {STATE_DIM}) "
-            f"(the {STATE_DIM}-D state)"
+            f"{what} has a mean of shape {np.shape(mean)}; expected (N, {dim}) "
+            f"(the {dim}-D state)"
         )
     n = len(mean)
     if n < 1 or model.n_steps != n:
         raise GraphError(f"{what} has n_steps {model.n_steps} and {n} mean samples")
-    shapes = {"mean": (n, STATE_DIM), "cov": (n, STATE_DIM, STATE_DIM)}
-    shapes.update(whitening=shapes["cov"], noise_floor=(STATE_DIM,))
+    shapes = {"mean": (n, dim), "cov": (n, dim, dim)}
+    shapes.update(whitening=shapes["cov"], noise_floor=(dim,))
     for key, shape in shapes.items():
         _check_array(getattr(model, key), shape, f"{what} {key}")
     if not (model.noise_floor > 0).all():
@@ -194,11 +198,12 @@ def _check_model_fields(model: ActionModel, what: str) -> None:
     if not isinstance(trials, (list, tuple)) or not trials:
         raise GraphError(f"{what} must hold a non-empty sequence of trials")
     for i, trial in enumerate(trials):
-        _check_array(trial, (n, STATE_DIM), f"{what} trials[{i}]")
+        _check_array(trial, (n, dim), f"{what} trials[{i}]")
     thresholds = model.thresholds
-    if not isinstance(thresholds, Mapping) or list(thresholds) != list(MODALITIES):
+    names = list(layout.modalities)
+    if not isinstance(thresholds, Mapping) or list(thresholds) != names:
         keys = list(thresholds) if isinstance(thresholds, Mapping) else thresholds
-        raise GraphError(f"{what} thresholds must name {list(MODALITIES)} in order, got {keys}")
+        raise GraphError(f"{what} thresholds must name {names} in order, got {keys}")
     for name, value in thresholds.items():
         if not (_is_real(value) and math.isfinite(value) and value > 0):
             raise GraphError(f"{what} threshold {name} must be finite and > 0, got {value!r}")
@@ -211,10 +216,16 @@ def _check_model_fields(model: ActionModel, what: str) -> None:
 
 
 def check_compatible(model: ActionModel, reference: ActionModel, what: str, of: str) -> None:
-    """Raise GraphError unless ``model`` has the sample rate and noise floor of ``reference``."""
+    """Raise GraphError unless ``model`` has the state layout, sample rate and noise floor
+    of ``reference``."""
     mine, theirs = _valid_signature(model), _valid_signature(reference)
     if mine is not None and mine == theirs:
         return
+    if model.layout != reference.layout:
+        raise GraphError(
+            f"{what} has the {model.layout.describe()} state layout; {of} the "
+            f"{reference.layout.describe()} one (a graph's models share one layout)"
+        )
     if float(model.rate_hz) != float(reference.rate_hz):
         raise GraphError(f"{what} is sampled at {model.rate_hz} Hz; {of} at {reference.rate_hz} Hz")
     if not np.array_equal(model.noise_floor, reference.noise_floor):
@@ -256,8 +267,9 @@ def check_graph(nodes: Mapping[str, Any], actions: Mapping[str, Any]) -> None:
     starts = [n.id for n in nodes.values() if n.kind == "start"]
     if len(starts) != 1:
         raise GraphError(f"a task graph needs exactly one start node, found {starts}")
+    layout = graph_layout(actions.values())
     for node in nodes.values():
-        _check_node(node)
+        _check_node(node, layout)
     reference = None
     for act in actions.values():
         _check_action(act, reference)
@@ -287,7 +299,18 @@ def _unique(items: Sequence[_Item], what: str, key: Callable[[_Item], str]) -> d
     return mapping
 
 
-def _check_node(node: Any) -> None:
+def graph_layout(actions: Iterable[Any]) -> StateLayout:
+    """A graph's state layout: that of its first action's model (every model of a valid
+    graph has it), the base layout for a graph without models."""
+    for act in actions:
+        model = getattr(act, "model", None)
+        if isinstance(model, ActionModel):
+            return model.layout
+        break
+    return BASE_LAYOUT
+
+
+def _check_node(node: Any, layout: StateLayout) -> None:
     check_name(node.id, "node id")
     if node.kind not in NODE_KINDS:
         raise GraphError(
@@ -309,7 +332,7 @@ def _check_node(node: Any) -> None:
         return
     where = what(node)
     if node.kind == "decision":
-        _check_modalities(node, where)
+        _check_modalities(node, where, layout)
     if node.split_action is not None:
         check_name(node.split_action, f"{where} split_action")
     step = node.split_step
@@ -326,16 +349,17 @@ def _check_node(node: Any) -> None:
         raise GraphError(f"{where} position must be three finite numbers, got {position!r}")
 
 
-def _check_modalities(node: Any, where: str) -> None:
+def _check_modalities(node: Any, where: str, layout: StateLayout) -> None:
     if node.modality is None:
         raise GraphError(f"{where} has no modality")
     modalities = node.modalities
     if not isinstance(modalities, tuple) or not modalities:
         raise GraphError(f"{where} modalities must be a non-empty tuple, got {modalities!r}")
     for modality in (node.modality, *modalities):
-        if not isinstance(modality, str) or modality not in MODALITIES:
+        if not isinstance(modality, str) or modality not in layout.modalities:
             raise GraphError(
-                f"{where} modality must be one of {sorted(MODALITIES)}, got {modality!r}"
+                f"{where} modality must be one of {sorted(layout.modalities)} (the graph's "
+                f"{layout.name} layout), got {modality!r}"
             )
     if modalities[0] != node.modality:
         raise GraphError(

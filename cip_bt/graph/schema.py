@@ -4,7 +4,12 @@ Reading is faithful: a document is read into exactly the fields it holds or rais
 :class:`GraphFileError` naming the file and the field; nothing is coerced, defaulted or
 ignored. :mod:`cip_bt.graph.files` writes documents and arrays and builds graphs.
 
-Schema 4 (written and read) is schema 3 with each action's ``threshold_rule``, the
+Schema 5 (written and read) is schema 4 with ``state`` after ``parameters``: the
+layout of the models (:meth:`StateLayout.to_dict <cip_bt.state.StateLayout.to_dict>`),
+exactly that of the layout it names and of the arrays; thresholds and decision states
+name its modalities. Schemas 1 to 4 (read; migrated) hold the base layout.
+
+Schema 4 (read; migrated) is schema 3 with each action's ``threshold_rule``, the
 name of the rule that made its thresholds (one of
 :data:`~cip_bt.learning.thresholds.THRESHOLD_RULES`), which must agree with the
 arrays. Schema 3 (read; migrated). ``graph.yaml`` holds, in this order: ``schema_version``;
@@ -33,7 +38,8 @@ schema 2 without ``sha256`` and ``models_file``; its arrays file is always
 ``models.npz``, and it is read with the same checks (it has no content checksum).
 Schemas 1 to 3 read into the graph they describe, unchanged (their actions' rule is
 the one their arrays were made with: ``eq4-floor``, or ``eq4`` without the floor), and
-the next save writes schema 4; a ``threshold_rule`` in them is refused.
+the next save writes schema 5; a ``threshold_rule`` in them is refused, as is a
+``state`` before schema 5.
 """
 
 from __future__ import annotations
@@ -60,10 +66,10 @@ from cip_bt.graph.invariants import (
 )
 from cip_bt.graph.parts import Edit, Node
 from cip_bt.learning.thresholds import THRESHOLD_RULES
-from cip_bt.state import MODALITIES
+from cip_bt.state import BASE_LAYOUT, LAYOUTS, StateLayout
 
-SCHEMA_VERSION = 4
-"""The version of the graph.yaml layout this code writes (it reads 1 to 4)."""
+SCHEMA_VERSION = 5
+"""The version of the graph.yaml layout this code writes (it reads 1 to 5)."""
 
 MODELS_FILE_V1 = "models.npz"
 """The arrays file of a schema 1 folder."""
@@ -79,6 +85,8 @@ _TOP = {
     + ("models_sha256", "nodes", "actions", "edits"),
 }
 _TOP[3] = _TOP[4] = _TOP[2]
+_TOP[5] = (*_TOP[2][:5], "state", *_TOP[2][5:])
+_STATE = tuple(BASE_LAYOUT.to_dict())
 _NODE = ("id", "kind")
 _SPLIT = ("split_action", "split_step", "position")
 _DECISION = ("modality", *_SPLIT)
@@ -97,6 +105,7 @@ class Document:
 
     label: str
     version: int
+    layout: StateLayout
     models_file: str
     models_sha256: str
     name: str
@@ -171,6 +180,7 @@ class _Reader:
 
     def __init__(self, label: str) -> None:
         self.label = label
+        self.layout = BASE_LAYOUT
 
     def fail(self, where: str, message: str) -> GraphFileError:
         return GraphFileError(f"{self.label}: {where}: {message}" if where else message)
@@ -198,6 +208,7 @@ class _Reader:
                     f"{models_file!r} is not models-<first 16 digits of models_sha256>.npz",
                 )
         parameters = self.mapping(raw["parameters"], "parameters", tuple(DEFAULT_PARAMETERS))
+        self.layout = self.state(raw["state"]) if version >= 5 else BASE_LAYOUT
         nodes = [
             self.node(x, f"nodes[{i}]", version) for i, x in enumerate(self.items(raw, "nodes"))
         ]
@@ -210,6 +221,7 @@ class _Reader:
         document = Document(
             label=self.label,
             version=version,
+            layout=self.layout,
             models_file=models_file,
             models_sha256=models_sha256,
             name=self.text(raw["name"], "name"),
@@ -241,6 +253,19 @@ class _Reader:
                 "line: the next save writes a new one",
             )
 
+    def state(self, item: Any) -> StateLayout:
+        self.mapping(item, "state", _STATE)
+        name = self.choice(item["layout"], "state.layout", tuple(LAYOUTS), "state layout")
+        layout = LAYOUTS[name]
+        for key, expected in layout.to_dict().items():
+            if item[key] != expected:
+                raise self.fail(
+                    f"state.{key}",
+                    f"{_kind(item[key])} is not the {name} layout's {expected} (the layout "
+                    "this cip_bt knows by that name)",
+                )
+        return layout
+
     def node(self, item: Any, where: str, version: int) -> Node:
         self.mapping(item, where, _NODE_KEYS, optional=(*_DECISION, "modalities"))
         node_id = self.name(item["id"], f"{where}.id")
@@ -259,7 +284,7 @@ class _Reader:
         checked.update(self.split_fields(item, where))
         if kind == "decision":
             checked["modality"] = self.choice(
-                item["modality"], f"{where}.modality", tuple(MODALITIES)
+                item["modality"], f"{where}.modality", tuple(self.layout.modalities)
             )
             if "modalities" in item:
                 checked["modalities"] = self.modalities(item, where, version)
@@ -287,7 +312,7 @@ class _Reader:
         if type(value) is not list or len(value) < 2:
             raise self.fail(here, f"expected a list of two or more modalities, got {_kind(value)}")
         names = tuple(
-            self.choice(v, f"{here}[{i}]", tuple(MODALITIES), "modality")
+            self.choice(v, f"{here}[{i}]", tuple(self.layout.modalities), "modality")
             for i, v in enumerate(value)
         )
         if names[0] != item["modality"] or len(set(names)) != len(names):
@@ -298,6 +323,8 @@ class _Reader:
 
     def action(self, item: Any, where: str, known: set[str], version: int) -> dict[str, Any]:
         rule = ("threshold_rule",) if version >= 4 else ()
+        if type(item) is not dict:
+            self.mapping(item, where, _ACTION)  # refuses it, naming the field
         if "threshold_rule" in item and version < 4:
             raise self.fail(f"{where}.threshold_rule", f"in schema {version} ({_NEW_IN_4})")
         self.mapping(item, where, (*_ACTION, *rule, "retries"), optional=("retries",))
@@ -321,7 +348,9 @@ class _Reader:
         entry["n_steps"] = self.integer(item["n_steps"], f"{where}.n_steps", low=1)
         entry["n_trials"] = self.integer(item["n_trials"], f"{where}.n_trials", low=1)
         entry["duration_s"] = self.number(item["duration_s"], f"{where}.duration_s")
-        thresholds = self.mapping(item["thresholds"], f"{where}.thresholds", tuple(MODALITIES))
+        thresholds = self.mapping(
+            item["thresholds"], f"{where}.thresholds", tuple(self.layout.modalities)
+        )
         entry["thresholds"] = {
             k: self.number(v, f"{where}.thresholds.{k}") for k, v in thresholds.items()
         }

@@ -36,9 +36,17 @@ from cip_bt.errors import GraphError
 from cip_bt.graph import edits as _edits
 from cip_bt.graph.edits import MergeMatch, anomaly_fields, anomaly_record
 from cip_bt.graph.files import read_graph, write_graph
-from cip_bt.graph.invariants import check_graph, check_model, check_name, check_parts, check_record
+from cip_bt.graph.invariants import (
+    check_graph,
+    check_model,
+    check_name,
+    check_parts,
+    check_record,
+    graph_layout,
+)
 from cip_bt.graph.parts import Action, Edit, GraphParts, Node
 from cip_bt.learning import ActionModel
+from cip_bt.state import StateLayout
 
 __all__ = ["TaskGraph"]
 
@@ -118,6 +126,12 @@ class TaskGraph:
     def back_edges(self) -> list[Action]:
         """The actions leading back to an earlier node (each with its retry limit)."""
         return [a for a in self._actions.values() if a.retries is not None]
+
+    @property
+    def layout(self) -> StateLayout:
+        """The :class:`~cip_bt.state.StateLayout` of the graph's models (all share it):
+        the 15-D base layout, or the vision layout of a graph taught with a camera."""
+        return graph_layout(self._actions.values())
 
     @property
     def consecutive(self) -> int:

@@ -44,7 +44,12 @@ from typing import Any
 import numpy as np
 
 from cip_bt.learning.align import align, align_to, check_trial, check_trials
-from cip_bt.learning.distance import StepDistances, distances
+from cip_bt.learning.distance import (
+    ExtendedStepDistances,
+    StepDistances,
+    distances,
+    step_distances,
+)
 from cip_bt.learning.encoding import check_params, encode, fit_threads
 from cip_bt.learning.model_arrays import FORMAT_VERSION, read_arrays
 from cip_bt.learning.noise import check_noise_floor
@@ -58,7 +63,7 @@ from cip_bt.learning.thresholds import (
     rule_thresholds,
     thresholds,
 )
-from cip_bt.state import CONTROL_RATE_HZ, MODALITIES
+from cip_bt.state import BASE_LAYOUT, CONTROL_RATE_HZ, StateLayout, layout_of_width
 from cip_bt.validation import check_scalar
 
 __all__ = [
@@ -69,9 +74,6 @@ __all__ = [
     "min_trial_steps",
 ]
 
-_NAMES = tuple(MODALITIES)
-
-
 class ActionModel:
     """Mean trajectory, covariances and anomaly thresholds of one action.
 
@@ -79,17 +81,22 @@ class ActionModel:
     the constructor only stores read-only copies of learned arrays. A model is
     immutable: its arrays cannot be written to and its attributes cannot be set.
 
+    Its samples have :attr:`layout`'s D dimensions: 15 (pose, wrench, gripper) in the
+    base layout, 17 with a camera's feature (vision); thresholds and distances name the
+    layout's modalities, in its order.
+
     Attributes:
-        mean: mean trajectory, shape (N, 15); quaternions unit and on one hemisphere.
-        cov: covariances, shape (N, 15, 15), noise floor included.
+        mean: mean trajectory, shape (N, D); quaternions unit and on one hemisphere.
+        cov: covariances, shape (N, D, D), noise floor included.
         thresholds: anomaly threshold epsilon per modality name (a read-only mapping).
         n_steps: N, the number of time steps.
-        trials: the aligned training trials, each (N, 15), as a tuple.
+        trials: the aligned training trials, each (N, D), as a tuple.
         rate_hz: sample rate of the trials.
         components_per_second: GMM components per second of data.
         seed: random state of the k-means initialisation of EM.
-        noise_floor: per-dimension sensor-resolution standard deviation, shape (15,).
-        whitening: per-step block-diagonal whitening matrices, shape (N, 15, 15).
+        noise_floor: per-dimension sensor-resolution standard deviation, shape (D,).
+        whitening: per-step block-diagonal whitening matrices, shape (N, D, D).
+        layout: the :class:`~cip_bt.state.StateLayout` of its samples (that of D).
         raw_thresholds: Eq. 4's value per modality before the floor (read-only).
         threshold_rule: the name of the rule that made the thresholds (one of
             :data:`~cip_bt.learning.thresholds.THRESHOLD_RULES`; kept by :meth:`refine`
@@ -123,6 +130,9 @@ class ActionModel:
         self.whitening = _read_only(whitening)
         self._raw_given = None if raw_thresholds is None else dict(raw_thresholds)
         self.threshold_rule = check_rule(threshold_rule)
+        # The graph's checks name a width no layout has; the base layout stands in for it.
+        width = self.mean.shape[-1] if self.mean.ndim else 0
+        self.layout = layout_of_width(width, default=BASE_LAYOUT)
         self._frozen = True
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -151,9 +161,9 @@ class ActionModel:
         return MappingProxyType(dict(raw))
 
     @functools.cached_property
-    def step_distances(self) -> StepDistances:
+    def step_distances(self) -> StepDistances | ExtendedStepDistances:
         """The per-step distance tables the monitor evaluates (built on first use)."""
-        return StepDistances(self.mean, self.whitening)
+        return step_distances(self.mean, self.whitening, self.layout)
 
     def __repr__(self) -> str:
         eps = ", ".join(f"{name}={value:.3g}" for name, value in self.thresholds.items())
@@ -161,7 +171,7 @@ class ActionModel:
 
     @property
     def std(self) -> np.ndarray:
-        """Per-dimension standard deviation sqrt(diag(cov[t])), shape (N, 15)."""
+        """Per-dimension standard deviation sqrt(diag(cov[t])), shape (N, D)."""
         return np.sqrt(np.diagonal(self.cov, axis1=1, axis2=2))
 
     @classmethod
@@ -174,22 +184,26 @@ class ActionModel:
         seed: int = 0,
         noise_floor: np.ndarray | None = None,
         threshold_rule: str = DEFAULT_THRESHOLD_RULE,
+        layout: StateLayout | None = None,
     ) -> ActionModel:
         """Encode the trials of an action.
 
         Args:
-            trials: state series (N_i, 15); the first sets the time axis. Each needs at
-                least ``consecutive + 1`` (31) samples and one second of data.
+            trials: state series (N_i, D) of one layout; the first sets the time axis.
+                Each needs at least ``consecutive + 1`` (31) samples and one second of
+                data.
             rate_hz: their sample rate.
             components_per_second: GMM components per second of the first trial
                 (k = max(1, round(N / rate_hz * components_per_second))).
             seed: random state of the k-means initialisation of EM.
-            noise_floor: per-dimension sensor-resolution std (15,); by default
-                :data:`cip_bt.learning.noise.DEFAULT_NOISE_FLOOR`.
+            noise_floor: per-dimension sensor-resolution std (D,); by default the
+                layout's (:func:`~cip_bt.learning.noise.default_noise_floor`).
             threshold_rule: the rule that makes the thresholds, by name (one of
                 :data:`~cip_bt.learning.thresholds.THRESHOLD_RULES`): ``eq4-floor``
                 (Eq. 4, never below :data:`MIN_THRESHOLDS`) by default, ``eq4`` for
                 Eq. 4's value alone.
+            layout: the trials' :class:`~cip_bt.state.StateLayout`; by default the one
+                of the first trial's width (15: base, 17: vision).
 
         Raises:
             TypeError: ``threshold_rule`` not a str.
@@ -201,8 +215,10 @@ class ActionModel:
             rate_hz=rate_hz, components_per_second=components_per_second, seed=seed
         )
         rule = check_rule(threshold_rule)
-        floor = check_noise_floor(noise_floor)
-        checked = check_trials(trials, min_steps=min_trial_steps(params["rate_hz"]))
+        checked = check_trials(
+            trials, min_steps=min_trial_steps(params["rate_hz"]), layout=layout
+        )
+        floor = check_noise_floor(noise_floor, layout=layout_of_width(checked[0].shape[1]))
         with fit_threads():
             aligned = align(checked, std_floor=floor)
             encoded = encode(
@@ -224,7 +240,9 @@ class ActionModel:
             ValueError: a bad trial (shape, values, or shorter than
                 :func:`min_trial_steps`), or one whose encoding is not finite.
         """
-        checked = check_trial(trial, min_steps=min_trial_steps(self.rate_hz), name="trial")
+        checked = check_trial(
+            trial, min_steps=min_trial_steps(self.rate_hz), name="trial", layout=self.layout
+        )
         with fit_threads():
             warped = align_to(checked, self.mean, std_floor=self.noise_floor)
             encoded = encode(
@@ -263,20 +281,20 @@ class ActionModel:
 
         Raises:
             TypeError: ``t`` not an int.
-            ValueError: ``t`` out of [0, N), or ``x`` not a valid (15,) sample.
+            ValueError: ``t`` out of [0, N), or ``x`` not a valid (D,) sample.
         """
-        return dict(zip(_NAMES, self.step_distances.at(t, x), strict=True))
+        return dict(zip(self.layout.modalities, self.step_distances.at(t, x), strict=True))
 
     def mahalanobis_series(self, x: np.ndarray) -> np.ndarray:
         """Mahalanobis distances of a whole series on this model's time axis.
 
         Args:
-            x: samples (N, 15), one per step.
+            x: samples (N, D), one per step.
 
         Returns:
-            Distances (N, 3), columns in ``MODALITIES`` order.
+            Distances (N, M), one column per modality of the layout, in its order.
         """
-        series = check_trial(x, name="x")
+        series = check_trial(x, name="x", layout=self.layout)
         if len(series) != self.n_steps:
             raise ValueError(f"x must have {self.n_steps} samples, got {len(series)}")
         return distances(self.mean, self.whitening, series)
@@ -284,23 +302,24 @@ class ActionModel:
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Every array and scalar needed to rebuild this model, for ``np.savez``.
 
-        Scalars are 0-d arrays; thresholds (and Eq. 4's raw values) a vector in
-        ``MODALITIES`` order; the threshold rule its index in ``THRESHOLD_RULES``, and
+        Scalars are 0-d arrays; thresholds (and Eq. 4's raw values) a vector in the
+        order of the layout's modalities; the threshold rule its index in ``THRESHOLD_RULES``, and
         whether the rule has the floor as 1 or 0 (``threshold_floor``, what arrays
-        saved before the rule had a name tell); trials one (M, N, 15) array. Loads back
+        saved before the rule had a name tell); trials one (M, N, D) array. Loads back
         with ``allow_pickle=False``.
         """
+        names = self.layout.modalities
         return {
             "version": np.array(FORMAT_VERSION),
             "mean": self.mean.copy(),
             "cov": self.cov.copy(),
-            "thresholds": np.array([self.thresholds[name] for name in _NAMES]),
+            "thresholds": np.array([self.thresholds[name] for name in names]),
             "trials": np.stack(self.trials),
             "rate_hz": np.array(float(self.rate_hz)),
             "components_per_second": np.array(float(self.components_per_second)),
             "seed": np.array(int(self.seed)),
             "noise_floor": self.noise_floor.copy(),
-            "raw_thresholds": np.array([self.raw_thresholds[name] for name in _NAMES]),
+            "raw_thresholds": np.array([self.raw_thresholds[name] for name in names]),
             "threshold_floor": np.array(int(self.threshold_rule != "eq4")),
             "threshold_rule": np.array(THRESHOLD_RULES.index(self.threshold_rule)),
         }

@@ -20,7 +20,15 @@ import numpy as np
 from scipy.spatial.distance import cdist
 
 from cip_bt.learning.noise import check_noise_floor
-from cip_bt.state import ORIENTATION, STATE_DIM, check_states, quat_continuous
+from cip_bt.state import (
+    BASE_LAYOUT,
+    ORIENTATION,
+    STATE_DIM,
+    StateLayout,
+    check_states,
+    layout_of_width,
+    quat_continuous,
+)
 from cip_bt.validation import check_scalar
 
 
@@ -29,15 +37,16 @@ def check_trials(
     *,
     min_steps: int = 1,
     name: str = "trials",
+    layout: StateLayout | None = None,
 ) -> list[np.ndarray]:
     """Validate a non-empty sequence of state series and return float64 copies.
 
     Quaternions are normalised (see :func:`cip_bt.state.check_states`); inputs are never
-    modified.
+    modified. Every series has ``layout``; by default the layout of the first one's width.
 
     Raises:
-        ValueError: an empty sequence, a series not shaped (N, 15), fewer than
-            ``min_steps`` samples, NaN or inf, or a quaternion norm far from 1.
+        ValueError: an empty sequence, a series not shaped (N, D) of the layout, fewer
+            than ``min_steps`` samples, NaN or inf, or a quaternion norm far from 1.
     """
     if isinstance(trials, np.ndarray) and trials.ndim == 2:
         raise ValueError(
@@ -52,18 +61,30 @@ def check_trials(
         ) from None
     if count == 0:
         raise ValueError(f"{name} must contain at least one trial, got an empty sequence")
+    if layout is None:
+        layout = layout_of_width(np.shape(trials[0])[-1], default=BASE_LAYOUT)
     return [
-        check_trial(trial, min_steps=min_steps, name=f"{name}[{i}]")
+        check_trial(trial, min_steps=min_steps, name=f"{name}[{i}]", layout=layout)
         for i, trial in enumerate(trials)
     ]
 
 
-def check_trial(trial: np.ndarray, *, min_steps: int = 1, name: str = "trial") -> np.ndarray:
-    """Validate one state series (N, 15) and return a float64 copy (see check_trials)."""
+def check_trial(
+    trial: np.ndarray,
+    *,
+    min_steps: int = 1,
+    name: str = "trial",
+    layout: StateLayout | None = None,
+) -> np.ndarray:
+    """Validate one state series (N, D) of ``layout`` (by default the layout of its
+    width) and return a float64 copy (see check_trials)."""
     shape = np.shape(trial)
-    if len(shape) != 2 or shape[1] != STATE_DIM:
-        raise ValueError(f"{name} must have shape (N, {STATE_DIM}), got {shape}")
-    return check_states(trial, name=name, min_steps=min_steps)
+    if layout is None:
+        layout = layout_of_width(shape[-1] if shape else 0, default=BASE_LAYOUT)
+    if len(shape) != 2 or shape[1] != layout.dim:
+        which = "" if layout == BASE_LAYOUT else f" (the {layout.describe()} layout)"
+        raise ValueError(f"{name} must have shape (N, {layout.dim}){which}, got {shape}")
+    return check_states(trial, name=name, min_steps=min_steps, layout=layout)
 
 
 def dtw_path(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -181,10 +202,10 @@ def align(
     original samples matched to it.
 
     Args:
-        trials: state series (N_i, 15), at least one.
+        trials: state series (N_i, D) of one layout, at least one.
         reference: index of the trial whose time axis (N = its length) all share.
         std_floor: least standard deviation per dimension used by the normalisation,
-            shape (15,); the sensor noise floor by default.
+            shape (D,); the sensor noise floor of the layout by default.
 
     Returns:
         One (N, 15) array per trial, in input order; the reference trial is returned
@@ -194,7 +215,9 @@ def align(
         ValueError: bad trials (see :func:`check_trials`) or ``reference`` out of range.
     """
     checked = check_trials(trials)
-    floor = check_noise_floor(std_floor, name="std_floor")
+    floor = check_noise_floor(
+        std_floor, name="std_floor", layout=layout_of_width(checked[0].shape[1])
+    )
     check_scalar(reference, "reference", int, min_val=0, max_val=len(checked) - 1)
     first_quaternion = checked[0][0, ORIENTATION]
     prepared = [_continuous(trial, first_quaternion) for trial in checked]
@@ -232,8 +255,9 @@ def align_to(
         The trial warped onto the reference axis, shape (N, 15).
     """
     target = check_trial(reference, name="reference")
-    checked = check_trial(trial, name="trial")
-    floor = check_noise_floor(std_floor, name="std_floor")
+    layout = layout_of_width(target.shape[1])
+    checked = check_trial(trial, name="trial", layout=layout)
+    floor = check_noise_floor(std_floor, name="std_floor", layout=layout)
     prepared = _continuous(checked, target[0, ORIENTATION])
     mean, std = _z_scale([target, prepared], floor)
     ia, ib, _ = dtw_path((target - mean) / std, (prepared - mean) / std)

@@ -13,40 +13,52 @@ mean's (q and -q are one orientation).
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
 
 import numpy as np
 
 from cip_bt.state import (
+    BASE_LAYOUT,
     MODALITIES,
     ORIENTATION,
     QUATERNION_NORM_TOLERANCE,
     STATE_DIM,
+    StateLayout,
+    layout_of_width,
     quat_align,
 )
 from cip_bt.validation import check_scalar
 
-__all__ = ["StepDistances", "distances", "whitening_factors"]
+__all__ = ["StepDistances", "distances", "step_distances", "whitening_factors"]
 
-_GROUPING = np.zeros((len(MODALITIES), STATE_DIM))
-for _row, _part in enumerate(MODALITIES.values()):
-    _GROUPING[_row, _part] = 1.0
 _Q0, _Q1 = ORIENTATION.start, ORIENTATION.stop
 _P0, _P1, _P2 = tuple(MODALITIES.values())
 
 
-def whitening_factors(cov: np.ndarray) -> np.ndarray:
+@functools.cache
+def _grouping(layout: StateLayout) -> np.ndarray:
+    """(modalities, D): row i sums the squares of modality i's dimensions."""
+    grouping = np.zeros((len(layout.modalities), layout.dim))
+    for row, part in enumerate(layout.modalities.values()):
+        grouping[row, part] = 1.0
+    return grouping
+
+
+def whitening_factors(cov: np.ndarray, layout: StateLayout | None = None) -> np.ndarray:
     """Block-diagonal ``W_t`` with ``W_t.T @ W_t`` = inverse of each modality block.
 
     Args:
-        cov: covariances (N, 15, 15).
+        cov: covariances (N, D, D).
+        layout: their layout; by default the one of width D.
 
     Raises:
         ValueError: a modality block is not positive definite.
     """
+    layout = layout or layout_of_width(cov.shape[-1], where="cov")
     whitening = np.zeros_like(cov)
-    for name, part in MODALITIES.items():
+    for name, part in layout.modalities.items():
         try:
             lower = np.linalg.cholesky(cov[:, part, part])
         except np.linalg.LinAlgError:
@@ -56,14 +68,22 @@ def whitening_factors(cov: np.ndarray) -> np.ndarray:
 
 
 def distances(mean: np.ndarray, whitening: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Distances (..., N, 3) of series x (..., N, 15) on the time axis of ``mean``.
-
-    Columns in ``MODALITIES`` order; ``x`` is not changed.
-    """
+    """Distances (..., N, M) of series x (..., N, D) on the time axis of ``mean``, one
+    column per modality of the layout of width D, in its order; ``x`` is not changed."""
     x = np.array(x, dtype=np.float64, copy=True)
     x[..., ORIENTATION] = quat_align(x[..., ORIENTATION], mean[:, ORIENTATION])
     z = np.matmul(whitening, (x - mean)[..., None])[..., 0]
-    return np.sqrt((z * z) @ _GROUPING.T)
+    return np.sqrt((z * z) @ _grouping(layout_of_width(mean.shape[-1], where="mean")).T)
+
+
+def step_distances(
+    mean: np.ndarray, whitening: np.ndarray, layout: StateLayout = BASE_LAYOUT
+) -> StepDistances | ExtendedStepDistances:
+    """The per-step tables of a model of ``layout``: :class:`StepDistances` for the base
+    layout, :class:`ExtendedStepDistances` for a layout with more modalities."""
+    if layout == BASE_LAYOUT:
+        return StepDistances(mean, whitening)
+    return ExtendedStepDistances(mean, whitening, layout)
 
 
 class StepDistances:
@@ -100,13 +120,7 @@ class StepDistances:
                 quaternion.
         """
         step = self._step(t)
-        sample = np.asarray(x, dtype=np.float64)
-        if sample.shape != (STATE_DIM,):
-            raise ValueError(f"x must have shape ({STATE_DIM},), got {sample.shape}")
-        values = sample.tolist()
-        # One sum catches any NaN or inf; the full check runs only to rule out overflow.
-        if not math.isfinite(sum(values)) and not all(map(math.isfinite, values)):
-            raise ValueError(f"x must be finite, got {sample}")
+        sample, values = _checked_sample(x, STATE_DIM)
         return self._of(step, sample, values[_Q0:_Q1])
 
     def at_finite(self, t: int, x: np.ndarray) -> tuple[float, float, float]:
@@ -142,3 +156,58 @@ class StepDistances:
             return t
         check_scalar(t, "t", int, min_val=0, max_val=self.n_steps - 1)
         return operator.index(t)
+
+
+def _checked_sample(x: np.ndarray, dim: int) -> tuple[np.ndarray, list[float]]:
+    """``x`` as float64 and as floats; ValueError unless it is ``dim`` finite numbers."""
+    sample = np.asarray(x, dtype=np.float64)
+    if sample.shape != (dim,):
+        raise ValueError(f"x must have shape ({dim},), got {sample.shape}")
+    values = sample.tolist()
+    # One sum catches any NaN or inf; the full check runs only to rule out overflow.
+    if not math.isfinite(sum(values)) and not all(map(math.isfinite, values)):
+        raise ValueError(f"x must be finite, got {sample}")
+    return sample, values
+
+
+class ExtendedStepDistances:
+    """:class:`StepDistances` of a layout with modalities beyond the base ones (vision).
+
+    The whitening is block-diagonal, so the base modalities' distances depend on the
+    first 15 dimensions only: they are those of a :class:`StepDistances` of the base
+    blocks, the same numbers and the same checks. The further modalities take one more
+    product over their own block.
+
+    Args:
+        mean: the mean trajectory (N, D).
+        whitening: its whitening factors (N, D, D).
+        layout: the layout of width D; it must extend the base layout.
+    """
+
+    __slots__ = ("_base", "_extra", "_offset", "_parts", "dim", "n_steps")
+
+    def __init__(self, mean: np.ndarray, whitening: np.ndarray, layout: StateLayout) -> None:
+        if not layout.extends(BASE_LAYOUT) or mean.shape[-1] != layout.dim:
+            raise ValueError(f"mean must be (N, D) of a layout extending the base, got {layout}")
+        base = STATE_DIM
+        self._base = StepDistances(mean[:, :base], whitening[:, :base, :base])
+        extra = np.ascontiguousarray(whitening[:, base:, base:])
+        self._extra = list(extra)
+        self._offset = list(np.einsum("nij,nj->ni", extra, mean[:, base:]))
+        further = list(layout.modalities.values())[len(MODALITIES) :]
+        self._parts = tuple(slice(p.start - base, p.stop - base) for p in further)
+        self.dim = layout.dim
+        self.n_steps = len(mean)
+
+    def at(self, t: int, x: np.ndarray) -> tuple[float, ...]:
+        """The distances per modality (the layout's order) of sample ``x`` at step ``t``
+        (errors as :meth:`StepDistances.at`)."""
+        sample, _ = _checked_sample(x, self.dim)
+        return self.at_finite(t, sample)
+
+    def at_finite(self, t: int, x: np.ndarray) -> tuple[float, ...]:
+        """:meth:`at` for a float64 sample known to be finite (see
+        :meth:`StepDistances.at_finite`)."""
+        head = self._base.at_finite(t, x[:STATE_DIM])
+        z = (self._extra[t].dot(x[STATE_DIM:]) - self._offset[t]).tolist()
+        return (*head, *[math.hypot(*z[part]) for part in self._parts])

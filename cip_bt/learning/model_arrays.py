@@ -1,13 +1,15 @@
 """An action model as plain arrays, for ``np.savez`` and saved graphs, and back.
 
 Layout (version :data:`FORMAT_VERSION`): 0-d arrays for ``version``, ``rate_hz``,
-``components_per_second`` and ``seed``; ``mean`` (N, 15); ``cov`` (N, 15, 15);
-``thresholds`` (3,) in ``MODALITIES`` order; ``trials`` (M, N, 15); ``noise_floor`` (15,);
-``raw_thresholds`` (3,), Eq. 4's values, ``threshold_floor`` (0-d, 1 or 0) and
+``components_per_second`` and ``seed``; ``mean`` (N, D); ``cov`` (N, D, D);
+``thresholds`` (M,) in the order of the modalities; ``trials`` (M, N, D); ``noise_floor``
+(D,); ``raw_thresholds`` (M,), Eq. 4's values, ``threshold_floor`` (0-d, 1 or 0) and
 ``threshold_rule`` (0-d, the rule's index in ``THRESHOLD_RULES``), all optional: arrays
 saved before they existed load with the raw values computed again and the rule their
 floor names (``eq4-floor`` on, ``eq4`` off; the floor on if not saved). The whitening
-factors are not stored: they are computed again from ``cov``.
+factors are not stored: they are computed again from ``cov``. D is the width of the
+model's :class:`~cip_bt.state.StateLayout` (15 base, 17 vision; layouts differ in width,
+so the width names it) and M the number of its modalities.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from cip_bt.learning.distance import whitening_factors
 from cip_bt.learning.encoding import check_params
 from cip_bt.learning.noise import check_noise_floor
 from cip_bt.learning.thresholds import THRESHOLD_RULES
-from cip_bt.state import MODALITIES, STATE_DIM, check_states
+from cip_bt.state import BASE_LAYOUT, StateLayout, check_states, layout_of_width
 
 __all__ = ["FORMAT_VERSION", "read_arrays"]
 
@@ -29,18 +31,22 @@ FORMAT_VERSION = 1
 """Version of the :meth:`ActionModel.to_arrays <cip_bt.learning.ActionModel.to_arrays>`
 layout."""
 
-_NAMES = tuple(MODALITIES)
-_SHAPES = {
-    "version": "()",
-    "mean": "(N, 15)",
-    "cov": "(N, 15, 15)",
-    "thresholds": f"({len(_NAMES)},) in order {_NAMES}",
-    "trials": "(M, N, 15)",
-    "rate_hz": "()",
-    "components_per_second": "()",
-    "seed": "()",
-    "noise_floor": f"({STATE_DIM},)",
-}
+def _shapes(layout: StateLayout) -> dict[str, str]:
+    names = tuple(layout.modalities)
+    return {
+        "version": "()",
+        "mean": f"(N, {layout.dim})",
+        "cov": f"(N, {layout.dim}, {layout.dim})",
+        "thresholds": f"({len(names)},) in order {names}",
+        "trials": f"(M, N, {layout.dim})",
+        "rate_hz": "()",
+        "components_per_second": "()",
+        "seed": "()",
+        "noise_floor": f"({layout.dim},)",
+    }
+
+
+_SHAPES = _shapes(BASE_LAYOUT)
 
 
 def read_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, Any]:
@@ -55,43 +61,54 @@ def read_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, Any]:
         key = missing[0]
         raise ValueError(f"arrays is missing key {key!r} (expected shape {_SHAPES[key]})")
     got = {key: np.asarray(arrays[key]) for key in _SHAPES}
-    _check_layout(got)
+    layout = _layout(got["mean"])
+    _check_layout(got, layout)
     mean, trials = got["mean"], got["trials"]
-    floor = check_noise_floor(got["noise_floor"], name="arrays['noise_floor']")
+    floor = check_noise_floor(got["noise_floor"], name="arrays['noise_floor']", layout=layout)
     # Validate only: renormalising quaternions could change the last bit of saved data.
-    check_states(mean, name="arrays['mean']")
+    check_states(mean, name="arrays['mean']", layout=layout)
     for i, trial in enumerate(trials):
-        check_states(trial, name=f"arrays['trials'][{i}]")
+        check_states(trial, name=f"arrays['trials'][{i}]", layout=layout)
     trial_list = [np.array(trial, dtype=np.float64) for trial in trials]
     params = _params(got)
     cov = np.array(got["cov"], dtype=np.float64)
+    names = tuple(layout.modalities)
     try:
-        whitening = whitening_factors(cov)
+        whitening = whitening_factors(cov, layout)
     except ValueError as error:
         raise ValueError(f"arrays['cov']: {error}") from None
     return {
         "mean": np.array(mean, dtype=np.float64),
         "cov": cov,
-        "thresholds": dict(zip(_NAMES, got["thresholds"].astype(np.float64).tolist(), strict=True)),
+        "thresholds": dict(
+            zip(names, got["thresholds"].astype(np.float64).tolist(), strict=True)
+        ),
         "trials": trial_list,
         "noise_floor": floor,
         "whitening": whitening,
-        **_threshold_rule(arrays),
+        **_threshold_rule(arrays, names),
         **params,
     }
 
 
-def _threshold_rule(arrays: Mapping[str, np.ndarray]) -> dict[str, Any]:
+def _layout(mean: np.ndarray) -> StateLayout:
+    """The layout of a saved mean's width; the base layout (whose shapes the check then
+    names) for a width no layout has."""
+    width = mean.shape[1] if mean.ndim == 2 else -1
+    return layout_of_width(width, where="arrays['mean']", default=BASE_LAYOUT)
+
+
+def _threshold_rule(arrays: Mapping[str, np.ndarray], names: tuple[str, ...]) -> dict[str, Any]:
     """The saved raw thresholds (None: computed again) and floor rule (on if not saved)."""
     raw = None
     if "raw_thresholds" in arrays:
         values = np.asarray(arrays["raw_thresholds"])
-        if values.shape != (len(_NAMES),) or not np.isfinite(values).all() or (values < 0).any():
+        if values.shape != (len(names),) or not np.isfinite(values).all() or (values < 0).any():
             raise ValueError(
-                f"arrays['raw_thresholds'] must have shape ({len(_NAMES)},) in order {_NAMES}, "
+                f"arrays['raw_thresholds'] must have shape ({len(names)},) in order {names}, "
                 f"finite and >= 0; got {values!r}"
             )
-        raw = dict(zip(_NAMES, values.astype(np.float64).tolist(), strict=True))
+        raw = dict(zip(names, values.astype(np.float64).tolist(), strict=True))
     floor = True
     if "threshold_floor" in arrays:
         flag = np.asarray(arrays["threshold_floor"])
@@ -119,12 +136,14 @@ def _rule(arrays: Mapping[str, np.ndarray], floor: bool) -> str:
     return rule
 
 
-def _check_layout(got: Mapping[str, np.ndarray]) -> None:
+def _check_layout(got: Mapping[str, np.ndarray], layout: StateLayout) -> None:
     """Shapes, finiteness and the version of the arrays; ValueError naming the key."""
+    shapes = _shapes(layout)
+    dim, count = layout.dim, len(layout.modalities)
 
     def bad(key: str, why: str = "") -> ValueError:
         detail = why or f"got shape {got[key].shape}"
-        return ValueError(f"arrays[{key!r}] must have shape {_SHAPES[key]}; {detail}")
+        return ValueError(f"arrays[{key!r}] must have shape {shapes[key]}; {detail}")
 
     for key in ("version", "rate_hz", "components_per_second", "seed"):
         if got[key].shape != ():
@@ -134,15 +153,15 @@ def _check_layout(got: Mapping[str, np.ndarray]) -> None:
             f"arrays['version'] must be {FORMAT_VERSION}, got {got['version'].item()!r}"
         )
     mean = got["mean"]
-    if mean.ndim != 2 or mean.shape[1] != STATE_DIM or len(mean) < 1:
+    if mean.ndim != 2 or mean.shape[1] != dim or len(mean) < 1:
         raise bad("mean")
     n = len(mean)
-    if got["cov"].shape != (n, STATE_DIM, STATE_DIM):
+    if got["cov"].shape != (n, dim, dim):
         raise bad("cov", f"N = {n} from 'mean', got shape {got['cov'].shape}")
     trials = got["trials"]
-    if trials.ndim != 3 or trials.shape[1:] != (n, STATE_DIM) or len(trials) < 1:
+    if trials.ndim != 3 or trials.shape[1:] != (n, dim) or len(trials) < 1:
         raise bad("trials", f"N = {n} from 'mean', got shape {trials.shape}")
-    if got["thresholds"].shape != (len(_NAMES),):
+    if got["thresholds"].shape != (count,):
         raise bad("thresholds")
     for key in ("cov", "thresholds", "noise_floor"):
         if not np.isfinite(got[key]).all():

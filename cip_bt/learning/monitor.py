@@ -21,14 +21,9 @@ import numpy as np
 
 from cip_bt.learning.action_model import ActionModel
 from cip_bt.learning.thresholds import DEFAULT_CONSECUTIVE
-from cip_bt.state import MODALITIES
 from cip_bt.validation import check_scalar
 
 __all__ = ["DEFAULT_CONSECUTIVE", "Anomaly", "AnomalyMonitor"]
-
-_NAMES = tuple(MODALITIES)
-_INDICES = tuple(range(len(_NAMES)))
-_NO_RUNS = (0,) * len(_NAMES)
 
 
 @dataclass(frozen=True)
@@ -62,9 +57,10 @@ class AnomalyMonitor:
     """Watches one execution of an action, one call per control step.
 
     Call :meth:`update` once per control step with the step index on the model's time
-    axis. Runs count calls, not step numbers: a run is broken only by a call whose ratio
-    is at most 1. A model shorter than ``consecutive`` steps (a short part after a
-    split) can never fire.
+    axis. The modalities are those of the model's layout: a vision model's monitor
+    watches the vision modality under the same rules. Runs count calls, not step
+    numbers: a run is broken only by a call whose ratio is at most 1. A model shorter
+    than ``consecutive`` steps (a short part after a split) can never fire.
 
     Args:
         model: the action model being executed.
@@ -81,36 +77,39 @@ class AnomalyMonitor:
         self.model = model
         self.consecutive = int(consecutive)
         self.anomaly: Anomaly | None = None
-        self._thresholds = [model.thresholds[name] for name in _NAMES]
-        self._runs = [0] * len(_NAMES)
-        self._starts = [0] * len(_NAMES)
-        self._ratios = [0.0] * len(_NAMES)
+        self._names = names = tuple(model.layout.modalities)
+        self._indices = tuple(range(len(names)))
+        self._no_runs = (0,) * len(names)
+        self._thresholds = [model.thresholds[name] for name in names]
+        self._runs = [0] * len(names)
+        self._starts = [0] * len(names)
+        self._ratios = [0.0] * len(names)
         # Built now, not at step 0; the model's arrays are read-only, so they stay valid.
         self._distances = model.step_distances
 
     def reset(self) -> None:
         """Forget all runs and any latched anomaly, for a new execution."""
         self.anomaly = None
-        self._runs = [0] * len(_NAMES)
-        self._starts = [0] * len(_NAMES)
-        self._ratios = [0.0] * len(_NAMES)
+        self._runs = [0] * len(self._names)
+        self._starts = [0] * len(self._names)
+        self._ratios = [0.0] * len(self._names)
 
     @property
     def ratios(self) -> dict[str, float]:
         """``D_M / epsilon`` per modality at the last evaluated step."""
-        return dict(zip(_NAMES, self._ratios, strict=True))
+        return dict(zip(self._names, self._ratios, strict=True))
 
     @property
     def runs(self) -> dict[str, int]:
         """Length of the current run over threshold per modality."""
-        return dict(zip(_NAMES, self._runs, strict=True))
+        return dict(zip(self._names, self._runs, strict=True))
 
     def update(self, t: int, x: np.ndarray) -> Anomaly | None:
         """Check the measurement ``x`` at step ``t`` of the action.
 
         Args:
             t: the step of the model's time axis, in [0, n_steps).
-            x: the measured state sample, shape (15,).
+            x: the measured state sample, shape (D,) of the model's layout.
 
         Returns:
             The :class:`Anomaly` on the step it fires and on every later call until
@@ -118,28 +117,28 @@ class AnomalyMonitor:
 
         Raises:
             TypeError: ``t`` not an int.
-            ValueError: ``t`` not in [0, n_steps), ``x`` not shape (15,), NaN or inf in
+            ValueError: ``t`` not in [0, n_steps), ``x`` not shape (D,), NaN or inf in
                 ``x``, or its quaternion's norm far from 1. Nothing changes.
         """
         return self._judge(t, self._distances.at(t, x))
 
     def update_measured(self, t: int, x: np.ndarray) -> Anomaly | None:
-        """:meth:`update` for a sample known to be a float64 array of 15 finite numbers
+        """:meth:`update` for a sample known to be a float64 array of D finite numbers
         (what :class:`~cip_bt.behaviours.robot_io.RobotIO` passes on): the same result,
         without checking the shape and finiteness again. ValueError for a step out of
         range or a quaternion far from unit, as :meth:`update`."""
         return self._judge(t, self._distances.at_finite(t, x))
 
-    def _judge(self, t: int, distances: tuple[float, float, float]) -> Anomaly | None:
+    def _judge(self, t: int, distances: tuple[float, ...]) -> Anomaly | None:
         if self.anomaly is not None:
             return self.anomaly
         self._ratios = ratios = list(map(truediv, distances, self._thresholds))
         runs, starts = self._runs, self._starts
         if max(ratios) <= 1.0:  # the usual step: no modality over threshold, every run ends
-            runs[:] = _NO_RUNS
+            runs[:] = self._no_runs
             return None
         fired = -1
-        for i, ratio in zip(_INDICES, ratios, strict=True):
+        for i, ratio in zip(self._indices, ratios, strict=True):
             if ratio <= 1.0:
                 runs[i] = 0
                 continue
@@ -152,7 +151,7 @@ class AnomalyMonitor:
             self.anomaly = Anomaly(
                 t_thresh=starts[fired],
                 t_anomaly=t,
-                modality=_NAMES[fired],
-                ratios=dict(zip(_NAMES, ratios, strict=True)),
+                modality=self._names[fired],
+                ratios=dict(zip(self._names, ratios, strict=True)),
             )
         return self.anomaly

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cip_bt.state import STATE_DIM
+from cip_bt.state import BASE_LAYOUT, VISION_LAYOUT, StateLayout
 
 DEFAULT_NOISE_FLOOR: np.ndarray = np.array(
     [1e-3] * 3 + [2e-3] * 4 + [1.0] * 3 + [0.1] * 3 + [1e-3, 0.05]
@@ -43,18 +43,52 @@ DEFAULT_NOISE_FLOOR: np.ndarray = np.array(
 """Per-dimension sensor-resolution standard deviation, shape (15,), in state units."""
 DEFAULT_NOISE_FLOOR.setflags(write=False)
 
+VISION_NOISE_FLOOR: np.ndarray = np.array([0.002, 0.002])
+"""The floor of the chromaticity ``cr, cg`` of a camera's feature (:mod:`cip_bt.vision`),
+shape (2,): one standard deviation of the feature from one execution to the next, as
+for the other sensors. It is the spread the simulated camera measures over the nominal
+placements and light directions of both boxes of the colour-sorting scene, the larger
+of the two coordinates' standard deviations, rounded up to two significant digits
+(``python -m cip_bt.sim.vision_spread`` measures it again). The feature is a ratio of
+8-bit colour sums; its spread is the quantisation of the darker channels (a face of a
+red box at a third of full brightness reads about 26 levels of green, so one level is
+4 %), which the choice of feature leaves as the only source: see
+:mod:`cip_bt.vision`."""
+VISION_NOISE_FLOOR.setflags(write=False)
 
-def check_noise_floor(noise_floor: np.ndarray | None, *, name: str = "noise_floor") -> np.ndarray:
-    """Return a validated copy of ``noise_floor``, or of the default when it is None.
+
+def default_noise_floor(layout: StateLayout = BASE_LAYOUT) -> np.ndarray:
+    """The default floor of a layout's dimensions, a new array: :data:`DEFAULT_NOISE_FLOOR`,
+    followed by :data:`VISION_NOISE_FLOOR` in the vision layout.
 
     Raises:
-        ValueError: not shape (15,), or not finite and strictly positive everywhere.
+        ValueError: a layout this module knows no floor of.
+    """
+    if layout == BASE_LAYOUT:
+        return DEFAULT_NOISE_FLOOR.copy()
+    if layout == VISION_LAYOUT:
+        return np.concatenate([DEFAULT_NOISE_FLOOR, VISION_NOISE_FLOOR])
+    raise ValueError(f"no default noise floor for the {layout.describe()} layout; pass one")
+
+
+def check_noise_floor(
+    noise_floor: np.ndarray | None,
+    *,
+    name: str = "noise_floor",
+    layout: StateLayout = BASE_LAYOUT,
+) -> np.ndarray:
+    """Return a validated copy of ``noise_floor``, or of the layout's default when it is
+    None.
+
+    Raises:
+        ValueError: not one value per dimension of ``layout``, or not finite and strictly
+            positive everywhere.
     """
     if noise_floor is None:
-        return DEFAULT_NOISE_FLOOR.copy()
+        return default_noise_floor(layout)
     floor = np.array(noise_floor, dtype=np.float64, copy=True)
-    if floor.shape != (STATE_DIM,):
-        raise ValueError(f"{name} must have shape ({STATE_DIM},), got {floor.shape}")
+    if floor.shape != (layout.dim,):
+        raise ValueError(f"{name} must have shape ({layout.dim},), got {floor.shape}")
     if not (np.isfinite(floor).all() and (floor > 0.0).all()):
         raise ValueError(f"{name} must be finite and > 0 in every dimension, got {floor}")
     return floor

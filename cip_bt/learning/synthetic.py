@@ -9,6 +9,8 @@ Three actions, each a list of keyframes joined by minimum-jerk segments:
 * :func:`grasp_and_lift`: the grasp, then a 15 cm lift carrying ``load_kg``: f_z is
   offset by ``-load_kg * 9.81`` N while the object hangs in the gripper.
 
+:func:`with_colour` appends a camera's feature (the vision layout) to any of them.
+
 Options make a demonstration and its robot repetition differ like real ones:
 ``time_scale`` stretches the whole action, ``warp`` bends its timing smoothly (a
 monotone warp whose slope varies by up to ``warp``), ``offset`` moves the object by up
@@ -51,6 +53,10 @@ SENSOR_NOISE: np.ndarray = np.array(
 The grasp status h is discrete and carries no noise.
 """
 SENSOR_NOISE.setflags(write=False)
+
+COLOUR_NOISE = 5e-4
+"""Standard deviation of the simulated chromaticity noise at ``noise=1`` (:func:`with_colour`):
+below the vision noise floor, as the other dimensions' noise is below theirs."""
 
 HOME = (0.45, 0.0, 0.40)
 """Start position of every action [m]."""
@@ -145,12 +151,25 @@ def time_warp(trial: np.ndarray, *, n_steps: int, warp: float = 0.0, seed: int =
     n = len(trial)
     u = _warp(np.linspace(0.0, 1.0, n_steps), warp=warp, rng=np.random.default_rng(seed))
     source = u * (n - 1)
-    out = np.empty((n_steps, STATE_DIM))
-    for dim in range(STATE_DIM):
+    out = np.empty((n_steps, trial.shape[1]))
+    for dim in range(trial.shape[1]):
         out[:, dim] = np.interp(source, np.arange(n), trial[:, dim])
     out[:, ORIENTATION] /= np.linalg.norm(out[:, ORIENTATION], axis=1, keepdims=True)
     out[:, GRASP_STATUS] = trial[np.rint(source).astype(int), GRASP_STATUS]
     return out
+
+
+def with_colour(
+    trial: np.ndarray, chromaticity: tuple[float, float], *, noise: float = 1.0, seed: int = 0
+) -> np.ndarray:
+    """``trial`` (N, 15) with a camera's feature appended: the watched object's
+    chromaticity ``(cr, cg)`` and white noise of ``noise`` times :data:`COLOUR_NOISE`, a
+    series (N, 17) of the vision layout (:data:`~cip_bt.state.VISION_LAYOUT`)."""
+    rng = np.random.default_rng(seed)
+    colour = np.asarray(chromaticity, dtype=np.float64) + noise * COLOUR_NOISE * (
+        rng.standard_normal((len(trial), 2))
+    )
+    return np.concatenate([np.asarray(trial, dtype=np.float64), colour], axis=1)
 
 
 def _key(

@@ -24,6 +24,7 @@ The model computes the thresholds; the monitor counts the runs.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 
@@ -31,7 +32,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from cip_bt.learning.distance import distances
-from cip_bt.state import MODALITIES
+from cip_bt.state import BASE_LAYOUT, StateLayout, layout_of_width
 
 __all__ = [
     "ACTION_FALSE_ALARM",
@@ -41,6 +42,7 @@ __all__ = [
     "MIN_THRESHOLD_PROBABILITY",
     "THRESHOLD_RULES",
     "check_rule",
+    "min_thresholds",
     "rule_thresholds",
     "thresholds",
 ]
@@ -56,10 +58,19 @@ ACTION_FALSE_ALARM = 1e-2
 """The ``chi2-action`` rule's chance that one sample of a whole action, drawn from the
 learned distribution, exceeds the threshold somewhere."""
 
-MIN_THRESHOLDS: dict[str, float] = {
-    name: float(math.sqrt(chi2.ppf(1.0 - MIN_THRESHOLD_PROBABILITY, part.stop - part.start)))
-    for name, part in MODALITIES.items()
-}
+
+
+def min_thresholds(layout: StateLayout = BASE_LAYOUT) -> dict[str, float]:
+    """The least threshold of each modality of ``layout`` (see :data:`MIN_THRESHOLDS`):
+    the same chi-square quantile for a modality of k dimensions whatever sensor it is
+    (the vision modality's two chromaticity dimensions get the gripper's 3.72)."""
+    return {
+        name: float(math.sqrt(chi2.ppf(1.0 - MIN_THRESHOLD_PROBABILITY, k)))
+        for name, k in zip(layout.modalities, layout.sizes, strict=True)
+    }
+
+
+MIN_THRESHOLDS: dict[str, float] = min_thresholds(BASE_LAYOUT)
 """The least anomaly threshold epsilon of each modality, in Mahalanobis units.
 
 For a sample of the learned Gaussian the squared distance of a modality with k
@@ -73,35 +84,43 @@ seven-dimensional pose deviates further than a two-dimensional gripper by chance
 DEFAULT_THRESHOLD_RULE = "eq4-floor"
 """The rule models are fitted with unless told otherwise."""
 
-_NAMES = tuple(MODALITIES)
-_DIMS = tuple(part.stop - part.start for part in MODALITIES.values())
-
 
 def _largest(mean: np.ndarray, whitening: np.ndarray, trials: Sequence[np.ndarray]) -> np.ndarray:
-    """Eq. 4 per modality: the largest distance over all steps of all trials, (3,)."""
+    """Eq. 4 per modality: the largest distance over all steps of all trials, (M,)."""
     return distances(mean, whitening, np.stack(trials)).max(axis=(0, 1))
 
 
-def _eq4(largest: np.ndarray, n_trials: int, n_steps: int) -> np.ndarray:
+def _eq4(largest: np.ndarray, n_trials: int, n_steps: int, layout: StateLayout) -> np.ndarray:
     return largest
 
 
-def _eq4_floor(largest: np.ndarray, n_trials: int, n_steps: int) -> np.ndarray:
-    return np.maximum(largest, [MIN_THRESHOLDS[name] for name in _NAMES])
+def _eq4_floor(
+    largest: np.ndarray, n_trials: int, n_steps: int, layout: StateLayout
+) -> np.ndarray:
+    return np.maximum(largest, list(_least(layout)))
 
 
-def _predictive(largest: np.ndarray, n_trials: int, n_steps: int) -> np.ndarray:
+def _predictive(
+    largest: np.ndarray, n_trials: int, n_steps: int, layout: StateLayout
+) -> np.ndarray:
     n = max(n_trials, 2)
-    return _eq4_floor(largest, n_trials, n_steps) * math.sqrt((n + 1) / (n - 1))
+    return _eq4_floor(largest, n_trials, n_steps, layout) * math.sqrt((n + 1) / (n - 1))
 
 
-def _chi2_action(largest: np.ndarray, n_trials: int, n_steps: int) -> np.ndarray:
+def _chi2_action(
+    largest: np.ndarray, n_trials: int, n_steps: int, layout: StateLayout
+) -> np.ndarray:
     level = 1.0 - ACTION_FALSE_ALARM / max(n_steps, 1)
-    floor = [math.sqrt(chi2.ppf(level, k)) for k in _DIMS]
+    floor = [math.sqrt(chi2.ppf(level, k)) for k in layout.sizes]
     return np.maximum(largest, floor)
 
 
-_RULES: dict[str, Callable[[np.ndarray, int, int], np.ndarray]] = {
+@functools.cache
+def _least(layout: StateLayout) -> tuple[float, ...]:
+    return tuple(min_thresholds(layout).values())
+
+
+_RULES: dict[str, Callable[[np.ndarray, int, int, StateLayout], np.ndarray]] = {
     "eq4": _eq4,
     "eq4-floor": _eq4_floor,
     "predictive": _predictive,
@@ -129,15 +148,16 @@ def check_rule(rule: object, name: str = "threshold_rule") -> str:
 def rule_thresholds(
     rule: str, mean: np.ndarray, whitening: np.ndarray, trials: Sequence[np.ndarray]
 ) -> dict[str, float]:
-    """The thresholds ``rule`` makes of an action's training ``trials`` (each (N, 15) on
-    the time axis of ``mean``), per modality name.
+    """The thresholds ``rule`` makes of an action's training ``trials`` (each (N, D) on
+    the time axis of ``mean``), per modality name of the layout of width D.
 
     Raises:
         TypeError, ValueError: ``rule`` is not a rule's name.
     """
     make = _RULES[check_rule(rule, "rule")]
-    values = make(_largest(mean, whitening, trials), len(trials), len(mean))
-    return {name: float(value) for name, value in zip(_NAMES, values, strict=True)}
+    layout = layout_of_width(mean.shape[-1], where="mean")
+    values = make(_largest(mean, whitening, trials), len(trials), len(mean), layout)
+    return {name: float(value) for name, value in zip(layout.modalities, values, strict=True)}
 
 
 def thresholds(
