@@ -9,6 +9,10 @@ an action (each action's monitor starts afresh); of several modalities firing at
 the one with the largest ratio. :func:`sustained_peak` is the ROC score: the largest
 ratio D / epsilon held for e ticks in a row, so that the monitor fires exactly when
 the thresholds, scaled by c, leave a peak above c.
+
+The columns are the modalities of the tree's layout, the first M of :data:`NAMES`
+(pose, wrench, gripper, then vision for a tree taught with a camera): every layout
+extends the ones before it.
 """
 
 from __future__ import annotations
@@ -20,11 +24,14 @@ import numpy as np
 
 from cip_bt.learning import ActionModel
 from cip_bt.learning.distance import distances
-from cip_bt.state import MODALITIES, ORIENTATION, quat_align
+from cip_bt.state import LAYOUTS, ORIENTATION, layout_of_width, quat_align
 
-__all__ = ["Detection", "first_anomaly", "raw_deviation", "scores", "segment_starts"]
+__all__ = ["NAMES", "Detection", "first_anomaly", "raw_deviation", "scores", "segment_starts"]
 
-NAMES = tuple(MODALITIES)
+NAMES = tuple(dict.fromkeys(m for layout in LAYOUTS.values() for m in layout.modalities))
+"""The modalities of every layout, in order; a tree's columns are the first of them."""
+if any(tuple(layout.modalities) != NAMES[: len(layout.modalities)] for layout in LAYOUTS.values()):
+    raise ImportError("every state layout must begin with the modalities of the ones before it")
 
 
 @dataclass(frozen=True)
@@ -46,8 +53,9 @@ def segment_starts(actions: list[str]) -> np.ndarray:
 def scores(
     actions: list[str], steps: np.ndarray, states: np.ndarray, models: Mapping[str, ActionModel]
 ) -> np.ndarray:
-    """Mahalanobis distance per tick and modality, (T, 3)."""
-    out = np.zeros((len(actions), len(NAMES)))
+    """Mahalanobis distance per tick and modality of the models' layout, (T, M)."""
+    width = len(next(iter(models.values())).layout.modalities) if models else 3
+    out = np.zeros((len(actions), width))
     names = np.array(actions)
     for name in dict.fromkeys(actions):
         rows = np.flatnonzero(names == name)
@@ -61,23 +69,23 @@ def raw_deviation(
     actions: list[str], steps: np.ndarray, states: np.ndarray, models: Mapping[str, ActionModel]
 ) -> np.ndarray:
     """Euclidean deviation from the mean per tick and modality, in the state's own units
-    (m and quaternion units, N and Nm, m and grasp status), (T, 3)."""
+    (m and quaternion units, N and Nm, m and grasp status, chromaticity), (T, M)."""
     means = np.stack([models[a].mean[s] for a, s in zip(actions, steps, strict=True)])
     return deviation(states, means)
 
 
 def deviation(states: np.ndarray, means: np.ndarray) -> np.ndarray:
-    """Euclidean deviation of ``states`` from ``means`` per modality, (..., 3)."""
+    """Euclidean deviation of ``states`` from ``means`` per modality of their layout,
+    (..., M)."""
     x = np.array(states, dtype=np.float64, copy=True)
     x[..., ORIENTATION] = quat_align(x[..., ORIENTATION], means[..., ORIENTATION])
     diff = x - means
-    return np.stack(
-        [np.linalg.norm(diff[..., part], axis=-1) for part in MODALITIES.values()], axis=-1
-    )
+    parts = layout_of_width(x.shape[-1], where="states").modalities.values()
+    return np.stack([np.linalg.norm(diff[..., part], axis=-1) for part in parts], axis=-1)
 
 
 def ratios(score: np.ndarray, actions: list[str], eps: Mapping[str, np.ndarray]) -> np.ndarray:
-    """``score / epsilon`` of each tick's action, (T, 3)."""
+    """``score / epsilon`` of each tick's action, (T, M)."""
     table = np.stack([eps[a] for a in actions]) if actions else np.zeros((0, len(NAMES)))
     return score / table
 
@@ -92,7 +100,7 @@ def run_lengths(over: np.ndarray, starts: np.ndarray) -> np.ndarray:
 
 
 def first_anomaly(ratio: np.ndarray, starts: np.ndarray, consecutive: int) -> Detection | None:
-    """What the monitor raises first on ``ratio`` (T, 3), or None."""
+    """What the monitor raises first on ``ratio`` (T, M), or None."""
     if len(ratio) == 0:
         return None
     runs = run_lengths(ratio > 1.0, starts)
@@ -108,7 +116,7 @@ def first_anomaly(ratio: np.ndarray, starts: np.ndarray, consecutive: int) -> De
 
 def sustained_peak(ratio: np.ndarray, starts: np.ndarray, consecutive: int) -> np.ndarray:
     """Per modality the largest c such that ``ratio > c`` for ``consecutive`` ticks in a
-    row within one start of an action, (3,); 0 where no start is that long."""
+    row within one start of an action, (M,); 0 where no start is that long."""
     peak = np.zeros(ratio.shape[1])
     bounds = [*np.flatnonzero(starts), len(ratio)]
     for begin, end in zip(bounds[:-1], bounds[1:], strict=True):

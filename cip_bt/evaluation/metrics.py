@@ -11,7 +11,9 @@ where the graph plans to hold the object, so it can be negative.
 Over runs (:func:`summarise`): detection rate, false alarms per run and per minute,
 delay median and 90th percentile, attribution accuracy (the modality that fired is one
 the fault acts on, :data:`FAULT_MODALITIES`), and per modality the ROC's AUC of the
-sustained peak of D / epsilon against the nominal runs.
+sustained peak of D / epsilon against the nominal runs. A run has a peak per modality
+of its tree's layout (pose, wrench, gripper, and vision for a tree taught with a
+camera): a modality its tree does not sense counts in no share and no AUC.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ FAULT_MODALITIES: dict[str, tuple[str, ...]] = {
     "mass": ("wrench",),
     "off-centre": ("wrench", "gripper"),
     "ft-drift": ("wrench",),
+    "unseen-colour": ("vision",),
 }
 """The modalities each fault acts on first: an anomaly in one of them names it right."""
 
@@ -92,7 +95,11 @@ def summarise(outcomes: Iterable[dict[str, Any]]) -> dict[str, Any]:
     if "detected" not in rows[0]:
         out["false_alarm_rate"] = alarms / n
         out["false_alarms_per_minute"] = alarms / minutes if minutes else None
-        out["by_modality"] = {m: sum(r["modality"] == m for r in rows) / n for m in NAMES}
+        out["by_modality"] = {
+            m: sum(r["modality"] == m for r in rows) / n
+            for i, m in enumerate(NAMES)
+            if any(len(r["peak"]) > i for r in rows)
+        }
         return out
     injected = [r for r in rows if r["injected"]]
     detected = [r for r in injected if r["detected"]]
@@ -113,32 +120,46 @@ def summarise(outcomes: Iterable[dict[str, Any]]) -> dict[str, Any]:
 def auc_table(
     nominal: Sequence[dict[str, Any]], faulted: Mapping[str, Sequence[dict[str, Any]]]
 ) -> dict[str, dict[str, float | None]]:
-    """Per fault kind, per modality (and ``any``, the largest of the three) the AUC of
-    the sustained peak of D / epsilon, faulted runs against nominal runs."""
+    """Per fault kind, per modality (and ``any``, the largest of them) the AUC of the
+    sustained peak of D / epsilon, faulted runs against nominal runs; None for a
+    modality no run of the kind senses."""
     table: dict[str, dict[str, float | None]] = {}
     for kind, rows in faulted.items():
         table[kind] = {}
         for column, name in enumerate([*NAMES, "any"]):
-            negatives = [_peak(r, column) for r in nominal]
-            positives = [_peak(r, column) for r in rows if r.get("injected", True)]
+            negatives, positives = _scored(nominal, rows, column)
             table[kind][name] = _auc(negatives, positives)
     return table
+
+
+def _scored(
+    nominal: Sequence[dict[str, Any]], faulted: Sequence[dict[str, Any]], column: int
+) -> tuple[list[float], list[float]]:
+    """The peaks of one column (``len(NAMES)``: any) of the runs that sense it."""
+    negatives = [p for p in (_peak(r, column) for r in nominal) if p is not None]
+    positives = [
+        p
+        for p in (_peak(r, column) for r in faulted if r.get("injected", True))
+        if p is not None
+    ]
+    return negatives, positives
 
 
 def roc_points(
     nominal: Sequence[dict[str, Any]], faulted: Sequence[dict[str, Any]], column: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """False and true positive rates of the ROC of one modality (3: any)."""
-    negatives = [_peak(r, column) for r in nominal]
-    positives = [_peak(r, column) for r in faulted if r.get("injected", True)]
+    """False and true positive rates of the ROC of one modality (``len(NAMES)``: any)."""
+    negatives, positives = _scored(nominal, faulted, column)
     labels = [0] * len(negatives) + [1] * len(positives)
     fpr, tpr, _ = roc_curve(labels, negatives + positives)
     return fpr, tpr
 
 
-def _peak(row: dict[str, Any], column: int) -> float:
+def _peak(row: dict[str, Any], column: int) -> float | None:
     peak = row["peak"]
-    return float(max(peak)) if column == len(NAMES) else float(peak[column])
+    if column == len(NAMES):
+        return float(max(peak))
+    return float(peak[column]) if column < len(peak) else None
 
 
 def _auc(negatives: list[float], positives: list[float]) -> float | None:

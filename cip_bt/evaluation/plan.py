@@ -91,10 +91,14 @@ def fault_specs(
 ) -> list[RunSpec]:
     """``runs`` runs of every fault kind at each of its three magnitudes, the
     conditions in turn; onsets drawn from where each kind may begin on the pilot run
-    (a nominal run) of the condition."""
+    (a nominal run) of the condition. A kind that needs a modality the graph's layout
+    lacks (a colour, without a camera) is not planned."""
     conditions = list(pilots)
     specs = []
     for k, kind in enumerate(kinds):
+        needs = FaultSpec(kind=kind, magnitude=MAGNITUDES[kind][0], seed=0).make().needs
+        if needs is not None and needs not in graph.layout.modalities:
+            continue  # a fault only a sensor the graph lacks could see
         for level, magnitude in enumerate(MAGNITUDES[kind]):
             for i in range(runs):
                 condition = conditions[(i + level + k) % len(conditions)]

@@ -15,11 +15,13 @@ __all__ = ["plot_curves", "plot_roc"]
 
 
 def plot_roc(rows: dict[str, Any], path: Path) -> Path:
-    """One panel per modality (and any): the ROC of each fault kind against the nominal
-    runs, the score being the sustained peak of D / epsilon."""
-    figure = Figure(figsize=(11, 3.2))
-    axes = figure.subplots(1, len(NAMES) + 1)
-    for column, ax in enumerate(axes):
+    """One panel per modality the runs sense (and any): the ROC of each fault kind
+    against the nominal runs, the score being the sustained peak of D / epsilon."""
+    sensed = [c for c in range(len(NAMES)) if any(len(r["peak"]) > c for r in rows["nominal"])]
+    panels = [*sensed, len(NAMES)]
+    figure = Figure(figsize=(2.75 * len(panels), 3.2))
+    axes = figure.subplots(1, len(panels))
+    for column, ax in zip(panels, axes, strict=True):
         for kind, faulted in rows["faulted"].items():
             fpr, tpr = roc_points(rows["nominal"], faulted, column)
             ax.plot(fpr, tpr, label=kind)

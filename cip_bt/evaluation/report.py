@@ -88,18 +88,21 @@ def _alarm_lines(table: dict[str, Any]) -> list[str]:
 
 
 def _auc_lines(table: dict[str, Any]) -> list[str]:
-    header = "| fault | " + " | ".join([*NAMES, "any"]) + " |"
-    lines = [header, "|---" * (len(NAMES) + 2) + "|"]
+    rows = table["auc"].values()
+    names = [n for n in NAMES if any(row[n] is not None for row in rows)] + ["any"]
+    header = "| fault | " + " | ".join(names) + " |"
+    lines = [header, "|---" * (len(names) + 1) + "|"]
     for kind, row in table["auc"].items():
-        lines.append(f"| {kind} | " + " | ".join(_num(row[n]) for n in [*NAMES, "any"]) + " |")
+        lines.append(f"| {kind} | " + " | ".join(_num(row[n]) for n in names) + " |")
     return lines
 
 
 def _rules_lines(result: dict[str, Any], variant: str, e: int) -> list[str]:
     rules = result["config"]["rules"]
+    sensed = result["detectors"][result["default_detector"]]["held_out"].get("by_modality", {})
     lines = [
-        "| rule | nominal false alarms | per minute | held-out false alarms (pose, wrench, "
-        "gripper) | detected above smallest | detected, all | AUC (any) | goal |",
+        f"| rule | nominal false alarms | per minute | held-out false alarms "
+        f"({', '.join(sensed)}) | detected above smallest | detected, all | AUC (any) | goal |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for rule in rules:

@@ -5,7 +5,7 @@ states are those the robot measured whatever a threshold would have done: the fi
 anomaly that any threshold rule raises is found afterwards on the same states
 (:mod:`cip_bt.evaluation.detect`), and until it fires the monitored execution is the
 same as the recorded one. Each tick records the running action, its step and the
-measured 15-D state; a started fault records the tick of its onset.
+measured state; a started fault records the tick of its onset.
 
 :func:`demonstration` records a held-out demonstration instead: a simulated user of the
 study's population demonstrates the task for a condition, and the demonstration is
@@ -71,7 +71,7 @@ class Record:
         spec: the run.
         actions: the running action of each tick.
         steps: the step each tick measured on its action's time axis, (T,).
-        states: the measured states, (T, 15).
+        states: the measured states, (T, D) of the world's layout (15, or 17 with a camera).
         onset_tick: the first tick under the fault (None: nominal, or never injected).
         success: the scene's success check after the run.
         error: why the run could not finish ("" if it did).
@@ -177,13 +177,14 @@ def _execute(world: Any, graph: TaskGraph, spec: RunSpec, record: Record) -> Non
                 # the world is kept for the next run: nothing of this fault may stay
                 fault.clear(world)
                 if fault.at_reset:
-                    record.onset_tick = effect_tick(graph, record)
+                    record.onset_tick = 0 if fault.shows_at_once else effect_tick(graph, record)
 
 
 def _fill(record: Record, actions: list[str], steps: list[int], states: list) -> None:
     record.actions = actions
     record.steps = np.array(steps, dtype=int)
-    record.states = np.array(states).reshape(-1, 15)
+    width = len(states[0]) if states else record.states.shape[1]
+    record.states = np.array(states).reshape(-1, width)
 
 
 def effect_tick(graph: TaskGraph, record: Record) -> int:

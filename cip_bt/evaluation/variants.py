@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cip_bt.evaluation.detect import NAMES, deviation
+from cip_bt.evaluation.detect import deviation
 from cip_bt.evaluation.runs import Record
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
@@ -58,7 +58,7 @@ class Detector:
 
 
 def thresholds_of(models: Mapping[str, ActionModel], rule: str) -> dict[str, np.ndarray]:
-    """Epsilon per action, (3,) in ``MODALITIES`` order, that ``rule`` makes."""
+    """Epsilon per action, (M,) in the order of the models' layout, that ``rule`` makes."""
     out = {}
     for name, model in models.items():
         if rule == BASELINE:
@@ -68,7 +68,7 @@ def thresholds_of(models: Mapping[str, ActionModel], rule: str) -> dict[str, np.
             out[name] = BASELINE_MARGIN * np.maximum(largest, 1e-9)
         else:
             eps = rule_thresholds(rule, model.mean, model.whitening, model.trials)
-            out[name] = np.array([eps[n] for n in NAMES])
+            out[name] = np.array([eps[n] for n in model.layout.modalities])
     return out
 
 

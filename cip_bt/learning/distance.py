@@ -175,8 +175,9 @@ class ExtendedStepDistances:
 
     The whitening is block-diagonal, so the base modalities' distances depend on the
     first 15 dimensions only: they are those of a :class:`StepDistances` of the base
-    blocks, the same numbers and the same checks. The further modalities take one more
-    product over their own block.
+    blocks, the same numbers and the same checks. Each further modality takes its own
+    block: a two-dimensional one (the vision layout's chromaticity) in plain floats,
+    which costs a third of a numpy product of that size, any other with numpy.
 
     Args:
         mean: the mean trajectory (N, D).
@@ -184,18 +185,21 @@ class ExtendedStepDistances:
         layout: the layout of width D; it must extend the base layout.
     """
 
-    __slots__ = ("_base", "_extra", "_offset", "_parts", "dim", "n_steps")
+    __slots__ = ("_base", "_blocks", "dim", "n_steps")
 
     def __init__(self, mean: np.ndarray, whitening: np.ndarray, layout: StateLayout) -> None:
         if not layout.extends(BASE_LAYOUT) or mean.shape[-1] != layout.dim:
             raise ValueError(f"mean must be (N, D) of a layout extending the base, got {layout}")
         base = STATE_DIM
         self._base = StepDistances(mean[:, :base], whitening[:, :base, :base])
-        extra = np.ascontiguousarray(whitening[:, base:, base:])
-        self._extra = list(extra)
-        self._offset = list(np.einsum("nij,nj->ni", extra, mean[:, base:]))
         further = list(layout.modalities.values())[len(MODALITIES) :]
-        self._parts = tuple(slice(p.start - base, p.stop - base) for p in further)
+        # per modality: its slice, then per step its whitening rows and offsets
+        self._blocks = [
+            (part, [(w.tolist(), (w @ m).tolist()) for w, m in zip(
+                whitening[:, part, part], mean[:, part], strict=True
+            )])
+            for part in further
+        ]
         self.dim = layout.dim
         self.n_steps = len(mean)
 
@@ -208,6 +212,15 @@ class ExtendedStepDistances:
     def at_finite(self, t: int, x: np.ndarray) -> tuple[float, ...]:
         """:meth:`at` for a float64 sample known to be finite (see
         :meth:`StepDistances.at_finite`)."""
-        head = self._base.at_finite(t, x[:STATE_DIM])
-        z = (self._extra[t].dot(x[STATE_DIM:]) - self._offset[t]).tolist()
-        return (*head, *[math.hypot(*z[part]) for part in self._parts])
+        distances = list(self._base.at_finite(t, x[:STATE_DIM]))
+        for part, steps in self._blocks:
+            rows, offsets = steps[t]
+            if len(rows) == 2:
+                a, b = x[part].tolist()
+                (w00, w01), (w10, w11) = rows
+                distances.append(math.hypot(w00 * a + w01 * b - offsets[0],
+                                            w10 * a + w11 * b - offsets[1]))
+            else:
+                z = np.asarray(rows).dot(x[part]) - offsets
+                distances.append(math.hypot(*z.tolist()))
+        return tuple(distances)

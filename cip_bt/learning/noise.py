@@ -28,6 +28,8 @@ force               1 N          a wrist sensor on a moving arm: the hand's iner
 torque              0.1 Nm       the same at a lever of about 10 cm
 finger distance     1 mm         gripper width reading and grasp repeatability
 grasp status h      0.05         h is discrete (-1, 0, 1): a change is 20 floors
+chromaticity cr,cg  1.5e-3       the vision layout's camera feature: its measured
+                                 spread between runs (:data:`VISION_NOISE_FLOOR`)
 ==================  ===========  =================================================
 """
 
@@ -43,17 +45,18 @@ DEFAULT_NOISE_FLOOR: np.ndarray = np.array(
 """Per-dimension sensor-resolution standard deviation, shape (15,), in state units."""
 DEFAULT_NOISE_FLOOR.setflags(write=False)
 
-VISION_NOISE_FLOOR: np.ndarray = np.array([0.002, 0.002])
+VISION_NOISE_FLOOR: np.ndarray = np.array([0.0015, 0.0015])
 """The floor of the chromaticity ``cr, cg`` of a camera's feature (:mod:`cip_bt.vision`),
 shape (2,): one standard deviation of the feature from one execution to the next, as
-for the other sensors. It is the spread the simulated camera measures over the nominal
-placements and light directions of both boxes of the colour-sorting scene, the larger
-of the two coordinates' standard deviations, rounded up to two significant digits
-(``python -m cip_bt.sim.vision_spread`` measures it again). The feature is a ratio of
-8-bit colour sums; its spread is the quantisation of the darker channels (a face of a
-red box at a third of full brightness reads about 26 levels of green, so one level is
-4 %), which the choice of feature leaves as the only source: see
-:mod:`cip_bt.vision`."""
+for the other sensors. It is what the simulated camera measures in the colour-sorting
+scene over 200 placements and lights of each box at rest and 40 demonstrations of each
+while the box is carried (``python -m cip_bt.sim.vision_spread``: standard deviations of
+cr and cg 0.00148 and 0.00074 for the red box at rest, 0.00126 and 0.00063 carried;
+0.00079 and 0.00078, 0.00065 and 0.00058 for the blue one), the largest rounded up to
+two digits, for both coordinates. The feature's
+ratios cancel the light; what remains is the 8-bit quantisation of the darker channels
+(a red face at a third of full brightness reads about 26 levels of green, one level
+being 4 % of it)."""
 VISION_NOISE_FLOOR.setflags(write=False)
 
 

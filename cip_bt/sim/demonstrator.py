@@ -360,17 +360,19 @@ def replay(world: World, targets: np.ndarray) -> np.ndarray:
 
     Args:
         world: the world to run.
-        targets: (N, 15) targets, e.g. a recorded demonstration.
+        targets: (N, D) targets of the robot's layout, e.g. a recorded demonstration
+            (of a robot with a camera, only the first 15 dimensions are commanded).
 
     Returns:
-        The measured series, shape (N, 15).
+        The measured series, shape (N, D).
     """
-    targets = check_states(targets, name="targets")
+    layout = world.robot.layout
+    targets = check_states(targets, name="targets", layout=layout)
     if targets.ndim != 2:
-        raise ValueError(f"targets must have shape (N, {STATE_DIM}), got {targets.shape}")
+        raise ValueError(f"targets must have shape (N, {layout.dim}), got {targets.shape}")
     world.robot.gripper_rule.reset()
     recorder = Recorder(world, max_samples=len(targets))
-    for row in targets:
+    for row in targets[:, :STATE_DIM]:
         world.robot.command(row)
         recorder.step()
     return recorder.series()

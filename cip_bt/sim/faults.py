@@ -22,6 +22,11 @@ the reset; the others by :meth:`Fault.start` at the onset the caller chooses:
 ``ft-drift``
     The wrist sensor's force reading drifts by ``magnitude`` N/s in a seeded direction,
     with white noise of a tenth of that (N) on every force and torque axis.
+``unseen-colour``
+    The object is of a colour never taught: its chromaticity lies ``magnitude`` from
+    its own in a seeded direction, at the same brightness (a part from another batch).
+    Only a camera sees it (:attr:`Fault.needs` the vision modality); it shows from the
+    first frame.
 
 :meth:`Fault.start` records the simulated time of the onset (:attr:`Fault.onset_time`).
 """
@@ -65,6 +70,7 @@ MAGNITUDES: dict[str, tuple[float, float, float]] = {
     "mass": (2.0, 4.0, 8.0),
     "off-centre": (0.01, 0.02, 0.03),
     "ft-drift": (2.0, 5.0, 10.0),
+    "unseen-colour": (0.005, 0.02, 0.08),
 }
 """Three magnitudes of each fault kind, smallest first."""
 
@@ -75,6 +81,7 @@ UNITS = {
     "mass": "times",
     "off-centre": "m",
     "ft-drift": "N/s",
+    "unseen-colour": "in chromaticity",
 }
 """The unit of each kind's magnitude."""
 
@@ -112,10 +119,16 @@ class Fault:
         spec: what it is.
         at_reset: True when the fault is part of the world from the start (applied by
             :meth:`prepare`); False when it begins at :meth:`start`.
+        shows_at_once: for a fault of the world, True when a sensor sees it from the
+            first tick (a colour), False when it shows once the object is held.
+        needs: the modality a robot must sense for the fault to be seen at all (None:
+            any robot); runs that lack it are not planned.
         onset_time: the simulated time [s] it began, or None before it did.
     """
 
     at_reset = False
+    shows_at_once = False
+    needs: str | None = None
 
     def __init__(self, spec: FaultSpec) -> None:
         self.spec = spec
@@ -260,6 +273,42 @@ class _FtDrift(Fault):
         sample[WRENCH] = wrench
 
 
+class _UnseenColour(Fault):
+    at_reset = True
+    shows_at_once = True
+    needs = "vision"
+
+    def prepare(self, world: World) -> None:
+        super().prepare(world)
+        body = world.task().object_id
+        rgba = pb.getVisualShapeData(body, physicsClientId=world.client)[0][7]
+        self.colour = shifted_colour(np.asarray(rgba[:3]), self.spec.magnitude, self.rng)
+        pb.changeVisualShape(
+            body, -1, rgbaColor=(*self.colour.tolist(), rgba[3]), physicsClientId=world.client
+        )
+        if world.camera is not None:
+            world.camera.refresh()  # a part of that colour from the start
+
+
+def shifted_colour(rgb: np.ndarray, distance: float, rng: np.random.Generator) -> np.ndarray:
+    """A colour of the brightness (channel sum) of ``rgb`` whose chromaticity lies
+    ``distance`` from its own in a direction drawn from ``rng``; directions that would
+    leave the colours a surface can have are drawn again.
+
+    Raises:
+        ValueError: no direction found (a distance too large for this colour).
+    """
+    total = float(np.sum(rgb))
+    chroma = np.asarray(rgb, dtype=np.float64) / total
+    for _ in range(100):
+        angle = rng.uniform(0.0, 2.0 * math.pi)
+        cr, cg = chroma[:2] + distance * np.array([math.cos(angle), math.sin(angle)])
+        new = total * np.array([cr, cg, 1.0 - cr - cg])
+        if (new >= 0.0).all() and (new <= 1.0).all():
+            return new
+    raise ValueError(f"no colour lies {distance} in chromaticity from {rgb.tolist()}")
+
+
 _KINDS: dict[str, type[Fault]] = {
     "push": _Push,
     "slip": _Slip,
@@ -267,4 +316,5 @@ _KINDS: dict[str, type[Fault]] = {
     "mass": _Mass,
     "off-centre": _OffCentre,
     "ft-drift": _FtDrift,
+    "unseen-colour": _UnseenColour,
 }

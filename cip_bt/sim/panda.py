@@ -5,7 +5,8 @@ advances one 50 Hz period: it expands the impedance law around the current state
 then at each of the 1 kHz physics steps reads the arm's joint states and the wrist
 sensor in one call, evaluates the law, sends the arm torques and steps the physics.
 At the end of the period it reads every joint once more and forms the 15-D sample
-that :meth:`SimRobot.measure` returns until the next period.
+that :meth:`SimRobot.measure` returns until the next period (followed by the feature
+of its world's camera, when it has one: the vision layout).
 """
 
 from __future__ import annotations
@@ -28,12 +29,14 @@ from cip_bt.sim.gripper import Gripper
 from cip_bt.sim.sensors import WristSensor
 from cip_bt.sim.setpoint import SetpointInterpolator
 from cip_bt.state import (
+    BASE_LAYOUT,
     GRASP_STATUS,
     GRIPPER_WIDTH,
     ORIENTATION,
     POSITION,
     STATE_DIM,
     WRENCH,
+    StateLayout,
     check_states,
 )
 
@@ -55,6 +58,13 @@ class Injected(Protocol):
 
     def alter_sample(self, sample: np.ndarray, time: float) -> None:
         """Change the measured 15-D sample in place (a sensor's bias, say)."""
+
+
+class Camera(Protocol):
+    """What the robot reads of its world's camera (see :mod:`cip_bt.sim.camera`)."""
+
+    layout: StateLayout
+    feature: np.ndarray
 
 
 # Position and velocity of a joint in what pybullet.getJointStates returns per joint.
@@ -103,6 +113,8 @@ class SimRobot:
         exact_control: evaluate the full control law at every step instead of its
             per-tick expansion (about 2.5 times slower; for checks and benchmarks).
         injected: a fault acting on the robot, or None; a reset removes it.
+        camera: the world's camera, whose feature follows the 15 dimensions of each
+            sample, or None.
     """
 
     def __init__(self, *, client: int, config: RobotConfig) -> None:
@@ -138,6 +150,7 @@ class SimRobot:
         self._time_steps = 0
         self.exact_control = False
         self.injected: Injected | None = None
+        self.camera: Camera | None = None
         self._stepped = False
         self.body = -1
         self.load()
@@ -242,9 +255,17 @@ class SimRobot:
         self._form_sample(position=position, rotation=rotation)
 
     # ------------------------------------------------------------- protocol
+    @property
+    def layout(self) -> StateLayout:
+        """The layout of its samples: the base layout, or the camera's."""
+        return BASE_LAYOUT if self.camera is None else self.camera.layout
+
     def measure(self) -> np.ndarray:
-        """Return the state at the end of the last 50 Hz period, shape (15,)."""
-        return self._sample.copy()
+        """Return the state at the end of the last 50 Hz period, shape (15,), followed
+        by the camera's latest feature when there is a camera."""
+        if self.camera is None:
+            return self._sample.copy()
+        return np.concatenate((self._sample, self.camera.feature))
 
     def command(self, target: np.ndarray) -> None:
         """Set the pose goal and the gripper from a 15-D target; its wrench is ignored.

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cip_bt.state import CONTROL_RATE_HZ, STATE_DIM
+from cip_bt.state import CONTROL_RATE_HZ
 
 if TYPE_CHECKING:
     from cip_bt.sim.world import World
@@ -44,9 +44,10 @@ class Recorder:
         return sample
 
     def series(self) -> np.ndarray:
-        """The recorded samples, shape (N, 15)."""
+        """The recorded samples, shape (N, D) of the robot's layout (15, or 17 with a
+        camera)."""
         if not self._samples:
-            return np.zeros((0, STATE_DIM))
+            return np.zeros((0, self.world.robot.layout.dim))
         return np.array(self._samples)
 
     def clear(self) -> None:

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
+from cip_bt.sim.camera import CameraSpec
+
 ALUMINIUM_DENSITY = 2700.0
 """kg/m^3."""
 
@@ -144,6 +146,9 @@ class Scene(ABC):
     home_position: np.ndarray = HOME_POSITION
     moves: bool = False
     """Whether :meth:`advance` moves anything: the world then calls it every tick."""
+    camera: CameraSpec | None = None
+    """The scene's camera, watching the task's object; None for a scene without one (a
+    world can be given the default camera anyway: ``make_world(..., camera=True)``)."""
 
     def __init__(self) -> None:
         self.client = -1

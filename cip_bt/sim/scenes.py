@@ -2,7 +2,8 @@
 
 :mod:`cip_bt.sim.scene_base` holds what every scene is made of (:class:`Scene`,
 :class:`Task`, :class:`Pose`); :mod:`cip_bt.sim.paper_scenes` the paper's scenes;
-:mod:`cip_bt.sim.beyond_scenes` the scenes beyond its limits.
+:mod:`cip_bt.sim.beyond_scenes` the scenes beyond its limits; and
+:mod:`cip_bt.sim.vision_scenes` the scene only a camera can tell apart.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from cip_bt.sim.scene_base import (
     object_pose,
     yaw_difference,
 )
+from cip_bt.sim.vision_scenes import ColourSorting
 
 __all__ = [
     "ALUMINIUM_DENSITY",
@@ -29,6 +31,7 @@ __all__ = [
     "TABLE_FRICTION",
     "BoxSorting",
     "BoxSortingThree",
+    "ColourSorting",
     "ContactSorting",
     "LatePart",
     "Pose",
@@ -40,6 +43,7 @@ __all__ = [
 ]
 
 SCENES: dict[str, type[Scene]] = {
-    cls.name: cls for cls in (BoxSorting, Reorientation, ContactSorting, BoxSortingThree, LatePart)
+    cls.name: cls
+    for cls in (BoxSorting, Reorientation, ContactSorting, BoxSortingThree, LatePart, ColourSorting)
 }
 """Scene names and their classes."""

@@ -2,10 +2,12 @@
 
 ``make_world(scene)`` builds it; ``world.step()`` advances one 50 Hz tick (20 physics
 steps at 1 kHz); ``world.reset(condition, seed)`` restores the scene, its objects and
-the robot's home configuration. Every reset, the first one included, creates the
-movable objects afresh (no contact history survives), places them from the seed and
-puts the robot at rest at home, so a seed gives bitwise the same run whatever ran
-before. Changing the condition rebuilds the world.
+the robot's home configuration. A world with a camera (:mod:`cip_bt.sim.camera`; the
+scene's own, or ``make_world(..., camera=True)``) renders it off-screen and its robot
+measures the vision layout; the light of a run comes from its seed. Every reset, the
+first one included, creates the movable objects afresh (no contact history survives),
+places them from the seed and puts the robot at rest at home, so a seed gives bitwise
+the same run whatever ran before. Changing the condition rebuilds the world.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import pybullet as pb
 import pybullet_data
 
 from cip_bt.robot import CONTROL_RATE_HZ
+from cip_bt.sim.camera import CameraSpec, Lighting, SimCamera
 from cip_bt.sim.config import DEFAULT_ROBOT, RobotConfig, load_robot_config
 from cip_bt.sim.controller import solve_ik
 from cip_bt.sim.panda import SimRobot
@@ -46,6 +49,8 @@ class World:
 
     Attributes:
         robot: the simulated robot (implements :class:`cip_bt.robot.Robot`).
+        camera: the world's camera, or None; the robot's samples then end with its
+            feature.
         client: the PyBullet client id.
         gui: whether the world is shown in a window.
         realtime: if True, :meth:`step` waits so that simulated time keeps pace with
@@ -60,6 +65,7 @@ class World:
         seed: int,
         gui: bool,
         config: RobotConfig,
+        camera: CameraSpec | None = None,
     ) -> None:
         self._scene = scene
         self.config = config
@@ -78,6 +84,8 @@ class World:
         pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
         self._configure()
         self.robot = SimRobot(client=self.client, config=config)
+        self.camera = None if camera is None else SimCamera(camera)
+        self.robot.camera = self.camera
         self._build()
         self.home_joints = solve_ik(
             self.robot.controller, position=scene.home_position, rotation=HOME_ROTATION,
@@ -126,6 +134,8 @@ class World:
         self.robot.run_tick()
         if self._scene.moves:
             self._scene.advance(self.time, self.robot.measure()[:3])
+        if self.camera is not None:
+            self.camera.advance()
         if self.realtime:
             self._pace()
         else:
@@ -178,6 +188,8 @@ class World:
         """Disconnect from PyBullet; further calls raise RuntimeError."""
         if not self._closed:
             pb.disconnect(physicsClientId=self.client)
+            if self.camera is not None:
+                self.camera.close()
             self._closed = True
 
     def __enter__(self) -> World:
@@ -232,6 +244,11 @@ class World:
         self._scene.renew_objects()
         self._scene.place(self._condition, np.random.default_rng(self._seed))
         self.robot.reset(joints=self.home_joints, width=self.config.gripper.max_width)
+        if self.camera is not None:
+            self.camera.reset(
+                source=self.client, watched=self.task().object_id, robot=self.robot.body,
+                lighting=Lighting.of_seed(self._seed),
+            )
 
 
 def _drop_unsolved_friction(robot: SimRobot) -> None:
@@ -265,6 +282,7 @@ def make_world(
     seed: int = 0,
     gui: bool = False,
     robot: str | Path | None = None,
+    camera: bool | None = None,
 ) -> World:
     """Build a world for one of the :data:`~cip_bt.sim.scenes.SCENES`.
 
@@ -275,6 +293,9 @@ def make_world(
         gui: show the world in a PyBullet window.
         robot: path of a robot description; the bundled Panda (:data:`DEFAULT_ROBOT`)
             if None.
+        camera: True for a camera (the scene's, else the default
+            :class:`~cip_bt.sim.camera.CameraSpec`), False for none; None (the default)
+            as the scene has it.
 
     Raises:
         ValueError: an unknown scene or condition (the message lists the valid ones).
@@ -289,4 +310,7 @@ def make_world(
     instance = SCENES[scene]()
     chosen = instance.check_condition(condition)
     config = load_robot_config(robot if robot is not None else DEFAULT_ROBOT)
-    return World(instance, condition=chosen, seed=seed, gui=gui, config=config)
+    spec = instance.camera
+    if camera is not None:
+        spec = (spec or CameraSpec()) if camera else None
+    return World(instance, condition=chosen, seed=seed, gui=gui, config=config, camera=spec)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from cip_bt.evaluation.detect import (
-    NAMES,
     deviation,
     first_anomaly,
     ratios,
@@ -54,7 +53,7 @@ def test_afterwards_equals_the_monitor_on_a_model(lift_model, lift_trials):
     steps = np.arange(len(trial))
     models = {"s1": lift_model}
     score = scores(["s1"] * len(trial), steps, trial, models)
-    eps = {"s1": np.array([lift_model.thresholds[n] for n in NAMES])}
+    eps = {"s1": np.array([lift_model.thresholds[n] for n in lift_model.layout.modalities])}
     found = first_anomaly(
         ratios(score, ["s1"] * len(trial), eps), segment_starts(["s1"] * len(trial)), 30
     )

@@ -27,6 +27,7 @@ CONDITIONS = {
         "small-heavy",
     ),
     "late-part": ("on-time", "late"),
+    "colour-sorting": ("red", "blue"),
 }
 
 
