@@ -1,6 +1,7 @@
 """Re-record the task graphs shipped in ``trees/`` from the current code.
 
-box-sorting, box-sorting-3 and late-part are the graphs their demos teach (seed 0);
+box-sorting, box-sorting-3, late-part and colour-sorting are the graphs their demos
+teach (seed 0);
 reorientation and contact-sorting are the CIP graphs the study's first simulated user
 teaches (study seed 0). For every graph it prints what moved against the graph it
 replaces: split steps, decision-state positions and thresholds.
@@ -21,7 +22,7 @@ import numpy as np
 from cip_bt.graph import TaskGraph
 
 TREES = Path(__file__).resolve().parent.parent / "trees"
-DEMOS = ("box-sorting", "box-sorting-3", "late-part")
+DEMOS = ("box-sorting", "box-sorting-3", "late-part", "colour-sorting")
 STUDY = ("reorientation", "contact-sorting")
 
 

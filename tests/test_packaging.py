@@ -33,7 +33,12 @@ def test_every_package_of_cip_bt_is_listed_for_the_wheel():
 def test_a_checkout_finds_the_shipped_files_at_its_top():
     assert ROBOTS_DIR == ROOT / "robots" and (ROBOTS_DIR / "panda.yaml").is_file()
     assert TREES_DIR == ROOT / "trees"
-    assert sorted(shipped_trees()) == ["box-sorting", "contact-sorting", "reorientation"]
+    assert sorted(shipped_trees()) == [
+        "box-sorting",
+        "colour-sorting",
+        "contact-sorting",
+        "reorientation",
+    ]
     assert not (ROOT / "cip_bt" / "data" / "trees").exists()  # one copy
 
 

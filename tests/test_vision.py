@@ -102,3 +102,38 @@ def test_check_robot_checks_the_camera_feature():
     odd.layout = "vision"
     with pytest.raises(RobotCheckError, match="robot.layout: TypeError"):
         check_robot(odd)
+
+
+def test_the_real_robot_camera_snippet():
+    # docs/real-robot.md, "A camera": the same class, over a camera that yields frames
+    from cip_bt.state import VISION_LAYOUT
+
+    class PartCamera:
+        layout = VISION_LAYOUT
+
+        def __init__(self, frames, segment):
+            self.frames = frames
+            self.segment = segment
+            self._stamp, self._feature = None, None
+
+        def feature(self) -> np.ndarray:
+            stamp, rgb = self.frames.newest()
+            if stamp != self._stamp:
+                self._stamp, self._feature = stamp, chromaticity(rgb, self.segment(rgb))
+            return self._feature
+
+    class Frames:
+        def __init__(self):
+            self.stamp, self.colour = 0, (0.8, 0.15, 0.15)
+
+        def newest(self):
+            return self.stamp, frame(self.colour)[0]
+
+    frames = Frames()
+    robot = with_camera(FakeRobot(initial=HOME), PartCamera(frames, lambda rgb: rgb[..., 0] > 0))
+    check_robot(robot)
+    red = robot.measure()[15:]
+    frames.colour = (0.15, 0.25, 0.8)
+    assert np.array_equal(robot.measure()[15:], red)  # held until a new frame comes
+    frames.stamp = 1
+    assert robot.measure()[15:] == pytest.approx((0.15 / 1.2, 0.25 / 1.2), abs=0.01)

@@ -1,10 +1,12 @@
 """Observation keys of a demonstration file and how they map onto the 15-D state.
 
 cip_bt writes five observation datasets per trial (and one derived for robomimic's
-default low-dimensional configuration); reading maps any file's observation keys back
-onto :mod:`cip_bt.state`'s layout and says, line by line, which key became which
-dimension. Dimensions no key provides are refused, or filled with a constant only when
-the caller asks for it (``fill``).
+default low-dimensional configuration), and a sixth, ``object_colour`` (the camera's
+feature ``cr, cg``), for trials of the vision layout; reading maps any file's
+observation keys back onto :mod:`cip_bt.state`'s layout (the vision layout when the
+file has ``object_colour``) and says, line by line, which key became which dimension.
+Dimensions no key provides are refused, or filled with a constant only when the caller
+asks for it (``fill``).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cip_bt.state import (
+    BASE_LAYOUT,
     DIMENSION_NAMES,
     GRASP_STATUS,
     GRIPPER_WIDTH,
@@ -24,8 +27,10 @@ from cip_bt.state import (
     NO_OBJECT,
     ORIENTATION,
     POSITION,
-    STATE_DIM,
+    VISION,
+    VISION_LAYOUT,
     WRENCH,
+    StateLayout,
 )
 
 QUAT_ORDER = "xyzw"
@@ -42,6 +47,8 @@ POS, QUAT, WRENCH_KEY, WIDTH, GRASP = (
     "robot0_grasp",
 )
 QPOS, FORCE_KEY, TORQUE_KEY = "robot0_gripper_qpos", "robot0_eef_force", "robot0_eef_torque"
+COLOUR = "object_colour"
+"""The camera's feature of a trial of the vision layout: (N, 2), ``cr, cg``."""
 
 STATE_LAYOUT: dict[str, list[str]] = {
     POS: ["x", "y", "z"],
@@ -50,7 +57,11 @@ STATE_LAYOUT: dict[str, list[str]] = {
     WIDTH: ["g"],
     GRASP: ["h"],
 }
-"""The keys cip_bt writes and the state dimensions each holds, in column order."""
+"""The keys cip_bt writes and the state dimensions each holds, in column order (and
+``object_colour``: ``cr, cg`` for the vision layout, :data:`COLOUR_LAYOUT`)."""
+
+COLOUR_LAYOUT: dict[str, list[str]] = {COLOUR: ["cr", "cg"]}
+"""The key a trial of the vision layout adds to :data:`STATE_LAYOUT`."""
 
 FILLABLE: dict[str, slice] = {
     "wrench": WRENCH,
@@ -61,14 +72,16 @@ FILLABLE: dict[str, slice] = {
 
 
 def state_to_obs(states: np.ndarray) -> dict[str, np.ndarray]:
-    """The observation datasets of one trial (N, 15), in the order they are written.
+    """The observation datasets of one trial (N, 15) or (N, 17), in the order they are
+    written.
 
     ``robot0_gripper_qpos`` holds the two finger positions of a Panda hand as robosuite
-    reports them, ``(+g/2, -g/2)``; their difference gives ``g`` back exactly.
+    reports them, ``(+g/2, -g/2)``; their difference gives ``g`` back exactly. A trial
+    of the vision layout adds ``object_colour``.
     """
     x = np.asarray(states, dtype=np.float64)
     g = x[:, GRIPPER_WIDTH : GRIPPER_WIDTH + 1]
-    return {
+    out = {
         POS: x[:, POSITION],
         QUAT: x[:, ORIENTATION][:, [1, 2, 3, 0]],
         WRENCH_KEY: x[:, WRENCH],
@@ -76,6 +89,9 @@ def state_to_obs(states: np.ndarray) -> dict[str, np.ndarray]:
         GRASP: x[:, GRASP_STATUS : GRASP_STATUS + 1],
         QPOS: np.concatenate([0.5 * g, -0.5 * g], axis=1),
     }
+    if x.shape[1] == VISION_LAYOUT.dim:
+        out[COLOUR] = x[:, VISION]
+    return out
 
 
 @dataclass(frozen=True)
@@ -96,11 +112,13 @@ class ObsMapping:
         sources: per block of dimensions, the keys it is read from.
         ignored: observation keys no dimension uses.
         lines: one line per source and for the ignored keys, for a person.
+        layout: the state's layout: the vision layout when ``object_colour`` is read.
     """
 
     sources: tuple[_Source, ...]
     ignored: tuple[str, ...]
     lines: tuple[str, ...]
+    layout: StateLayout = BASE_LAYOUT
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -108,8 +126,8 @@ class ObsMapping:
         return tuple(key for source in self.sources for key in source.keys)
 
     def states(self, obs: Mapping[str, np.ndarray], n: int) -> np.ndarray:
-        """The (n, 15) series from the arrays of the keys this mapping reads."""
-        out = np.empty((n, STATE_DIM))
+        """The (n, D) series of its layout from the arrays of the keys this mapping reads."""
+        out = np.empty((n, self.layout.dim))
         for source in self.sources:
             out[:, source.dims] = source.take(obs)
         return out
@@ -164,6 +182,10 @@ def resolve_mapping(
             f"{{{NO_OBJECT:g}, {MOVING:g}, {HOLDING:g}}}",
         ),
     ]
+    layout = BASE_LAYOUT
+    if keys.has(COLOUR):
+        sources.append(keys.direct(COLOUR, VISION))
+        layout = VISION_LAYOUT
     used = {key for source in sources for key in source.keys}
     derived = {QPOS} if WIDTH in used else set()
     ignored = tuple(sorted(set(shapes) - used - derived))
@@ -172,7 +194,7 @@ def resolve_mapping(
         lines.append(f"{QPOS}: not read ({WIDTH} gives g)")
     if ignored:
         lines.append("ignored: " + ", ".join(ignored))
-    return ObsMapping(sources=tuple(sources), ignored=ignored, lines=tuple(lines))
+    return ObsMapping(sources=tuple(sources), ignored=ignored, lines=tuple(lines), layout=layout)
 
 
 class _Keys:
@@ -193,7 +215,7 @@ class _Keys:
 
     def direct(self, key: str, dims: slice) -> _Source:
         """``key`` holds ``dims`` as they are."""
-        names = DIMENSION_NAMES[dims]
+        names = VISION_LAYOUT.dimension_names[dims]
         self.need(key, len(names))
         line = f"{key} (N, {len(names)}) -> {', '.join(names)}"
         return _Source(dims, (key,), line, lambda o: o[key])

@@ -33,7 +33,8 @@ class Demonstration:
         name: its group, e.g. ``demo_0``.
         action: the action it is a trial of.
         trial: its index among that action's trials.
-        states: the 15-D series (N, 15), :mod:`cip_bt.state`'s layout.
+        states: the series (N, 15), :mod:`cip_bt.state`'s layout ((N, 17) with the
+            camera's feature, the vision layout).
         rate_hz: its sample rate.
     """
 
@@ -277,7 +278,7 @@ def _demo(data, name, index, path, mapping: ObsMapping, rate, graph) -> Demonstr
         if length != n:
             raise DatasetError(f"{where}/obs/{key}: {length} samples, num_samples says {n}")
     states = mapping.states(arrays, n)
-    check_states(states, name=f"{where}/obs")
+    check_states(states, name=f"{where}/obs", layout=mapping.layout)
     demo_rate = float(group.attrs.get("rate_hz", rate if rate is not None else np.nan))
     if not np.isfinite(demo_rate):
         raise DatasetError(

@@ -9,10 +9,10 @@ from typing import Any
 import numpy as np
 
 from cip_bt.atomic import atomic_path
-from cip_bt.dataset.layout import QUAT, QUAT_ORDER, STATE_LAYOUT, state_to_obs
+from cip_bt.dataset.layout import COLOUR_LAYOUT, QUAT, QUAT_ORDER, STATE_LAYOUT, state_to_obs
 from cip_bt.graph import TaskGraph
 from cip_bt.records import plain
-from cip_bt.state import DIMENSION_NAMES, STATE_DIM
+from cip_bt.state import BASE_LAYOUT, StateLayout, layout_of_width
 
 FORMAT = "cip_bt-demonstrations"
 """The value of ``data.attrs['cip_bt_format']``: a file written by :func:`export_dataset`."""
@@ -99,7 +99,7 @@ def _write(handle: Any, graph: TaskGraph, scene: str) -> None:
     attrs["cip_bt_format"] = FORMAT
     attrs["cip_bt_format_version"] = FORMAT_VERSION
     attrs["cip_bt_version"] = __version__
-    attrs["state_layout"] = json.dumps(_layout())
+    attrs["state_layout"] = json.dumps(_layout(graph.layout))
     attrs["quat_order"] = QUAT_ORDER
     attrs["graph"] = json.dumps(plain(_describe(graph, demos)))
     attrs["edits"] = json.dumps(plain([e.to_dict() for e in graph.edits]))
@@ -115,16 +115,18 @@ def _write_demo(group: Any, states: np.ndarray, action: str, trial: int, rate: f
     group.attrs["trial"] = trial
     group.attrs["rate_hz"] = rate
     group.attrs["quat_order"] = QUAT_ORDER
-    group.attrs["state_layout"] = json.dumps(_layout())
+    group.attrs["state_layout"] = json.dumps(_layout(layout_of_width(states.shape[1])))
 
 
-def _layout() -> dict[str, Any]:
+def _layout(layout: StateLayout) -> dict[str, Any]:
+    obs = STATE_LAYOUT if layout == BASE_LAYOUT else {**STATE_LAYOUT, **COLOUR_LAYOUT}
     return {
-        "state_dim": STATE_DIM,
-        "state": list(DIMENSION_NAMES),
+        "state_dim": layout.dim,
+        "state": list(layout.dimension_names),
         "quaternion": f"scalar-first (qw, qx, qy, qz) in the state; {QUAT_ORDER} in {QUAT}",
-        "obs": STATE_LAYOUT,
+        "obs": obs,
     }
+
 
 
 def _describe(graph: TaskGraph, demos: dict[str, list[str]]) -> dict[str, Any]:

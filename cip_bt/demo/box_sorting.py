@@ -14,8 +14,10 @@ A scripted user teaches the robot to sort boxes by geometry, ignoring their weig
 
 :func:`run_demo` returns the figures and writes the graph, pictures, plots and a summary.
 With ``scene`` it runs the other demos of :data:`~cip_bt.demo.plans.PLANS` the same way:
-``box-sorting-3`` (three box widths, one decision state with three branches) and
-``late-part`` (a loop back with a retry limit, through a merge node).
+``box-sorting-3`` (three box widths, one decision state with three branches),
+``late-part`` (a loop back with a retry limit, through a merge node) and
+``colour-sorting`` (boxes told apart by the camera alone: a decision on vision; the demo
+also shows what each modality sees of the conditions, :mod:`cip_bt.demo.modalities`).
 """
 
 from __future__ import annotations
@@ -29,8 +31,9 @@ from typing import Any
 
 import numpy as np
 
+from cip_bt.demo.modalities import TellsApart, camera_views, tells_apart
 from cip_bt.demo.plans import PLANS, DemoPlan
-from cip_bt.demo.plots import plot_action, plot_execution
+from cip_bt.demo.plots import plot_action, plot_camera_views, plot_execution, plot_ratio_runs
 from cip_bt.graph import TaskGraph, saved_files
 from cip_bt.learning import ActionModel
 from cip_bt.records import plain
@@ -60,6 +63,8 @@ class DemoResult:
         seconds: wall time of the whole demo.
         files: what was written, by kind.
         plan: the demo that ran (box-sorting unless another was asked for).
+        apart: the first action run unmonitored in every condition (plans that ask).
+        views: the camera's frame of each condition (worlds with a camera).
     """
 
     graph: TaskGraph
@@ -70,6 +75,8 @@ class DemoResult:
     seconds: float
     files: dict[str, list[str]] = field(default_factory=dict)
     plan: DemoPlan = PLANS[SCENE]
+    apart: TellsApart | None = None
+    views: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
     def sigma_fz(self) -> dict[str, float]:
         """sigma of f_z while the box is held: first encoding against the final actions."""
@@ -105,6 +112,7 @@ class DemoResult:
                 for name, a in self.graph.actions.items()
             },
             **self._shapes(),
+            **({"tells_apart": self.apart.to_dict()} if self.apart is not None else {}),
             "sigma_fz_held": self.sigma_fz(),
             "wall_time_s": round(self.seconds, 2),
             "log": self.session.log.to_dicts(),
@@ -170,6 +178,8 @@ def run_demo(
             "no learning"
         )
         evaluation = session.evaluate(conditions, repeats=evaluation_repeats)
+        apart = _tells_apart(session, first, plan, say)
+        views = camera_views(world, conditions, seed=session.next_seed())
     result = DemoResult(
         graph=graph,
         session=session,
@@ -178,6 +188,8 @@ def run_demo(
         rounds=rounds,
         seconds=time.perf_counter() - start,
         plan=plan,
+        apart=apart,
+        views=views,
     )
     say("== learned task")
     say(graph.summary())
@@ -203,31 +215,57 @@ def write_outputs(result: DemoResult, out: Path) -> dict[str, list[str]]:
     tree = TaskTree(result.graph, FakeRobot(initial=first.model.mean[0]), namespace="/render")
     pictures += render_tree(tree, out / "behaviour_tree")
     files["pictures"] = [str(p) for p in pictures]
+    files["plots"] = [str(p) for p in _plots(result, out / "plots")]
+    summary = out / "summary.json"
+    summary.write_text(json.dumps(plain(result.summary()), indent=2) + "\n")
+    files["summary"] = [str(summary)]
+    return files
+
+
+def _tells_apart(
+    session: CipSession, first: ActionModel, plan: DemoPlan, say: Callable[[str], None]
+) -> TellsApart | None:
+    """The first action run unmonitored in every condition, for plans that ask."""
+    if not plan.tells_apart:
+        return None
+    apart = tells_apart(session, first, plan.conditions)
+    say(
+        f"== what tells the {plan.things} apart: s1 as first encoded, run to its end from "
+        f"home unmonitored; per modality the largest D/epsilon (held for e = "
+        f"{apart.consecutive} steps)"
+    )
+    for line in apart.lines():
+        say(line)
+    return apart
+
+
+def _plots(result: DemoResult, folder: Path) -> list[Path]:
+    """The actions (Fig. 6b, f, j), the anomalies (Fig. 6e, i), and where there are,
+    the runs of :func:`tells_apart` and the camera's views."""
+    dims = result.plan.dimensions
     plots = [
         plot_action(
-            result.first,
-            out / "plots" / "action_s1_first.png",
+            result.first, folder / "action_s1_first.png", dimensions=dims,
             title="s1 as first encoded (Fig. 6b)",
         )
     ]
     for name, action in result.graph.actions.items():
         plots.append(
             plot_action(
-                action.model,
-                out / "plots" / f"action_{name}.png",
+                action.model, folder / f"action_{name}.png", dimensions=dims,
                 title=f"{name}: {len(action.model.trials)} trials",
             )
         )
     for k, (anomaly, model) in enumerate(result.session.anomalies, start=1):
+        path = folder / f"anomaly_{k}_{anomaly.action}_{anomaly.modality}.png"
+        plots.append(plot_execution(model, anomaly, path, dimensions=dims))
+    if result.apart is not None:
         plots.append(
-            plot_execution(
-                model,
-                anomaly,
-                out / "plots" / f"anomaly_{k}_{anomaly.action}_{anomaly.modality}.png",
+            plot_ratio_runs(
+                result.first, result.apart.series, folder / "tells_apart.png",
+                title="s1 as first encoded, run unmonitored in each condition",
             )
         )
-    files["plots"] = [str(p) for p in plots]
-    summary = out / "summary.json"
-    summary.write_text(json.dumps(plain(result.summary()), indent=2) + "\n")
-    files["summary"] = [str(summary)]
-    return files
+    if result.views:
+        plots.append(plot_camera_views(result.views, folder / "camera_views.png"))
+    return plots

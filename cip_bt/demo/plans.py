@@ -11,6 +11,11 @@
   fingers close on nothing; the user backs the hand off to where it hovered before it
   came down, and that state of the first action matches the back-off's end: merged
   there, the back-off leads back to it in a loop, and the next try finds the part.
+* ``colour-sorting``: boxes alike but for their colour, sorted by it. Only the camera
+  tells them apart: the blue box stops the robot with a vision anomaly within e steps
+  of the start, the decision state inserted there decides on vision. The demo also runs
+  the first action unmonitored in every condition and reports how far each modality
+  went from the taught one (``tells_apart``).
 """
 
 from __future__ import annotations
@@ -32,6 +37,10 @@ class DemoPlan:
         things: its plural ("boxes").
         done: what the final line says of every condition done right ("boxes sorted").
         parameters: the graph's parameters (e, alpha), None for the defaults.
+        dimensions: the state dimensions the action plots show.
+        tells_apart: run the first action, as first encoded, unmonitored in every
+            condition and report each modality's D / epsilon through the run: which
+            sensor can tell the conditions apart.
     """
 
     scene: str
@@ -41,6 +50,8 @@ class DemoPlan:
     things: str
     done: str
     parameters: dict[str, float] | None = None
+    dimensions: tuple[str, ...] = ("z", "fz", "g")
+    tells_apart: bool = False
 
 
 PLANS = {
@@ -67,6 +78,16 @@ PLANS = {
         ),
         DemoPlan(
             "late-part", ("on-time", "late"), ("late", "on-time"), "part", "parts", "parts placed"
+        ),
+        DemoPlan(
+            "colour-sorting",
+            ("red", "blue"),
+            ("blue", "red"),
+            "box",
+            "boxes",
+            "boxes sorted",
+            dimensions=("z", "g", "cr", "cg"),
+            tells_apart=True,
         ),
     )
 }

@@ -25,7 +25,7 @@ import numpy as np
 from cip_bt.evaluation.detect import deviation
 from cip_bt.evaluation.runs import Record
 from cip_bt.graph import TaskGraph
-from cip_bt.learning import ActionModel
+from cip_bt.learning import ActionModel, min_trial_steps
 from cip_bt.learning.thresholds import rule_thresholds
 
 __all__ = [
@@ -88,12 +88,20 @@ def refined_variants(
     """``trials-(2 + k)`` for k = 0 .. ``refinements``: each action fitted on its first
     two trials, then refined with the k first nominal executions that ran it.
 
+    An action too short to be fitted (fewer steps than :func:`min_trial_steps`: the
+    head of a split close to its action's start) keeps the graph's model in every
+    variant; it is shorter than e, so no threshold of it ever fires.
+
     Raises:
         ValueError: fewer calibration executions of an action than ``refinements``.
     """
     variants: dict[str, dict[str, ActionModel]] = {}
     for name, action in graph.actions.items():
         shipped = action.model
+        if shipped.n_steps < min_trial_steps(shipped.rate_hz):
+            for k in range(refinements + 1):
+                variants.setdefault(f"trials-{2 + k}", {})[name] = shipped
+            continue
         model = ActionModel.fit(
             list(shipped.trials[:2]),
             rate_hz=shipped.rate_hz,

@@ -47,6 +47,30 @@ def test_a_small_evaluation_writes_its_figures_for_every_detector(tmp_path):
     assert "| predictive |" in report and "| fixed-raw |" in report
 
 
+@pytest.mark.slow
+def test_an_unseen_colour_is_a_vision_fault_planned_only_where_a_camera_sees_it(tmp_path):
+    config = EvaluationConfig(
+        trees=("colour-sorting", "reorientation"),
+        runs=1,
+        nominal=2,
+        held_out=1,
+        refinements=1,
+        kinds=("unseen-colour",),
+        workers=1,
+    )
+    result = run_evaluation(config, out=tmp_path)
+    runs = result["runs"]
+    assert runs["colour-sorting"]["faulted"] == 3 and runs["reorientation"]["faulted"] == 0
+    table = result["detectors"][DEFAULT_DETECTOR.key]
+    assert set(table["nominal"]["by_modality"]) == {"pose", "wrench", "gripper", "vision"}
+    largest = table["faults"]["unseen-colour"]["levels"]["0.08"]
+    assert largest["detection_rate"] == 1.0 and largest["attribution"] == 1.0
+    assert table["auc"]["unseen-colour"]["vision"] is not None
+    report = (tmp_path / "report.md").read_text()
+    assert "| unseen-colour | 0.08 in chromaticity | 1 | 100 % |" in report
+    assert "| fault | pose | wrench | gripper | vision | any |" in report
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [

@@ -6,16 +6,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cip_bt.evaluation.detect import NAMES, scores
+from cip_bt.evaluation.detect import scores
 from cip_bt.evaluation.metrics import FAULT_MODALITIES, outcome
 from cip_bt.evaluation.plan import onset_steps
 from cip_bt.evaluation.runs import RunSpec, load_tree, run
 from cip_bt.sim.faults import FAULT_KINDS, MAGNITUDES, FaultSpec
 
 # box-sorting was taught boxes of both weights: a heavier box is nominal there, so the
-# mass fault runs on reorientation, whose block was taught at one weight
-TREES = {kind: "box-sorting" for kind in FAULT_KINDS} | {"mass": "reorientation"}
-CONDITION = {"box-sorting": "wide-light", "reorientation": "aligned"}
+# mass fault runs on reorientation, whose block was taught at one weight; a colour
+# only a camera sees, on the graph taught with one
+TREES = {kind: "box-sorting" for kind in FAULT_KINDS} | {
+    "mass": "reorientation",
+    "unseen-colour": "colour-sorting",
+}
+CONDITION = {"box-sorting": "wide-light", "reorientation": "aligned", "colour-sorting": "red"}
 # A heavier object also sags the hand under the impedance law (pose), and an obstacle
 # can knock the fingers (gripper) before the wrist feels it.
 MOVES_MORE = {"mass": ("wrench", "pose"), "obstacle": ("wrench", "pose", "gripper")}
@@ -29,7 +33,7 @@ def pilots():
 def _detect(record):
     graph = load_tree(record.spec.tree)
     models = {name: action.model for name, action in graph.actions.items()}
-    eps = {n: np.array([m.thresholds[k] for k in NAMES]) for n, m in models.items()}
+    eps = {n: np.array([m.thresholds[k] for k in m.layout.modalities]) for n, m in models.items()}
     return outcome(record, scores(record.actions, record.steps, record.states, models), eps, 30)
 
 
