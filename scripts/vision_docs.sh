@@ -20,3 +20,4 @@ cp "$scratch/demo/task_graph.png" "$out/task_graph.png"
 "$bin/python" -m cip_bt.sim.vision_spread | grep -v '^pybullet build time' > "$out/spread.txt"
 PYTHONPATH=. "$bin/python" benchmarks/vision.py | grep -v '^pybullet build time' \
   > "$out/benchmark.txt"
+"$bin/python" scripts/fill_vision_docs.py

@@ -163,7 +163,7 @@ class ActionModel:
     @functools.cached_property
     def step_distances(self) -> StepDistances | ExtendedStepDistances:
         """The per-step distance tables the monitor evaluates (built on first use)."""
-        return step_distances(self.mean, self.whitening, self.layout)
+        return step_distances(self.mean, self.whitening, layout=self.layout)
 
     def __repr__(self) -> str:
         eps = ", ".join(f"{name}={value:.3g}" for name, value in self.thresholds.items())

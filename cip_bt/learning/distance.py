@@ -46,7 +46,7 @@ def _grouping(layout: StateLayout) -> np.ndarray:
     return grouping
 
 
-def whitening_factors(cov: np.ndarray, layout: StateLayout | None = None) -> np.ndarray:
+def whitening_factors(cov: np.ndarray, *, layout: StateLayout | None = None) -> np.ndarray:
     """Block-diagonal ``W_t`` with ``W_t.T @ W_t`` = inverse of each modality block.
 
     Args:
@@ -77,7 +77,7 @@ def distances(mean: np.ndarray, whitening: np.ndarray, x: np.ndarray) -> np.ndar
 
 
 def step_distances(
-    mean: np.ndarray, whitening: np.ndarray, layout: StateLayout = BASE_LAYOUT
+    mean: np.ndarray, whitening: np.ndarray, *, layout: StateLayout = BASE_LAYOUT
 ) -> StepDistances | ExtendedStepDistances:
     """The per-step tables of a model of ``layout``: :class:`StepDistances` for the base
     layout, :class:`ExtendedStepDistances` for a layout with more modalities."""

@@ -74,7 +74,7 @@ def read_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, Any]:
     cov = np.array(got["cov"], dtype=np.float64)
     names = tuple(layout.modalities)
     try:
-        whitening = whitening_factors(cov, layout)
+        whitening = whitening_factors(cov, layout=layout)
     except ValueError as error:
         raise ValueError(f"arrays['cov']: {error}") from None
     return {

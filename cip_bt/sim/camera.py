@@ -230,10 +230,10 @@ class SimCamera:
         shapes = [s for s in pb.getVisualShapeData(body, physicsClientId=source) if s[1] == -1]
         if not shapes or shapes[0][2] != pb.GEOM_BOX:
             return
-        extents, frame_position, frame_orientation, colour = shapes[0][3], *shapes[0][5:8]
+        shape = shapes[0]
         visual = pb.createVisualShape(
-            pb.GEOM_BOX, halfExtents=[0.5 * e for e in extents], rgbaColor=colour,
-            visualFramePosition=frame_position, visualFrameOrientation=frame_orientation,
+            pb.GEOM_BOX, halfExtents=[0.5 * e for e in shape[3]], rgbaColor=shape[7],
+            visualFramePosition=shape[5], visualFrameOrientation=shape[6],
             physicsClientId=self.client,
         )
         position, orientation = pb.getBasePositionAndOrientation(body, physicsClientId=source)

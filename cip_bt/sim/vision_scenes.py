@@ -39,6 +39,8 @@ class ColourSorting(Scene):
     spots = {"red": np.array([0.40, 0.22]), "blue": np.array([0.56, 0.22])}
     tolerance = 0.03
     camera = CameraSpec()
+    box: int
+    """The box's body (made anew at each reset)."""
 
     def build(self, client: int, condition: str) -> None:
         super().build(client, condition)

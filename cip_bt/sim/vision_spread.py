@@ -41,11 +41,14 @@ def feature_spread(*, runs: int = 200, demonstrations: int = 40, seed: int = 0) 
     out: dict[str, Any] = {"runs": runs, "demonstrations": demonstrations, "conditions": {}}
     largest = 0.0
     with make_world(SCENE, seed=seed) as world:
+        camera = world.camera
+        if camera is None:
+            raise RuntimeError(f"the {SCENE} scene has no camera")
         for condition in world.conditions:
             features = []
             for k in range(runs):
                 world.reset(condition, seed=seed * 100_000 + k)
-                features.append(np.array(world.camera.feature))
+                features.append(np.array(camera.feature))
             carried, within = [], []
             for k in range(demonstrations):
                 world.reset(condition, seed=seed * 100_000 + runs + k)
