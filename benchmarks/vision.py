@@ -22,6 +22,7 @@ Run: ``PYTHONPATH=. python benchmarks/vision.py [--repeats N]``
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -48,7 +49,10 @@ def _demo_rtf(world) -> tuple[float, float, int]:
 
 
 def _speed(repeats: int) -> None:
-    print(f"the {SCENE} scene's scripted demonstration (seed 0), best of {repeats}:")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"the {SCENE} scene's scripted demonstration (seed 0), best of {repeats} "
+          f"(load average {load:.1f} on {os.cpu_count()} cores; the wall clock counts "
+          "other processes' load, the CPU time does not):")
     with make_world(SCENE, camera=True) as seen, make_world(SCENE, camera=False) as blind:
         runs: dict[str, list[tuple[float, float, int]]] = {"camera": [], "none": []}
         for _ in range(repeats):
@@ -59,7 +63,11 @@ def _speed(repeats: int) -> None:
     for key, label in (("none", "without a camera"), ("camera", "with its camera")):
         wall = max(r[0] for r in runs[key])
         cpu = max(r[1] for r in runs[key])
-        target = f"(target >= {TARGET_RTF:.0f}x: {'ok' if wall >= TARGET_RTF else 'BELOW'})"
+        verdicts = ", ".join(
+            f"{name} {'ok' if value >= TARGET_RTF else 'BELOW'}"
+            for name, value in (("wall", wall), ("cpu", cpu))
+        )
+        target = f"(target >= {TARGET_RTF:.0f}x: {verdicts})"
         print(f"  {label:18s} RTF {wall:6.1f}x   cpu RTF {cpu:6.1f}x  "
               + (target if key == "camera" else "(no target)"))
     per_second = spec.rate_hz

@@ -84,7 +84,7 @@ def test_every_subcommand_has_help(command, capsys):
         (
             ["run", "no/such/graph", "--scene", "box-sorting", "--condition", "wide-light"],
             "no graph folder at no/such/graph, and no shipped task graph of that name "
-            "(shipped: box-sorting, contact-sorting, reorientation)",
+            "(shipped: box-sorting, colour-sorting, contact-sorting, reorientation)",
         ),
         (
             ["run", str(BOX_SORTING), "--scene", "kitchen", "--condition", "wide-light"],

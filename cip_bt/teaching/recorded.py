@@ -8,7 +8,7 @@ import numpy as np
 
 from cip_bt.records import AnomalyRecord
 from cip_bt.robot import CONTROL_RATE_HZ
-from cip_bt.state import STATE_DIM, check_states
+from cip_bt.state import BASE_LAYOUT, STATE_DIM, check_states, layout_of_width
 from cip_bt.teaching.teacher import Choice, Teacher
 
 if TYPE_CHECKING:
@@ -26,7 +26,8 @@ class RecordedTeacher:
 
     Args:
         teacher: who teaches the rest.
-        demonstration: the recorded series (N, 15), sampled at the control rate.
+        demonstration: the recorded series (N, 15), or (N, 17) with a camera's
+            feature, sampled at the control rate.
         source: where the recording comes from, for :meth:`describe`.
 
     Raises:
@@ -37,7 +38,8 @@ class RecordedTeacher:
         series = np.array(demonstration, dtype=np.float64, copy=True)
         if series.ndim != 2:
             raise ValueError(f"demonstration must have shape (N, {STATE_DIM}), got {series.shape}")
-        check_states(series, name="demonstration", min_steps=2)  # validated, kept as given
+        layout = layout_of_width(series.shape[1], default=BASE_LAYOUT)
+        check_states(series, name="demonstration", min_steps=2, layout=layout)  # kept as given
         self.teacher = teacher
         self.demonstration = series
         self.source = str(source)
