@@ -1,7 +1,7 @@
 """Put the files scripts/vision_docs.sh made into docs/vision.md, between its markers.
 
 ``<!-- begin NAME -->`` ... ``<!-- end NAME -->`` takes docs/vision/NAME verbatim, as a
-code block; ``evaluation`` takes the detection lines and tables of
+code block; ``evaluation`` takes the detection lines, the AUCs and the rules of
 docs/vision/evaluation/report.md. Nothing else of the page changes.
 """
 
@@ -15,8 +15,8 @@ ROOT = Path(__file__).resolve().parent.parent
 PAGE = ROOT / "docs" / "vision.md"
 FILES = ROOT / "docs" / "vision"
 BLOCK = re.compile(r"(<!-- begin (\S+) -->\n).*?(<!-- end \2 -->)", re.DOTALL)
-SECTIONS = ("## Detection", "## AUC")
-"""The report's sections the page shows: the detection figures and the AUCs."""
+SECTIONS = ("## Detection", "## AUC", "## Threshold rules")
+"""The report's sections the page shows: the detection figures, the AUCs and the rules."""
 
 
 def _report() -> str:

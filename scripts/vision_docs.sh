@@ -8,16 +8,15 @@ if [ -z "${CIP_BT_BIN:-}" ]; then "$root/scripts/setup-env.sh"; fi
 bin="${CIP_BT_BIN:-.venv/bin}"
 cd "$root"
 out=docs/vision
-scratch="$(mktemp -d)"
-trap 'rm -rf "$scratch"' EXIT
+demo=out/vision-demo
 mkdir -p "$out"
 # PyBullet prints its build time on start; the transcript keeps what the demo says
-"$bin/python" -m cip_bt.cli demo --scene colour-sorting --out "$scratch/demo" \
+"$bin/python" -m cip_bt.cli demo --scene colour-sorting --out "$demo" \
   | grep -v '^pybullet build time' > "$out/transcript.txt"
-cp "$scratch"/demo/plots/{camera_views,tells_apart,anomaly_1_s1_vision,action_s2}.png "$out/"
-cp "$scratch/demo/task_graph.png" "$out/task_graph.png"
+cp "$demo"/plots/{camera_views,tells_apart,anomaly_1_s1_vision,action_s2}.png "$out/"
+cp "$demo/task_graph.png" "$out/task_graph.png"
 "$bin/python" -m cip_bt.cli evaluate --tree colour-sorting --out "$out/evaluation" "$@"
 "$bin/python" -m cip_bt.sim.vision_spread | grep -v '^pybullet build time' > "$out/spread.txt"
-PYTHONPATH=. "$bin/python" benchmarks/vision.py | grep -v '^pybullet build time' \
+PYTHONPATH=. "$bin/python" benchmarks/vision.py --repeats 7 | grep -v '^pybullet build time' \
   > "$out/benchmark.txt"
 "$bin/python" scripts/fill_vision_docs.py
