@@ -8,7 +8,7 @@ import pytest
 import yaml
 from py_trees.common import Status
 
-from cip_bt.errors import GraphError, GraphFileError
+from cip_bt.errors import GraphError, GraphFileError, GraphFileWarning
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel, synthetic
 from cip_bt.state import BASE_LAYOUT, VISION_LAYOUT
@@ -137,7 +137,11 @@ def test_a_base_graph_named_vision_in_its_file_is_refused(tmp_path):
             action["thresholds"]["vision"] = 3.72
 
     _rewrite(tmp_path, claim_vision)
-    with pytest.raises(GraphFileError, match="arrays hold the base"):
+    # the document reads (a hand edit, without its checksum); its arrays say otherwise
+    with (
+        pytest.warns(GraphFileWarning, match="no sha256 line"),
+        pytest.raises(GraphFileError, match="arrays hold the base"),
+    ):
         TaskGraph.load(tmp_path)
 
 
