@@ -28,7 +28,8 @@ class Demonstration:
         name: its group, e.g. ``demo_0``.
         action: the action it is a trial of.
         trial: its index among that action's trials.
-        states: the 15-D series (N, 15), :mod:`cip_bt.state`'s layout.
+        states: the series (N, 15), :mod:`cip_bt.state`'s layout ((N, 17) with the
+            camera's feature, the vision layout).
         rate_hz: the sample rate of ``states``.
         recorded_hz: the rate the file holds it at, when that was another and
             ``states`` were resampled; None otherwise.

@@ -50,11 +50,12 @@ def transitions(states: np.ndarray) -> dict[str, np.ndarray]:
 
     ``actions[t]`` is what :class:`~cip_bt.behaviours.TrackAction` commands at step
     ``t`` when tracking this trial: sample ``t + 1``, and at the last step the last
-    sample; 15 columns in the state's layout (quaternion w first).
+    sample; the 15 commanded columns of the state's layout (quaternion w first; a
+    camera's feature is sensed, never commanded).
     """
     x = np.asarray(states, dtype=np.float64)
     n = len(x)
-    actions = np.concatenate([x[1:], x[-1:]], axis=0)
+    actions = np.concatenate([x[1:], x[-1:]], axis=0)[:, : len(DIMENSION_NAMES)]
     rewards = np.zeros(n, dtype=np.float64)
     dones = np.zeros(n, dtype=np.int64)
     rewards[-1] = 1.0
