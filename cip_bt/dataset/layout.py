@@ -54,7 +54,8 @@ OBS_KEYS = (POS, QUAT, WRENCH_KEY, WIDTH, GRASP, QPOS)
 """The observation keys cip_bt writes, in the order it writes them (a policy's inputs)."""
 
 WIDTHS: dict[str, int] = {
-    POS: 3, QUAT: 4, WRENCH_KEY: 6, WIDTH: 1, GRASP: 1, QPOS: 2, FORCE_KEY: 3, TORQUE_KEY: 3
+    POS: 3, QUAT: 4, WRENCH_KEY: 6, WIDTH: 1, GRASP: 1, QPOS: 2, FORCE_KEY: 3, TORQUE_KEY: 3,
+    COLOUR: 2,
 }
 """The columns of each observation key reading may map onto the state."""
 

@@ -19,6 +19,7 @@ from cip_bt.dataset.access import FileAccess
 from cip_bt.dataset.attributes import integer, json_value, number, text
 from cip_bt.dataset.described import check_description, check_edits
 from cip_bt.dataset.layout import (
+    COLOUR,
     FORCE_KEY,
     GRASP,
     POS,
@@ -42,7 +43,7 @@ DEFAULT_ACTION = "s1"
 """The action that demos of a file naming no actions belong to."""
 
 _DEMO = re.compile(r"^demo_(\d{1,9})$")
-_MAPPED = (POS, QUAT, WRENCH_KEY, WIDTH, GRASP, QPOS, FORCE_KEY, TORQUE_KEY)
+_MAPPED = (POS, QUAT, WRENCH_KEY, WIDTH, GRASP, QPOS, FORCE_KEY, TORQUE_KEY, COLOUR)
 
 
 def read_dataset(
