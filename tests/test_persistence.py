@@ -23,7 +23,7 @@ from cip_bt.graph import (
     TaskGraph,
     saved_files,
 )
-from cip_bt.graph.files import write_arrays
+from cip_bt.graph.archive import write_arrays
 from cip_bt.graph.schema import document_sha256
 from cip_bt.task_tree import TaskTree
 from cip_bt.testing import grasp_robot, tick_until_done

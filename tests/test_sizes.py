@@ -20,7 +20,6 @@ ALLOWED: dict[str, str] = {
     "graph/task_graph.py": "one class: the task graph, its queries and its edits (Sect. 4.3)",
     "graph/edits.py": "the edits, Eq. 5 and the two rules that place a new action",
     "graph/invariants.py": "what a valid graph is: its fields, plain values and structure",
-    "graph/files.py": "the saved folder: its bytes, one atomic save, locks and loading",
 }
 """``"path/inside/cip_bt.py"`` or ``"path/inside/cip_bt.py:qualified.name"`` -> why."""
 

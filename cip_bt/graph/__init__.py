@@ -11,7 +11,11 @@
   and every edit;
 * :mod:`~cip_bt.graph.schema`: the fields of ``graph.yaml`` and their strict reading;
 * :mod:`~cip_bt.graph.files`: the saved folder: the bytes of its two files, one atomic
-  save, locks, loading.
+  save, locks, loading;
+* :mod:`~cip_bt.graph.archive`: the arrays file, written deterministically and read
+  within limits;
+* :mod:`~cip_bt.graph.limits`: how large a saved graph may be (:class:`GraphLimits`),
+  and how to raise it.
 
 Every name below is importable from here.
 """
@@ -26,6 +30,7 @@ from cip_bt.graph.invariants import (
     NODE_KINDS,
     ORIGINS,
 )
+from cip_bt.graph.limits import GraphLimits
 from cip_bt.graph.parts import Action, Edit, GraphParts, Node
 from cip_bt.graph.schema import SCHEMA_VERSION
 from cip_bt.graph.task_graph import TaskGraph
@@ -45,6 +50,7 @@ __all__ = [
     "GraphError",
     "GraphFileError",
     "GraphFileWarning",
+    "GraphLimits",
     "GraphParts",
     "MergeMatch",
     "Node",

@@ -25,11 +25,15 @@ against other saves and against loads that would read a half-removed old version
 share the lock. Before it writes anything, a save encodes the graph, loads the bytes
 back with the loader's checks and compares: a graph that saves, loads, and loads equal.
 
-**Reading** never unpickles and never trusts a header: a member's size must match its
-header before an array is made, only float64 and integer arrays are accepted, and every
+**Reading** never unpickles and never trusts a size. Each file is read only if it is a
+regular file within the :class:`~cip_bt.graph.limits.GraphLimits` (its size taken
+before it is read, at most the limit read); the arrays file's members are checked by
+their declared sizes and ``.npy`` headers before anything is inflated
+(:mod:`cip_bt.graph.archive`); only float64 and integer arrays are accepted, and every
 model's arrays must be exactly what it saves again. Loading raises
 :class:`~cip_bt.errors.GraphFileError` naming the file and the field for anything that
-is not a graph this code would have saved.
+is not a graph this code would have saved. Leftovers named like temporary files that
+are not regular files (a folder, a link) are left alone.
 
 **Migration.** Schema 1 to 3 folders (``graph.yaml`` with ``schema_version: 1`` and
 ``models.npz``, or ``schema_version: 2`` or ``3``, as written by earlier versions) load
@@ -41,15 +45,10 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import io
-import lzma
-import math
 import os
 import re
-import struct
+import stat
 import warnings
-import zipfile
-import zlib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,7 +59,9 @@ import yaml
 
 from cip_bt.atomic import fsync_folder, write_atomically
 from cip_bt.errors import GraphError, GraphFileError, GraphFileWarning
+from cip_bt.graph.archive import read_arrays, write_arrays
 from cip_bt.graph.invariants import check_parts
+from cip_bt.graph.limits import GraphLimits, read_limited, resolve
 from cip_bt.graph.parts import Action, GraphParts, model_summary
 from cip_bt.graph.schema import (
     MODELS_FILE,
@@ -68,7 +69,6 @@ from cip_bt.graph.schema import (
     SCHEMA_VERSION,
     Document,
     document_sha256,
-    one_line,
     parse_document,
 )
 from cip_bt.learning import ActionModel
@@ -87,84 +87,120 @@ GRAPH_FILE = "graph.yaml"
 _TEMPORARY = re.compile(r"^\.(graph\.yaml|models[-0-9a-f]*\.npz)\..*\.tmp$")
 
 
-def write_graph(graph: GraphParts, folder: str | Path) -> Path:
+def write_graph(
+    graph: GraphParts, folder: str | Path, *, limits: GraphLimits | None = None
+) -> Path:
     """Write the graph of ``graph``'s parts into ``folder`` (created if needed) in one
     atomic step.
+
+    Args:
+        graph: the parts.
+        folder: where it goes.
+        limits: the sizes it must load within (:mod:`cip_bt.graph.limits`); the defaults
+            updated by the environment when None.
 
     Returns:
         The folder.
 
     Raises:
-        GraphError: the parts do not make a valid graph, or would not load back equal;
-            nothing is written.
+        GraphError: the parts do not make a valid graph, would not load back equal or
+            not within ``limits``; ``folder`` or its graph.yaml is not what a graph
+            folder holds (a file, a directory); nothing is written.
         OSError: the files cannot be written; the folder keeps the previous graph.
     """
+    limits = resolve(limits)
     # The door's checks again, in case fields were changed in place.
     checked = check_parts(graph)
     encoded = encode_graph(checked)
-    _verify(checked, encoded)
+    _verify(checked, encoded, limits)
     folder = Path(folder)
     _make_folder(folder)
     with _locked(folder, exclusive=True) as lock:
         _remove_temporaries(folder)
+        target = folder / GRAPH_FILE
+        if target.exists() and not _regular(target):
+            raise GraphError(f"{target}: not a regular file; cannot save a graph over it")
         write_atomically(folder / encoded.models_file, encoded.models)
-        write_atomically(folder / GRAPH_FILE, encoded.text, before_rename=lock.sync)
+        write_atomically(target, encoded.text, before_rename=lock.sync)
         lock.sync()
         _remove_unnamed_arrays(folder, keep=encoded.models_file)
     return folder
 
 
-def read_graph(folder: str | Path) -> GraphParts:
+def read_graph(folder: str | Path, *, limits: GraphLimits | None = None) -> GraphParts:
     """The checked parts of a graph written by :func:`write_graph` (schema 4, or schemas 1
     to 3 of old folders).
 
+    Args:
+        folder: the graph's folder.
+        limits: how large its files may be (:mod:`cip_bt.graph.limits`); the defaults
+            updated by the environment when None.
+
     Raises:
-        GraphFileError: a missing folder or file; bytes that are not UTF-8 YAML; an
+        GraphFileError: a missing folder or file, or one that is not a regular file or
+            larger than ``limits``; bytes that are not UTF-8 YAML; an
             unknown schema version, key, node kind, origin or modality; a field of the
             wrong type or out of range; dangling node ids; a content checksum that does
             not match (see :mod:`cip_bt.graph.schema` for accepting a hand edit); an
-            arrays file that is missing, does not match its checksum, cannot be read or
-            holds wrong, missing or extra arrays; or a graph that does not validate.
+            arrays file that is missing, does not match its checksum, cannot be read,
+            declares arrays beyond ``limits`` or holds wrong, missing or extra arrays;
+            learned values that are not what the trials give (:func:`check_derived`);
+            or a graph that does not validate.
     """
+    limits = resolve(limits)
     folder = Path(folder)
     if not folder.is_dir():
         raise GraphFileError(f"{folder}: no such graph folder")
     graph_path = folder / GRAPH_FILE
     with _locked(folder, exclusive=False):
-        if not graph_path.is_file():
-            raise GraphFileError(
-                f"{graph_path}: missing (a saved graph has {GRAPH_FILE} and the arrays "
-                "file it names)"
-            )
-        document = parse_document(_read(graph_path), str(graph_path))
+        document = _read_document(graph_path, limits)
         models_path = folder / document.models_file
-        if not models_path.is_file():
+        if not models_path.exists():
             raise GraphFileError(
                 f"{models_path}: missing ({GRAPH_FILE} names it as its arrays file)"
             )
-        models = _read(models_path)
-    return decode_graph(document, models, str(models_path))
+        models = read_limited(
+            models_path, limit=limits.archive_bytes, name="archive_bytes", limits=limits
+        )
+    return decode_graph(document, models, str(models_path), limits=limits)
 
 
-def saved_files(folder: str | Path) -> list[Path]:
+def saved_files(folder: str | Path, *, limits: GraphLimits | None = None) -> list[Path]:
     """The files of the graph saved in ``folder``: graph.yaml and the arrays file it names.
 
     Raises:
         GraphFileError: no graph.yaml, or one that does not pass the loader's checks.
     """
     graph_path = Path(folder) / GRAPH_FILE
-    if not graph_path.is_file():
-        raise GraphFileError(f"{graph_path}: missing")
-    document = parse_document(_read(graph_path), str(graph_path))
+    document = _read_document(graph_path, resolve(limits))
     return [graph_path, graph_path.parent / document.models_file]
 
 
-def _verify(graph: GraphParts, encoded: Encoded) -> None:
+def _read_document(graph_path: Path, limits: GraphLimits) -> Document:
+    if not graph_path.exists():
+        raise GraphFileError(
+            f"{graph_path}: missing (a saved graph has {GRAPH_FILE} and the arrays "
+            "file it names)"
+        )
+    data = read_limited(
+        graph_path, limit=limits.graph_yaml_bytes, name="graph_yaml_bytes", limits=limits
+    )
+    return parse_document(data, str(graph_path))
+
+
+def _verify(graph: GraphParts, encoded: Encoded, limits: GraphLimits) -> None:
     """Load the encoded bytes back and compare, before anything is written."""
     label = f"{graph.name!r} as {GRAPH_FILE}"
+    for data, name, what in (
+        (encoded.text, "graph_yaml_bytes", GRAPH_FILE),
+        (encoded.models, "archive_bytes", encoded.models_file),
+    ):
+        if len(data) > getattr(limits, name):
+            raise GraphError(f"cannot save: {limits.exceeded(name, len(data), f'its {what}')}")
     try:
         document = parse_document(encoded.text, label)
-        loaded = decode_graph(document, encoded.models, f"{graph.name!r} as {encoded.models_file}")
+        arrays_label = f"{graph.name!r} as {encoded.models_file}"
+        loaded = decode_graph(document, encoded.models, arrays_label, limits=limits)
     except GraphFileError as exc:
         raise GraphError(f"cannot save: {exc}") from None
     if document_text(loaded, encoded.models) != encoded.text:
@@ -234,13 +270,25 @@ def _lock_shared(fd: int, folder: Path) -> None:
 def _make_folder(folder: Path) -> None:
     if folder.is_dir():
         return
+    if folder.exists() or folder.is_symlink():
+        raise GraphError(f"{folder}: not a folder; cannot save a graph into it")
     folder.mkdir(parents=True, exist_ok=True)
     fsync_folder(folder.parent)  # the new folder's own entry, in its parent
 
 
+def _regular(path: Path) -> bool:
+    """Whether ``path`` itself (not what a link points to) is a regular file."""
+    try:
+        return stat.S_ISREG(path.lstat().st_mode)
+    except FileNotFoundError:
+        return False
+
+
 def _remove_temporaries(folder: Path) -> None:
+    """Remove a killed save's temporary files; anything else of such a name (a folder, a
+    link) was not made by a save and is left alone."""
     for path in folder.iterdir():
-        if _TEMPORARY.match(path.name):
+        if _TEMPORARY.match(path.name) and _regular(path):
             with contextlib.suppress(FileNotFoundError):
                 path.unlink()
 
@@ -249,46 +297,23 @@ def _remove_unnamed_arrays(folder: Path, *, keep: str) -> None:
     """Remove the arrays files of earlier saves; the save has succeeded already."""
     for path in folder.iterdir():
         name = path.name
-        if name != keep and (name == MODELS_FILE_V1 or MODELS_FILE.match(name)):
-            try:
-                path.unlink()
-            except FileNotFoundError:
-                pass
-            except OSError as exc:
-                warnings.warn(
-                    f"{path}: saved, but the old arrays file could not be removed ({exc})",
-                    GraphFileWarning,
-                    stacklevel=3,
-                )
-
-
-def _read(path: Path) -> bytes:
-    try:
-        return path.read_bytes()
-    except OSError as exc:
-        raise GraphFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+        if name == keep or not (name == MODELS_FILE_V1 or MODELS_FILE.match(name)):
+            continue
+        if not _regular(path):
+            continue  # not an arrays file a save wrote
+        try:
+            path.unlink()
+        except FileNotFoundError:
+            pass
+        except OSError as exc:
+            warnings.warn(
+                f"{path}: saved, but the old arrays file could not be removed ({exc})",
+                GraphFileWarning,
+                stacklevel=3,
+            )
 
 
 # -- the bytes of the two files ---------------------------------------------------
-
-_EPOCH = (1980, 1, 1, 0, 0, 0)
-_DTYPES = (np.dtype(np.float64), np.dtype(np.int64), np.dtype(np.int32))
-# What reading a damaged archive can raise, from zipfile, zlib, lzma, bz2 and numpy.
-_ARCHIVE_ERRORS = (
-    zipfile.BadZipFile,
-    zlib.error,
-    lzma.LZMAError,
-    struct.error,
-    EOFError,
-    ValueError,
-    OSError,
-    KeyError,
-    TypeError,
-    IndexError,
-    NotImplementedError,
-    RuntimeError,
-    OverflowError,
-)
 
 
 @dataclass(frozen=True)
@@ -338,51 +363,18 @@ def document_text(graph: GraphParts, models: bytes) -> bytes:
     return text.encode("utf-8")
 
 
-def write_arrays(arrays: Mapping[str, np.ndarray]) -> bytes:
-    """An ``.npz`` archive of ``arrays``, compressed, with fixed member timestamps."""
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-        for key, value in arrays.items():
-            info = zipfile.ZipInfo(f"{key}.npy", date_time=_EPOCH)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            with archive.open(info, "w", force_zip64=True) as member:
-                np.lib.format.write_array(member, np.asarray(value), allow_pickle=False)
-    return buffer.getvalue()
-
-
-def read_arrays(data: bytes, label: str) -> dict[str, np.ndarray]:
-    """The arrays of an ``.npz`` archive; GraphFileError naming the file and the array."""
-    try:
-        archive = zipfile.ZipFile(io.BytesIO(data))
-        infos = archive.infolist()
-    except _ARCHIVE_ERRORS as exc:
-        raise GraphFileError(f"{label}: not a readable .npz archive ({one_line(exc)})") from None
-    arrays: dict[str, np.ndarray] = {}
-    with archive:
-        for info in infos:
-            key = info.filename.removesuffix(".npy")
-            if key == info.filename or key in arrays:
-                reason = "not an .npy member" if key == info.filename else "a second copy"
-                raise GraphFileError(f"{label}: member {info.filename!r}: {reason}")
-            try:
-                arrays[key] = _read_npy(archive.read(info))
-            except _ARCHIVE_ERRORS as exc:
-                raise GraphFileError(
-                    f"{label}: array {key!r}: cannot be read ({one_line(exc)})"
-                ) from None
-    return arrays
-
-
-def decode_graph(document: Document, models: bytes, label: str) -> GraphParts:
+def decode_graph(
+    document: Document, models: bytes, label: str, *, limits: GraphLimits
+) -> GraphParts:
     """The checked parts (``check_parts``) of a checked document and the bytes of its
-    arrays file ``label``."""
+    arrays file ``label``, read within ``limits``."""
     if hashlib.sha256(models).hexdigest() != document.models_sha256:
         raise GraphFileError(
             f"{label}: checksum differs from models_sha256 in {document.label}; "
             "the two files do not belong together"
         )
     grouped: dict[str, dict[str, np.ndarray]] = {}
-    for key, value in read_arrays(models, label).items():
+    for key, value in read_arrays(models, label, limits=limits).items():
         action, _, part = key.partition("/")
         grouped.setdefault(action, {})[part] = value
     actions = []
@@ -409,27 +401,6 @@ def decode_graph(document: Document, models: bytes, label: str) -> GraphParts:
         return check_parts(parts)
     except GraphError as exc:
         raise GraphFileError(f"{document.label}: {exc}") from None
-
-
-def _read_npy(raw: bytes) -> np.ndarray:
-    """One ``.npy`` member, its header checked against its size before anything is made."""
-    stream = io.BytesIO(raw)
-    version = np.lib.format.read_magic(stream)
-    if version == (1, 0):
-        shape, fortran, dtype = np.lib.format.read_array_header_1_0(stream)
-    elif version == (2, 0):
-        shape, fortran, dtype = np.lib.format.read_array_header_2_0(stream)
-    else:
-        raise ValueError(f".npy format version {version} is not supported")
-    if dtype not in _DTYPES:
-        raise ValueError(f"dtype {dtype} (expected float64 or an integer)")
-    if any(n < 0 for n in shape):
-        raise ValueError(f"shape {shape} has a negative size")
-    count, offset = math.prod(shape), stream.tell()
-    if count * dtype.itemsize != len(raw) - offset:
-        raise ValueError(f"{len(raw) - offset} bytes of data for shape {shape} of {dtype}")
-    flat = np.frombuffer(raw, dtype=dtype, count=count, offset=offset)
-    return flat.reshape(shape, order="F" if fortran else "C").copy(order="C")
 
 
 def _model(own: dict[str, np.ndarray], name: str, label: str) -> ActionModel:

@@ -37,6 +37,7 @@ from cip_bt.graph import edits as _edits
 from cip_bt.graph.edits import MergeMatch, anomaly_fields, anomaly_record
 from cip_bt.graph.files import read_graph, write_graph
 from cip_bt.graph.invariants import check_graph, check_model, check_name, check_parts, check_record
+from cip_bt.graph.limits import GraphLimits
 from cip_bt.graph.parts import Action, Edit, GraphParts, Node
 from cip_bt.learning import ActionModel
 
@@ -437,25 +438,35 @@ class TaskGraph:
             edits=list(self.edits),
         )
 
-    def save(self, folder: str | Path) -> None:
+    def save(self, folder: str | Path, *, limits: GraphLimits | None = None) -> None:
         """Save to ``folder`` in one atomic step; see :mod:`cip_bt.graph.files`.
 
+        Args:
+            folder: the graph's folder (created if needed).
+            limits: the sizes the saved files must load within
+                (:mod:`cip_bt.graph.limits`); the defaults and the environment if None.
+
         Raises:
-            GraphError: the graph is invalid or would not load back equal; nothing is
-                written.
+            GraphError: the graph is invalid, would not load back equal or not within
+                ``limits``; nothing is written.
             OSError: the files cannot be written; the folder keeps the previous graph.
         """
-        write_graph(self.to_parts(), folder)
+        write_graph(self.to_parts(), folder, limits=limits)
 
     @classmethod
-    def load(cls, folder: str | Path) -> TaskGraph:
+    def load(cls, folder: str | Path, *, limits: GraphLimits | None = None) -> TaskGraph:
         """Load a graph saved by :meth:`save`; see :mod:`cip_bt.graph.files`.
 
+        Args:
+            folder: the graph's folder.
+            limits: how large its files may be (:mod:`cip_bt.graph.limits`); the
+                defaults updated by the environment if None.
+
         Raises:
-            GraphFileError: anything that is not a graph this code would have saved;
-                the message names the file and the field.
+            GraphFileError: anything that is not a graph this code would have saved,
+                or files over ``limits``; the message names the file and the field.
         """
-        return cls._from_checked(read_graph(folder))
+        return cls._from_checked(read_graph(folder, limits=limits))
 
     # -- internals ----------------------------------------------------------------------
 
