@@ -12,6 +12,7 @@
 * :mod:`~cip_bt.graph.schema`: the fields of ``graph.yaml`` and their strict reading;
 * :mod:`~cip_bt.graph.files`: the saved folder: the bytes of its two files, one atomic
   save, locks, loading;
+* :mod:`~cip_bt.graph.codec`: the bytes of those files, and the parts they decode to;
 * :mod:`~cip_bt.graph.archive`: the arrays file, written deterministically and read
   within limits;
 * :mod:`~cip_bt.graph.limits`: how large a saved graph may be (:class:`GraphLimits`),

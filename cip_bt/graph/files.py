@@ -5,7 +5,8 @@
 :func:`read_graph`, which speak a graph's parts (:class:`~cip_bt.graph.GraphParts`) and
 so sit below the graph.
 
-**Layout** (schema 4; :mod:`cip_bt.graph.schema` has the fields). ``graph.yaml`` is the
+**Layout** (schema 4; :mod:`cip_bt.graph.schema` has the fields, :mod:`cip_bt.graph.codec`
+makes and reads the bytes). ``graph.yaml`` is the
 manifest: the structure, the edit log, the name ``models-<hash>.npz`` of its arrays file
 and that file's SHA-256, and a SHA-256 of its own content. The arrays file is an
 ``.npz`` archive with one ``<action>/<key>.npy`` member per array of
@@ -29,8 +30,11 @@ back with the loader's checks and compares: a graph that saves, loads, and loads
 regular file within the :class:`~cip_bt.graph.limits.GraphLimits` (its size taken
 before it is read, at most the limit read); the arrays file's members are checked by
 their declared sizes and ``.npy`` headers before anything is inflated
-(:mod:`cip_bt.graph.archive`); only float64 and integer arrays are accepted, and every
-model's arrays must be exactly what it saves again. Loading raises
+(:mod:`cip_bt.graph.archive`); only float64 and integer arrays are accepted, every
+model's arrays must be exactly what it saves again, and its thresholds and raw
+thresholds what its trials and encoding give by its rule
+(:mod:`cip_bt.learning.derived`: a disagreement is refused, naming the action and the
+field, not derived again silently). Loading raises
 :class:`~cip_bt.errors.GraphFileError` naming the file and the field for anything that
 is not a graph this code would have saved. Leftovers named like temporary files that
 are not regular files (a folder, a link) are left alone.
@@ -44,35 +48,26 @@ folder as schema 4 (and removes a schema 1 folder's ``models.npz``).
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import os
 import re
 import stat
 import warnings
-from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
-
-import numpy as np
-import yaml
 
 from cip_bt.atomic import fsync_folder, write_atomically
 from cip_bt.errors import GraphError, GraphFileError, GraphFileWarning
-from cip_bt.graph.archive import read_arrays, write_arrays
+from cip_bt.graph.codec import Encoded, decode_graph, document_text, encode_graph, graph_arrays
 from cip_bt.graph.invariants import check_parts
 from cip_bt.graph.limits import GraphLimits, read_limited, resolve
-from cip_bt.graph.parts import Action, GraphParts, model_summary
+from cip_bt.graph.parts import GraphParts
 from cip_bt.graph.schema import (
     MODELS_FILE,
     MODELS_FILE_V1,
     SCHEMA_VERSION,
     Document,
-    document_sha256,
     parse_document,
 )
-from cip_bt.learning import ActionModel
-from cip_bt.records import plain
 
 try:
     import fcntl
@@ -310,132 +305,4 @@ def _remove_unnamed_arrays(folder: Path, *, keep: str) -> None:
                 f"{path}: saved, but the old arrays file could not be removed ({exc})",
                 GraphFileWarning,
                 stacklevel=3,
-            )
-
-
-# -- the bytes of the two files ---------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Encoded:
-    """A graph as the bytes of its two files."""
-
-    text: bytes
-    models_file: str
-    models: bytes
-
-
-def encode_graph(graph: GraphParts) -> Encoded:
-    """The schema 4 files of ``graph`` (assumed checked: see ``check_parts``)."""
-    models = write_arrays(graph_arrays(graph))
-    digest = hashlib.sha256(models).hexdigest()
-    return Encoded(document_text(graph, models), f"models-{digest[:16]}.npz", models)
-
-
-def graph_arrays(graph: GraphParts) -> dict[str, np.ndarray]:
-    """Every array of every action's model, keyed ``<action>/<key>``."""
-    return {
-        f"{action.name}/{key}": np.asarray(value)
-        for action in graph.actions
-        for key, value in action.model.to_arrays().items()
-    }
-
-
-def document_text(graph: GraphParts, models: bytes) -> bytes:
-    """The graph.yaml of ``graph`` whose arrays file holds ``models``."""
-    digest = hashlib.sha256(models).hexdigest()
-    body = plain(
-        {
-            "name": graph.name,
-            "revision": graph.revision,
-            "parameters": {k: float(v) for k, v in (graph.parameters or {}).items()},
-            "models_file": f"models-{digest[:16]}.npz",
-            "models_sha256": digest,
-            "nodes": [n.to_dict() for n in graph.nodes],
-            "actions": [{**a.to_dict(), **model_summary(a.model)} for a in graph.actions],
-            "edits": [e.to_dict() for e in graph.edits],
-        }
-    )
-    document = {"schema_version": SCHEMA_VERSION, "sha256": "", **body}
-    document["sha256"] = document_sha256(document)
-    # No line folding: every scalar stays on one line and reads back unchanged.
-    text = yaml.safe_dump(document, sort_keys=False, allow_unicode=True, width=2**16)
-    return text.encode("utf-8")
-
-
-def decode_graph(
-    document: Document, models: bytes, label: str, *, limits: GraphLimits
-) -> GraphParts:
-    """The checked parts (``check_parts``) of a checked document and the bytes of its
-    arrays file ``label``, read within ``limits``."""
-    if hashlib.sha256(models).hexdigest() != document.models_sha256:
-        raise GraphFileError(
-            f"{label}: checksum differs from models_sha256 in {document.label}; "
-            "the two files do not belong together"
-        )
-    grouped: dict[str, dict[str, np.ndarray]] = {}
-    for key, value in read_arrays(models, label, limits=limits).items():
-        action, _, part = key.partition("/")
-        grouped.setdefault(action, {})[part] = value
-    actions = []
-    for entry in document.actions:
-        name = entry["name"]
-        own = grouped.pop(name, None)
-        if not own:
-            raise GraphFileError(f"{label}: no arrays for action {name!r} (keys {name}/*)")
-        model = _model(own, name, label)
-        _agree(entry, model, document.label)
-        actions.append(Action.from_dict(entry, model))
-    if grouped:
-        extra = sorted(grouped)[0]
-        raise GraphFileError(f"{label}: arrays {extra}/*: no action {extra!r} in {document.label}")
-    parts = GraphParts(
-        document.nodes,
-        actions,
-        name=document.name,
-        parameters=document.parameters,
-        revision=document.revision,
-        edits=document.edits,
-    )
-    try:
-        return check_parts(parts)
-    except GraphError as exc:
-        raise GraphFileError(f"{document.label}: {exc}") from None
-
-
-def _model(own: dict[str, np.ndarray], name: str, label: str) -> ActionModel:
-    """The model of one action; its arrays must be exactly what it saves again."""
-    try:
-        model = ActionModel.from_arrays(own)
-    except ValueError as exc:
-        raise GraphFileError(f"{label}: action {name!r}: {exc}") from None
-    again = model.to_arrays()
-    for key, value in own.items():
-        if key not in again:
-            raise GraphFileError(
-                f"{label}: array {name}/{key}: unknown (a model has {', '.join(again)})"
-            )
-        expected = again[key]
-        if value.dtype != expected.dtype or value.shape != expected.shape:
-            raise GraphFileError(
-                f"{label}: array {name}/{key}: {value.dtype} {value.shape}, expected "
-                f"{expected.dtype} {expected.shape}"
-            )
-        if value.tobytes() != expected.tobytes():
-            raise GraphFileError(f"{label}: array {name}/{key}: does not load as saved")
-    return model
-
-
-def _agree(entry: Mapping[str, Any], model: ActionModel, label: str) -> None:
-    """The action's summary fields in graph.yaml must be those of its model."""
-    where = entry["where"]
-    for key, value in model_summary(model).items():
-        if key not in entry:
-            # schemas before 4 do not name the rule: it is the one the arrays were made
-            # with, and the next save writes it
-            continue
-        if entry[key] != value:
-            raise GraphFileError(
-                f"{label}: {where}.{key}: {entry[key]} disagrees with the model's {value} "
-                "(learned values; change them by editing the graph, not the file)"
             )

@@ -1,4 +1,5 @@
-"""Hostile graph folders: zip bombs, huge or endless files, leftovers that are folders.
+"""Hostile graph folders: zip bombs, huge or endless files, leftovers that are folders,
+derived values set by hand.
 
 Every limit of :mod:`cip_bt.graph.limits` is checked against what the files declare,
 before anything is inflated, read whole or allocated: each case ends in a
@@ -25,9 +26,12 @@ from hypothesis import strategies as st
 from persistence_faults import content
 
 from cip_bt.graph import GraphError, GraphFileError, GraphLimits, TaskGraph
-from cip_bt.graph.archive import read_arrays
+from cip_bt.graph.archive import read_arrays, write_arrays
 from cip_bt.graph.limits import ENVIRONMENT, MAX_MEMBER_BYTES, MAX_TOTAL_BYTES
 from cip_bt.graph.schema import document_sha256
+from cip_bt.learning.derived import DERIVED_RTOL
+from cip_bt.learning.distance import whitening_factors
+from cip_bt.learning.thresholds import rule_thresholds
 
 MIB = 1 << 20
 
@@ -307,3 +311,91 @@ def test_fuzzed_archives_read_exactly_or_raise_a_clean_error(case):
     for name, raw in members.items():
         value = arrays[name.removesuffix(".npy")]
         assert npy(value) == raw  # the bytes as written, nothing more or less
+
+
+# -- derived values ------------------------------------------------------------------
+
+
+def rewrite_arrays(folder: Path, change) -> None:
+    """Change the arrays of the saved graph in place, every checksum recomputed (what
+    anyone can do); graph.yaml's summary of the thresholds follows the arrays."""
+    models_path = arrays_file(folder)
+    with np.load(models_path, allow_pickle=False) as npz:
+        arrays = dict(npz)
+    change(arrays)
+    models = write_arrays(arrays)
+    name_arrays(folder, models)
+    doc = yaml.safe_load((folder / "graph.yaml").read_text(encoding="utf-8"))
+    for action in doc["actions"]:
+        values = arrays[f"{action['name']}/thresholds"].tolist()
+        action["thresholds"] = dict(zip(("pose", "wrench", "gripper"), values, strict=True))
+    doc["sha256"] = document_sha256(doc)
+    (folder / "graph.yaml").write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+
+
+@pytest.mark.parametrize(
+    ("key", "index", "field"),
+    [("thresholds", 1, "thresholds.wrench"), ("raw_thresholds", 2, "raw_thresholds.gripper")],
+)
+def test_derived_values_set_by_hand_are_refused_naming_the_action_and_field(
+    saved, key, index, field
+):
+    def blind(arrays):
+        arrays[f"s2/{key}"] = arrays[f"s2/{key}"].copy()
+        arrays[f"s2/{key}"][index] = 1e300
+
+    rewrite_arrays(saved, blind)
+    with pytest.raises(GraphFileError) as info:
+        TaskGraph.load(saved)
+    message = str(info.value)
+    assert f"action 's2': {field} is 1e+300, but its trials and encoding give" in message
+    assert ".npz" in message and "changed after it was saved" in message
+
+
+def test_derived_values_within_the_tolerance_load(saved):
+    before = content(TaskGraph.load(saved))
+
+    def last_bits(arrays):
+        arrays["s2/raw_thresholds"] = arrays["s2/raw_thresholds"] * (1 + DERIVED_RTOL / 10)
+
+    rewrite_arrays(saved, last_bits)
+    loaded = TaskGraph.load(saved)
+    assert content(loaded) != before  # the saved bits, kept as they are
+    raw = loaded.action("s2").model.raw_thresholds
+    assert raw["pose"] == pytest.approx(
+        rule_thresholds("eq4", *_model_data(loaded.action("s2").model))["pose"], rel=1e-9
+    )
+
+
+def _model_data(model):
+    return model.mean, model.whitening, model.trials
+
+
+def test_an_inflated_covariance_is_refused_by_the_thresholds_it_would_give(saved):
+    def wider(arrays):
+        arrays["s2/cov"] = arrays["s2/cov"] * 4.0
+
+    rewrite_arrays(saved, wider)
+    with pytest.raises(GraphFileError, match=r"action 's2': raw_thresholds\.pose is "):
+        TaskGraph.load(saved)
+
+
+def test_an_encoding_changed_with_its_thresholds_derived_again_loads_as_the_file_says(saved):
+    """The encoding is taken as saved (see cip_bt.learning.derived): what the robot tracks
+    and how wide the covariances are is the file's, as its trials are; the thresholds
+    are then those that encoding gives."""
+
+    def wider_and_consistent(arrays):
+        arrays["s2/cov"] = arrays["s2/cov"] * 4.0
+        whitening = whitening_factors(arrays["s2/cov"])
+        trials = list(arrays["s2/trials"])
+        mean = arrays["s2/mean"]
+        for key, rule in (("thresholds", "eq4-floor"), ("raw_thresholds", "eq4")):
+            values = rule_thresholds(rule, mean, whitening, trials)
+            arrays[f"s2/{key}"] = np.array(list(values.values()))
+
+    rewrite_arrays(saved, wider_and_consistent)
+    model = TaskGraph.load(saved).action("s2").model
+    assert model.raw_thresholds["wrench"] == pytest.approx(
+        rule_thresholds("eq4", *_model_data(model))["wrench"], rel=1e-12
+    )
