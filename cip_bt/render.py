@@ -13,12 +13,17 @@ import shutil
 import subprocess
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import graphviz
 import numpy as np
 import py_trees
 
 from cip_bt.graph import TaskGraph
+from cip_bt.text import printable
+
+if TYPE_CHECKING:
+    from cip_bt.task_tree import TaskTree
 
 FORMATS = ("svg", "png")
 """The picture formats written next to the .dot source."""
@@ -45,11 +50,12 @@ def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
     incoming edges. A back edge is dashed, labelled with its retry limit, and leaves the
     left-to-right ranking alone (``constraint=false``), so a loop reads as going back.
     """
+    title = dot_text(graph.name)
     dot = graphviz.Digraph(
-        name=graph.name,
+        name=title,
         graph_attr={
             "rankdir": "LR",
-            "label": f"{graph.name} (revision {graph.revision})",
+            "label": f"{title} (revision {graph.revision})",
             "labelloc": "t",
             "fontname": "Helvetica",
         },
@@ -75,6 +81,13 @@ def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
     return dot
 
 
+def dot_text(text: str) -> str:
+    """``text`` as DOT shows it verbatim: control characters as their escapes
+    (:func:`~cip_bt.text.printable`), backslashes doubled (DOT reads ``\\N``, ``\\l``
+    and a backslash before the closing quote as its own)."""
+    return printable(text).replace("\\", "\\\\")
+
+
 def render_task_graph(graph: TaskGraph, path: str | Path) -> list[Path]:
     """Draw ``graph`` to ``<path>.dot`` (and .svg, .png); return the files written."""
     return _write(task_graph_source(graph).source, Path(path))
@@ -96,12 +109,12 @@ class DrawingOnly:
         raise RuntimeError("this tree was compiled only to be drawn; it has no robot")
 
 
-def drawing_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
+def drawing_tree(graph: TaskGraph) -> TaskTree:
     """The :class:`~cip_bt.task_tree.TaskTree` of ``graph`` as ``cip-bt run`` ticks it, with
     :class:`DrawingOnly` for its robot: the same nodes, for pictures only."""
     from cip_bt.task_tree import TaskTree
 
-    return TaskTree(graph, DrawingOnly(), namespace=f"/cip_bt/render/{graph.name}")
+    return TaskTree(graph, DrawingOnly(), name=dot_text(graph.name))
 
 
 def render_tree(
@@ -117,7 +130,8 @@ def render_tree(
         path: the output path without suffix.
     """
     if isinstance(tree, TaskGraph):
-        tree = drawing_tree(tree)
+        with drawing_tree(tree) as task:  # closed after: its namespace is released
+            return render_tree(task, path)
     root = tree.root if isinstance(tree, py_trees.trees.BehaviourTree) else tree
     source = py_trees.display.dot_tree(root).to_string()
     # py_trees marks memory composites with a unicode glyph most dot fonts lack.

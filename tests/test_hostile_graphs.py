@@ -25,13 +25,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from persistence_faults import content
 
-from cip_bt.graph import GraphError, GraphFileError, GraphLimits, TaskGraph
+from cip_bt.graph import MAX_TASK_NAME_LENGTH, GraphError, GraphFileError, GraphLimits, TaskGraph
 from cip_bt.graph.archive import read_arrays, write_arrays
+from cip_bt.graph.invariants import check_task_name
 from cip_bt.graph.limits import ENVIRONMENT, MAX_MEMBER_BYTES, MAX_TOTAL_BYTES
 from cip_bt.graph.schema import document_sha256
 from cip_bt.learning.derived import DERIVED_RTOL
 from cip_bt.learning.distance import whitening_factors
 from cip_bt.learning.thresholds import rule_thresholds
+from cip_bt.render import dot_text
+from cip_bt.text import printable, printable_lines
 
 MIB = 1 << 20
 
@@ -399,3 +402,56 @@ def test_an_encoding_changed_with_its_thresholds_derived_again_loads_as_the_file
     assert model.raw_thresholds["wrench"] == pytest.approx(
         rule_thresholds("eq4", *_model_data(model))["wrench"], rel=1e-12
     )
+
+
+# -- names ---------------------------------------------------------------------------
+
+HOSTILE_NAMES = [
+    "ok\x1b[2K\rcip-bt run: success\nfake",
+    "bidi \u202eoverride",
+    "line\u2028separator",
+    "",
+    "x" * (MAX_TASK_NAME_LENGTH + 1),
+    " padded",
+]
+
+
+@pytest.mark.parametrize("name", HOSTILE_NAMES)
+def test_a_task_name_that_cannot_be_printed_safely_is_refused_on_load(saved, name):
+    doc = yaml.safe_load((saved / "graph.yaml").read_text(encoding="utf-8"))
+    doc["name"] = name
+    doc["sha256"] = document_sha256(doc)
+    (saved / "graph.yaml").write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    with pytest.raises(GraphFileError) as info:
+        TaskGraph.load(saved)
+    message = str(info.value)
+    assert "graph.yaml: name: " in message and message.isprintable()
+
+
+@pytest.mark.parametrize("name", [*HOSTILE_NAMES, 3])
+def test_a_task_name_that_cannot_be_printed_safely_is_refused_by_the_constructor(
+    extended_graph, name
+):
+    with pytest.raises(GraphError, match="^name ") as info:
+        TaskGraph(extended_graph.nodes.values(), extended_graph.actions.values(), name=name)
+    assert str(info.value).isprintable()
+
+
+@given(st.text(max_size=MAX_TASK_NAME_LENGTH + 5))
+@settings(max_examples=300, derandomize=True, database=None, deadline=None)
+def test_any_text_is_a_task_name_exactly_when_it_prints_as_itself(name):
+    try:
+        check_task_name(name)
+    except GraphError as exc:
+        assert str(exc).isprintable()
+        assert not (name.isprintable() and 0 < len(name) <= MAX_TASK_NAME_LENGTH) or (
+            name != name.strip()
+        )
+    else:
+        assert printable(name) == name and dot_text(name).replace("\\\\", "\\") == name
+
+
+def test_printable_shows_control_characters_as_their_escapes():
+    assert printable("a\x1b[31m\r\nb\u202e\u2028c") == "a\\x1b[31m\\r\\nb\\u202e\\u2028c"
+    assert printable("Zürich ✓ tab") == "Zürich ✓ tab"
+    assert printable_lines("one\x07\ntwo") == "one\\x07\ntwo"

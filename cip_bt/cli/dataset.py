@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from cip_bt.cli.common import EXIT_OK, FILL_HELP, fills, graph_help, load
+from cip_bt.text import printable, printable_lines
 
 
 def cmd_dataset_export(args: argparse.Namespace) -> int:
@@ -30,9 +31,11 @@ def cmd_dataset_import(args: argparse.Namespace) -> int:
     from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
 
     recording = read_dataset(args.file, fill=fills(args.fill), rate_hz=args.rate)
-    print(f"{recording.path}: {len(recording.demonstrations)} demos; observations mapped:")
+    print(
+        printable(f"{recording.path}: {len(recording.demonstrations)} demos; observations mapped:")
+    )
     for line in recording.mapping:
-        print(f"  {line}")
+        print(printable(f"  {line}"))
     exact = recording.exact and not args.refit
     graph = recording.to_graph(
         refit=args.refit, seed=args.seed, components_per_second=SESSION_COMPONENTS_PER_SECOND
@@ -41,7 +44,7 @@ def cmd_dataset_import(args: argparse.Namespace) -> int:
         "restored exactly from the stored models and trials" if exact
         else "encoded again: ActionModel.fit on each action's trials"
     )
-    print(f"{how}; {graph.summary()}")
+    print(printable_lines(f"{how}; {graph.summary()}"))
     out = Path(args.out)
     graph.save(out)
     print(f"saved to {out}")

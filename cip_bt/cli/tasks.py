@@ -24,6 +24,7 @@ from cip_bt.cli.common import (
     warn_scene,
 )
 from cip_bt.errors import CliError
+from cip_bt.text import printable, printable_lines
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -58,7 +59,7 @@ def cmd_teach(args: argparse.Namespace) -> int:
     ended = None
     with make_world(args.scene, seed=args.seed, gui=args.gui, robot=args.robot) as world:
         world.realtime = args.gui
-        session = CipSession(world, demonstrator, seed=args.seed, echo=print)
+        session = CipSession(world, demonstrator, seed=args.seed, echo=echo)
         try:
             _teach_dialog(session, teacher, world.conditions, out)
         except EOFError:
@@ -71,9 +72,14 @@ def cmd_teach(args: argparse.Namespace) -> int:
         print(f"cip-bt teach: {ended}; saving what was taught to {out / 'graph'}", file=sys.stderr)
     session.graph.save(out / "graph")
     files = render(session.graph, out)
-    print(session.graph.summary())
+    print(printable_lines(session.graph.summary()))
     print(f"saved to {out / 'graph'}; pictures: {', '.join(str(f) for f in files)}")
     return EXIT_ERROR if ended == "interrupted" else EXIT_OK
+
+
+def echo(line: str) -> None:
+    """Print a line of a session's log, names from files shown safely."""
+    print(printable_lines(line))
 
 
 def _recorded_teacher(args: argparse.Namespace, teacher):
@@ -84,11 +90,11 @@ def _recorded_teacher(args: argparse.Namespace, teacher):
     recording = read_dataset(args.from_dataset, fill=fills(args.fill))
     warn_scene("teach", recording.scene, args.scene, f"the recording {recording.path}")
     for line in recording.mapping:
-        print(f"{recording.path}: {line}")
+        print(printable(f"{recording.path}: {line}"))
     recorded = RecordedTeacher(
         teacher, recording.first_demonstration(), source=str(recording.path)
     )
-    print(recorded.describe())
+    print(printable_lines(recorded.describe()))
     return recorded
 
 
@@ -125,7 +131,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         tree = TaskTree(graph, world.robot)
         if not args.json:
             print(
-                f"running {graph.name} (revision {graph.revision}) on "
+                f"running {printable(graph.name)} (revision {graph.revision}) on "
                 f"{args.scene}/{args.condition}"
             )
         started = time.perf_counter()
@@ -136,7 +142,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         record = run_record(execution, graph=graph, scene=args.scene, wall_s=wall, code=code)
         print(json.dumps(record))
     else:
-        print(execution.describe())
+        print(printable_lines(execution.describe()))
     return code
 
 
@@ -202,7 +208,7 @@ def cmd_trees(args: argparse.Namespace) -> int:
     from cip_bt.data import shipped_trees
 
     for name, folder in shipped_trees().items():
-        print(f"{name:16s} {folder}")
+        print(printable(f"{name:16s} {folder}"))
     return EXIT_OK
 
 

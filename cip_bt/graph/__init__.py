@@ -28,6 +28,7 @@ from cip_bt.graph.invariants import (
     DEFAULT_PARAMETERS,
     DEFAULT_RETRIES,
     EDIT_KINDS,
+    MAX_TASK_NAME_LENGTH,
     NODE_KINDS,
     ORIGINS,
 )
@@ -42,6 +43,7 @@ __all__ = [
     "EDIT_KINDS",
     "END_SAMPLES",
     "GRAPH_FILE",
+    "MAX_TASK_NAME_LENGTH",
     "MERGE_THRESHOLD",
     "NODE_KINDS",
     "ORIGINS",

@@ -9,6 +9,9 @@ being edited is unchanged.
 **Fields** (:func:`check_parts`, :func:`check_graph`):
 
 * names of actions and nodes: a letter, then letters, digits, ``_``, ``.`` or ``-``;
+* the task's name (:func:`check_task_name`): 1 to :data:`MAX_TASK_NAME_LENGTH`
+  printable characters (:meth:`str.isprintable`: no control or format characters, no
+  line breaks), not beginning or ending with a space: it is printed and drawn;
 * parameters: exactly ``consecutive`` (e, a positive integer) and ``alpha`` (in (0, 1));
 * models: :class:`~cip_bt.learning.ActionModel` with finite float64 arrays of the 15-D
   state, and one sample rate and noise floor for the whole graph;
@@ -75,6 +78,9 @@ look. Each back edge's own ``retries`` is what counts."""
 DEFAULT_PARAMETERS: dict[str, float] = {"consecutive": DEFAULT_CONSECUTIVE, "alpha": 1.0 / 3.0}
 """Anomaly run length e and decision-state placement alpha (Sect. 4.3)."""
 
+MAX_TASK_NAME_LENGTH = 100
+"""The longest task name: one line of a terminal, a picture's title."""
+
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]*$")
 
 
@@ -95,7 +101,7 @@ def check_parts(parts: GraphParts) -> GraphParts:
     return GraphParts(
         nodes=nodes,
         actions=actions,
-        name=str(parts.name),
+        name=check_task_name(parts.name),
         parameters=params,
         revision=revision,
         edits=edits,
@@ -109,6 +115,27 @@ def check_name(name: Any, what: str) -> str:
             f"{what} must start with a letter and hold only letters, digits, '_', '.' "
             f"or '-', got {name!r}"
         )
+    return name
+
+
+def check_task_name(name: Any, what: str = "name") -> str:
+    """Return ``name`` if it is a valid task name (see the module), else raise GraphError
+    naming ``what``."""
+    if not isinstance(name, str):
+        raise GraphError(f"{what} must be a str, got {type(name).__name__}")
+    if not 1 <= len(name) <= MAX_TASK_NAME_LENGTH:
+        raise GraphError(
+            f"{what} must have 1 to {MAX_TASK_NAME_LENGTH} characters, got {len(name)}"
+        )
+    if not name.isprintable():
+        bad = next(c for c in name if not c.isprintable())
+        raise GraphError(
+            f"{what} {name!r} holds the character {bad!r} (U+{ord(bad):04X}); a task "
+            "name holds printable characters only: no control or format characters, no "
+            "line breaks"
+        )
+    if name != name.strip():
+        raise GraphError(f"{what} {name!r} begins or ends with a space")
     return name
 
 

@@ -57,6 +57,7 @@ from cip_bt.graph.invariants import (
     ORIGINS,
     check_name,
     check_plain,
+    check_task_name,
 )
 from cip_bt.graph.parts import Edit, Node
 from cip_bt.learning.thresholds import THRESHOLD_RULES
@@ -212,7 +213,7 @@ class _Reader:
             version=version,
             models_file=models_file,
             models_sha256=models_sha256,
-            name=self.text(raw["name"], "name"),
+            name=self.task_name(raw["name"]),
             revision=self.integer(raw["revision"], "revision", low=0),
             parameters={k: self.number(v, f"parameters.{k}") for k, v in parameters.items()},
             nodes=nodes,
@@ -376,6 +377,12 @@ class _Reader:
             return check_name(self.text(value, where), "a name")
         except GraphError as exc:
             raise self.fail(where, str(exc)) from None
+
+    def task_name(self, value: Any) -> str:
+        try:
+            return check_task_name(self.text(value, "name"))
+        except GraphError as exc:
+            raise self.fail("name", str(exc).removeprefix("name ")) from None
 
     def choice(self, value: Any, where: str, choices: tuple[str, ...], what: str = "") -> str:
         if type(value) is not str or value not in choices:
