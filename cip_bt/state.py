@@ -65,6 +65,11 @@ HELD_ABOVE = 0.5
 QUATERNION_NORM_TOLERANCE = 0.05
 """A quaternion whose norm differs from 1 by more than this is rejected, not normalised."""
 
+GRASP_STATUS_TOLERANCE = 1e-3
+"""How far a measured h may be from -1, 0 or 1 and still be that status: a robot
+started at a learned mean (``model.mean[0]``) measures GMR's smoothed h, e.g.
+-0.99999699 (the shipped graphs: within 3e-6), while the statuses are a whole 1 apart."""
+
 
 def modality_of(index: int) -> str:
     """Return the name of the modality that dimension ``index`` belongs to."""

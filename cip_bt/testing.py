@@ -35,6 +35,7 @@ from cip_bt.records import AnomalyRecord
 from cip_bt.state import (
     DIMENSION_NAMES,
     GRASP_STATUS,
+    GRASP_STATUS_TOLERANCE,
     HOLDING,
     MOVING,
     NO_OBJECT,
@@ -209,10 +210,11 @@ def check_robot(robot: object) -> None:
 
     Checks that it has ``measure()``, ``command(target)`` and ``hold()``; that
     ``measure()`` returns 15 finite numbers with a unit orientation quaternion and a
-    grasp status h of -1, 0 or 1 (see :mod:`cip_bt.state`); that ``command(measure())``
-    is accepted; and that ``hold()`` can be called twice in a row, as behaviours do
-    at every stop. It commands only the state the robot is in, but run it on a real
-    robot only where holding still is safe.
+    grasp status h of -1, 0 or 1 (within :data:`~cip_bt.state.GRASP_STATUS_TOLERANCE`,
+    so a robot started at a learned mean passes; see :mod:`cip_bt.state`); that
+    ``command(measure())`` is accepted; and that ``hold()`` can be called twice in a
+    row, as behaviours do at every stop. It commands only the state the robot is in,
+    but run it on a real robot only where holding still is safe.
 
     Raises:
         RobotCheckError: the first problem found, naming the call and what to fix.
@@ -270,15 +272,17 @@ def _checked_sample(robot: object, call: str) -> np.ndarray:
     norm = float(np.linalg.norm(x[ORIENTATION]))
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise RobotCheckError(
-            f"{call} returned an orientation quaternion (qw, qx, qy, qz) of norm {norm:.3g}; "
+            f"{call} returned an orientation quaternion (qw, qx, qy, qz) of norm {norm!r}; "
             f"it must be a unit quaternion, scalar first (norm within "
             f"{QUATERNION_NORM_TOLERANCE} of 1)"
         )
     h = float(x[GRASP_STATUS])
-    if h not in (NO_OBJECT, MOVING, HOLDING):
+    nearest = min((NO_OBJECT, MOVING, HOLDING), key=lambda status: abs(h - status))
+    if abs(h - nearest) > GRASP_STATUS_TOLERANCE:
         raise RobotCheckError(
-            f"{call} returned grasp status h = {h:g}; h must be -1 (no object), "
-            "0 (closing or opening) or 1 (holding)"
+            f"{call} returned grasp status h = {h!r}, {abs(h - nearest):.6g} from "
+            f"{nearest:g}; h must be -1 (no object), 0 (closing or opening) or 1 (holding), "
+            f"within {GRASP_STATUS_TOLERANCE:g}"
         )
     return x
 

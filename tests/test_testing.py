@@ -108,7 +108,7 @@ def test_check_robot_passes_the_fake_robot():
         ("shape", r"returned shape \(14,\), expected \(15,\): position x, y, z; orientation"),
         ("nan", r"returned NaN or inf in fz; every value must be finite"),
         ("quaternion", r"quaternion \(qw, qx, qy, qz\) of norm 0\.5.*must be a unit quaternion"),
-        ("h", r"grasp status h = 0\.5; h must be -1 \(no object\), 0 .* or 1 \(holding\)"),
+        ("h", r"grasp status h = 0\.5, 0\.5 from 0; h must be -1 \(no object\), 0 .* or 1 "),
         ("command", r"robot\.command\(robot\.measure\(\)\) raised TypeError: expected a list"),
         ("after command", r"robot\.measure\(\) after command\(\) returned NaN or inf in x, "),
         ("hold twice", r"robot\.hold\(\) raised RuntimeError: already holding on the second"),
@@ -119,6 +119,27 @@ def test_check_robot_says_what_to_fix(mistake, message):
     with pytest.raises(RobotCheckError, match=message) as caught:
         check_robot(Broken(mistake))
     assert isinstance(caught.value, ValueError)
+
+
+def test_check_robot_passes_a_robot_started_at_a_learned_mean(s1_model):
+    from cip_bt.data import shipped_tree
+    from cip_bt.graph import TaskGraph
+
+    shipped = TaskGraph.load(shipped_tree("box-sorting"))
+    starts = [s1_model.mean[0], *(a.model.mean[0] for a in shipped.actions.values())]
+    starts = [x for x in starts if abs(x[14]) > 0.99]  # at rest: no object, or holding
+    assert len(starts) >= 2 and any(x[14] != -1.0 for x in starts)
+    for x in starts:
+        check_robot(FakeRobot(initial=x))
+
+
+def test_check_robot_shows_h_with_every_digit_that_differs():
+    x = start()
+    x[14] = -1.0 + 2e-3
+    with pytest.raises(RobotCheckError, match=r"h = -0\.998, 0\.002 from -1; .*within 0\.001"):
+        check_robot(FakeRobot(initial=x))
+    x[14] = -1.0 + 1e-9  # what GMR's smoothing leaves of a resting h: passes
+    check_robot(FakeRobot(initial=x))
 
 
 def test_check_robot_names_a_missing_method():
