@@ -12,7 +12,9 @@ Prints, measured side by side in one run, each figure beside its target:
 * an edit (an extension at the deepest action) plus the host's next tick, the
   recompile included, on a graph of 100 decision states (target: at most 5 ms) and
   of 1000;
-* ``compile_tree`` (a fresh compile) of both graphs.
+* ``compile_tree`` (a fresh compile) of both graphs;
+* the wall time of a tick when the robot declares ``call_deadline_s``, so that each
+  robot call runs on a worker thread of the task's line, beside the same without.
 
 The tick is also measured without a host, by ``tick_once()`` on both roots, to show the
 behaviours' own cost apart from the host's walk of the tree. Times are CPU time of this
@@ -88,19 +90,41 @@ def bare_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
     return py_trees.decorators.PassThrough(name=graph.name, child=node(graph.start.id))
 
 
-def run_ticks(root: py_trees.behaviour.Behaviour, step, *, host: bool) -> tuple[float, int]:
+class DeadlineRobot(FakeRobot):
+    """The fake robot with a deadline per call: each call runs on the line's worker."""
+
+    call_deadline_s = 1.0
+
+
+def run_ticks(
+    root: py_trees.behaviour.Behaviour, step, *, host: bool, clock=time.thread_time
+) -> tuple[float, int]:
     """Seconds and ticks of one run, ticked by a host ``BehaviourTree`` or by
     ``tick_once`` on the root."""
     tick = py_trees.trees.BehaviourTree(root).tick if host else root.tick_once
     ticks = 0
-    start = time.thread_time()
+    start = clock()
     while True:
         tick()
         step()
         ticks += 1
         if root.status != Status.RUNNING:
             break
-    return time.thread_time() - start, ticks
+    return clock() - start, ticks
+
+
+def deadline_cost(graph: TaskGraph, repeats: int = 5) -> tuple[float, float]:
+    """Median wall seconds per tick under a host, without and with a deadline per call
+    (a worker thread's time is no CPU time of this thread: wall time, interleaved)."""
+    first = graph.action(graph.outgoing("start")[0].name).model
+    costs: dict[type, list[float]] = {FakeRobot: [], DeadlineRobot: []}
+    for _ in range(repeats):
+        for kind, times in costs.items():
+            robot = kind(initial=first.mean[0])
+            with TaskTree(graph, robot) as task:
+                seconds, ticks = run_ticks(task, robot.step, host=True, clock=time.perf_counter)
+            times.append(seconds / ticks)
+    return statistics.median(costs[FakeRobot]), statistics.median(costs[DeadlineRobot])
 
 
 def tick_costs(graph: TaskGraph, *, host: bool, repeats: int = 9) -> tuple[float, float]:
@@ -194,6 +218,10 @@ def main() -> None:
     print(f"    compiled task (TaskTree, fake robot): {alone * 1e6:8.1f} us/tick")
     print(f"    bare py_trees tree, same shape:       {bare_alone * 1e6:8.1f} us/tick")
     print(f"    ratio:                                {alone / bare_alone:8.2f}x  (no target)")
+    direct, worker = deadline_cost(graph)
+    print("  a robot with call_deadline_s (each call on a worker thread), wall time:")
+    print(f"    calls on the ticking thread:          {direct * 1e6:8.1f} us/tick")
+    print(f"    calls on the worker, with a deadline: {worker * 1e6:8.1f} us/tick  (no target)")
     for decisions, repeats in ((100, 15), (1000, 5)):
         big, branch = decision_chain(decisions)
         nodes = len(big.actions)

@@ -6,10 +6,11 @@ class keeps the built-in base it always had as a second base, so code that catch
 
 * ``ValueError``: :class:`GraphError` (and :class:`GraphFileError`, an invalid graph on
   disk), :class:`DatasetError`, :class:`RobotConfigError`, :class:`RobotCheckError`,
-  :class:`XmlMismatch`: input that cannot be used; the message names the argument,
-  the file or the field.
-* ``RuntimeError``: :class:`SessionError`, :class:`SimulationError`: a teaching session
-  or a simulation that cannot go on.
+  :class:`XmlMismatch`, :class:`NamespaceError`: input that cannot be used; the message
+  names the argument, the file or the field.
+* ``RuntimeError``: :class:`SessionError`, :class:`SimulationError`,
+  :class:`BackendError`: a teaching session, a simulation or a study's workers that
+  cannot go on.
 * :class:`RobotFault`: a robot call failed inside a behaviour (the robot has been held);
   behaviours turn it into a failed branch and a published record, never into an
   exception of the host tree.
@@ -31,12 +32,14 @@ if TYPE_CHECKING:  # nothing is imported at run time: ``import cip_bt`` imports 
     from cip_bt.records import FaultRecord
 
 __all__ = [
+    "BackendError",
     "CipBtError",
     "CliError",
     "DatasetError",
     "GraphError",
     "GraphFileError",
     "GraphFileWarning",
+    "NamespaceError",
     "RobotCheckError",
     "RobotConfigError",
     "RobotFault",
@@ -78,6 +81,11 @@ class XmlMismatch(CipBtError, ValueError):
     """A BehaviorTree.CPP node's ports name something its task graph does not have."""
 
 
+class NamespaceError(CipBtError, ValueError):
+    """A blackboard namespace that another open :class:`~cip_bt.task_tree.TaskTree` holds:
+    the two would read and overwrite each other's records."""
+
+
 class SessionError(CipBtError, RuntimeError):
     """A teaching step that cannot go on (for example, the robot could not be brought
     back to the state where a decision state goes, or nothing was taught yet)."""
@@ -85,6 +93,11 @@ class SessionError(CipBtError, RuntimeError):
 
 class SimulationError(CipBtError, RuntimeError):
     """The simulation blew up: NaN states or runaway joint velocities."""
+
+
+class BackendError(CipBtError, RuntimeError):
+    """Where a study's jobs were to run cannot take them (a Ray cluster that does not
+    answer at its address); the message names the address and what was waited for."""
 
 
 class RobotFault(CipBtError):

@@ -16,8 +16,24 @@ that raises, a sample that is not 15 finite numbers, or a mean to track that is 
 (N, 15) finite numbers (a corrupted model, refused before anything is commanded) becomes a
 :class:`~cip_bt.records.FaultRecord` naming the node, step and call; the robot is held
 and the branch fails; nothing raises into the host tree. A ``hold()`` that raises is a
-fault too. :func:`cip_bt.testing.check_robot` checks a robot of your own against all
-of this before it runs a task.
+fault too. A call that raises ``KeyboardInterrupt`` or ``SystemExit`` is answered with a
+hold, and then propagates. :func:`cip_bt.testing.check_robot` checks a robot of your own
+against all of this before it runs a task.
+
+**A deadline per call** (optional). A robot may declare ``call_deadline_s``, an
+attribute in seconds (a positive number; absent or None: no deadline), read when a task
+is compiled. Each call is then made on a worker thread of the task
+(:mod:`cip_bt.behaviours.line`) and waited for at most that long; past it the branch
+fails with a fault ("robot.command() did not return within 0.1 s"), the robot is held
+(the hold under the same deadline) and the tick returns. Python cannot abort the late
+call: it finishes on its own thread, and may still reach the robot after the hold, so
+the driver must bound its own calls as well. A tick a call blocks for 3 s then takes
+the deadline, not 3 s. Without a deadline, calls run on the ticking thread.
+
+**Stopping from another thread or a signal handler.** ``TaskTree.close()``,
+``shutdown()`` and ``interrupt()`` may be called from anywhere: no robot call of the
+stopped run follows, but a call already under way when a signal handler stops the task
+completes, and is followed by a hold (see :class:`~cip_bt.task_tree.TaskTree`).
 
 Time is driven by the host: one behaviour-tree tick per 50 Hz control period. Within a
 tick a behaviour measures and commands; between ticks the robot (or a simulation, via
@@ -46,7 +62,8 @@ from cip_bt.validation import check_scalar
 
 @runtime_checkable
 class Robot(Protocol):
-    """What behaviours need of a robot; see the module documentation for the timing."""
+    """What behaviours need of a robot; see the module documentation for the timing and
+    the optional ``call_deadline_s``."""
 
     def measure(self) -> np.ndarray:
         """Return the current state sample, shape (15,)."""

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import gc
+import threading
 import weakref
+from collections.abc import Iterator
 from typing import Any
 
 import py_trees
@@ -11,13 +14,22 @@ from py_trees.common import Status
 from cip_bt.behaviours import (
     BoardRecords,
     FlatIterate,
+    RobotIO,
     StopOnShutdown,
     TaskBoard,
     unique_namespace,
 )
+from cip_bt.behaviours.line import RobotLine
 from cip_bt.compiler import CompiledTree
+from cip_bt.errors import NamespaceError
 from cip_bt.graph import TaskGraph
 from cip_bt.robot import Robot
+
+# The namespaces of open tasks: a second task under one would read and overwrite the
+# first's records. Weak: a task dropped unclosed lets go when it is collected. An RLock,
+# so that close() from a signal handler never waits for its own thread.
+_OPEN: dict[str, weakref.ref] = {}
+_OPEN_LOCK = threading.RLock()
 
 
 class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.Decorator):
@@ -28,17 +40,31 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
     at the start of the next run (never in the middle of one: an edit made while the
     task is RUNNING waits until it finishes). The host tree itself is never rebuilt.
 
-    Every way a running task stops holds the robot exactly once and leaves the task
-    INVALID, so the next tick starts it at step 0: a preemption (``stop(INVALID)``
-    while RUNNING, e.g. a higher-priority branch), ``BehaviourTree.shutdown()`` and
-    :meth:`close`. ``BehaviourTree.interrupt()`` does not stop the task (see the
-    README's "Stopping a task").
+    Every way a running task stops holds the robot and leaves the task INVALID, so the
+    next tick starts it at step 0: a preemption (``stop(INVALID)`` while RUNNING, e.g. a
+    higher-priority branch), ``BehaviourTree.shutdown()``, :meth:`shutdown`,
+    :meth:`close` and :meth:`interrupt` (``BehaviourTree.interrupt()`` stops nothing:
+    see the README's "Stopping a task").
+
+    **Stopping is atomic with respect to ticking.** :meth:`close`, :meth:`shutdown` and
+    :meth:`interrupt` may be called from any thread or from a signal handler: when they
+    return, no robot call of the stopped run is made any more and the task is not
+    RUNNING. A tick holds the task's :class:`~cip_bt.behaviours.line.RobotLine`; a stop
+    from another thread refuses the tick's further robot calls and waits for it to
+    end; a stop from a signal handler in the middle of a tick holds the robot at once,
+    and the tick, when it resumes, holds again after the call it was in and ends with
+    the task INVALID (see :mod:`cip_bt.behaviours.line`). This is why :meth:`tick` is
+    overridden: it holds the line, and otherwise is py_trees' own. A tick that begins
+    after a stop begins a new run: a host that stops on a signal also stops ticking.
 
     The records live on the blackboard under :attr:`namespace`, written by a client
     named ``cip_bt/<name>``. ``shutdown()`` and :meth:`close` (also ``with TaskTree(...)
     as task:``) release the keys and the client; the last records stay readable here,
     and the next run registers them again. A task that is garbage-collected without
-    being closed releases them then.
+    being closed releases them then. A namespace belongs to one open task: a second
+    task given it raises :class:`~cip_bt.errors.NamespaceError` until the first is
+    closed (:meth:`close` releases it; ``shutdown()`` does not), and so does the next
+    run of a closed task whose namespace another task took meanwhile.
 
     The tree is compiled in the constructor rather than in ``setup()`` so that an
     invalid graph is reported where the task is created; compiling is cheap, and a
@@ -53,7 +79,14 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         name: the behaviour's name; the graph's name by default.
         monitoring: False runs every action without anomaly detection (as when a user,
             not the robot, decides where decision states go).
+
+    Raises:
+        NamespaceError: ``namespace`` is held by another open task.
+        GraphError: the graph does not compile.
     """
+
+    stops_its_subtree = True
+    """Its behaviours leave stopping at ``BehaviourTree.shutdown()`` to it, under its line."""
 
     def __init__(
         self,
@@ -68,15 +101,24 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         self.robot = robot
         self.monitoring = bool(monitoring)
         name = name or graph.name
-        self.board = TaskBoard(namespace or unique_namespace(), name=f"cip_bt/{name}")
-        # Cleanup if it is dropped unclosed; holds the board, never the task.
-        self._release = weakref.finalize(self, self.board.close)
-        self.compiled = CompiledTree(graph, robot, board=self.board, monitoring=self.monitoring)
+        namespace = "/" + (namespace or unique_namespace()).strip("/")
+        _claim(namespace, self, name)
+        try:
+            self.board = TaskBoard(namespace, name=f"cip_bt/{name}")
+            # Cleanup if it is dropped unclosed; holds the board, never the task.
+            self._release = weakref.finalize(self, self.board.close)
+            self.compiled = CompiledTree(graph, robot, board=self.board, monitoring=self.monitoring)
+            self._stopper = RobotIO(robot, node=name, board=self.board)
+        except BaseException:
+            _unclaim(namespace, self)
+            raise
+        self._claimed = True
         super().__init__(name=name, child=self.compiled.root)
         self.compiled_revision = graph.revision
         self._tip: py_trees.behaviour.Behaviour | None = None
         self._tip_message = ""
         self._tip_text = ""
+        self._release_after_tick = False
 
     def recompile(self) -> None:
         """Compile the graph now and replace the child (not while RUNNING).
@@ -97,16 +139,42 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
 
     def setup(self, **kwargs: Any) -> None:
         """Register the task's blackboard keys (again, after a shutdown)."""
+        self._claim_again()
         self.board.open()
 
     def shutdown(self) -> None:
-        """Stop the task if it runs (the robot is held once), then release its keys."""
-        super().shutdown()
-        self.board.close()
+        """Stop the task if it runs (the robot is held), then release its keys; from any
+        thread or a signal handler (see the class)."""
+        self._stop(release=True)
 
     def close(self) -> None:
-        """Stop the task if it runs and release its blackboard keys and client."""
-        self.shutdown()
+        """Stop the task if it runs, release its keys and client and its namespace; from
+        any thread or a signal handler."""
+        self._stop(release=True)
+        if self._claimed:
+            _unclaim(self.board.namespace, self)
+            self._claimed = False
+
+    def interrupt(self) -> None:
+        """Stop the task if it runs (the robot is held); the keys stay registered, and the
+        next tick starts a new run. From any thread or a signal handler."""
+        self._stop(release=False)
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        """py_trees' tick of a decorator, holding the task's line throughout (see the
+        class): a stop comes between two ticks, or is finished by the tick it cut into."""
+        line = self.board.line
+        line.begin_tick()
+        ended = False
+        try:
+            for node in super().tick():
+                if node is self:  # the tick's last node: done before the host sees it
+                    ended = True
+                    self._end_tick(line)
+                yield node
+        finally:
+            if not ended:
+                self._end_tick(line)
 
     def __enter__(self) -> TaskTree:
         """The task itself; leaving the block closes it."""
@@ -122,6 +190,7 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         py_trees' ``Decorator.tick`` calls ``initialise()`` when a run starts and only
         then ticks ``self.decorated``, so the tree swapped in here is the one ticked.
         """
+        self._claim_again()
         if self.graph.revision != self.compiled_revision:
             self.recompile()
         self.board.reset()
@@ -129,6 +198,9 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
 
     def update(self) -> Status:
         """Reflect the task's status; the feedback names the reason of a failure."""
+        if self.board.line.stopping:
+            self.feedback_message = "stopped"
+            return Status.INVALID  # py_trees' tick then stops the whole task
         status = self.decorated.status
         if status == Status.FAILURE:
             reasons = []
@@ -176,3 +248,64 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
             self._tip, self._tip_message = tip, message
             self._tip_text = f"{tip.name}: {message}"
         return self._tip_text
+
+    # -- stopping ---------------------------------------------------------------------
+
+    def _stop(self, *, release: bool) -> None:
+        self.board.line.stop(lambda mid_tick: self._halt(mid_tick, release=release))
+
+    def _halt(self, mid_tick: bool, *, release: bool) -> None:
+        """Stop under the line; in the middle of this thread's tick (a signal handler),
+        hold now and leave the rest to the tick's end."""
+        if mid_tick:
+            self._stopper.hold(-1, why="when the task was stopped in the middle of a tick")
+            self._release_after_tick = self._release_after_tick or release
+            self.status = Status.INVALID
+            self.feedback_message = "stopped"
+            return
+        StopOnShutdown.shutdown(self)  # stop(INVALID) if RUNNING: trackers hold
+        if release:
+            self.board.close()
+
+    def _end_tick(self, line: RobotLine) -> None:
+        """At the end of a tick (once): a stop that came during it is finished here."""
+        try:
+            if line.stopping:
+                self.stop(Status.INVALID)
+                self.feedback_message = "stopped"
+                if self._release_after_tick:
+                    self._release_after_tick = False
+                    self.board.close()
+        finally:
+            line.end_tick()
+
+    def _claim_again(self) -> None:
+        """Take the namespace back at the start of a run after :meth:`close`."""
+        if not self._claimed:
+            _claim(self.board.namespace, self, self.name)
+            self._claimed = True
+
+
+def _claim(namespace: str, task: TaskTree, name: str) -> None:
+    """Make ``namespace`` the open task's; NamespaceError if another open task has it."""
+    with _OPEN_LOCK:
+        held = _OPEN.get(namespace)
+        other = held() if held is not None else None
+        if other is not None and other is not task:
+            other = None  # not kept alive by this very check
+            gc.collect()  # a task dropped unclosed, kept only by its own cycles, lets go
+            other = held() if held is not None else None
+        if other is not None and other is not task:
+            raise NamespaceError(
+                f"namespace {namespace!r} is held by the open task {other.name!r}; two "
+                "tasks under one namespace read each other's records: close() that task "
+                f"first, or give {name!r} another namespace (or none: a fresh one)"
+            )
+        _OPEN[namespace] = weakref.ref(task)
+
+
+def _unclaim(namespace: str, task: TaskTree) -> None:
+    with _OPEN_LOCK:
+        held = _OPEN.get(namespace)
+        if held is not None and held() in (task, None):
+            del _OPEN[namespace]

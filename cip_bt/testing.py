@@ -27,6 +27,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from cip_bt.behaviours.line import call_deadline
 from cip_bt.errors import RobotCheckError
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
@@ -212,8 +213,9 @@ def check_robot(robot: object) -> None:
     ``measure()`` returns 15 finite numbers with a unit orientation quaternion and a
     grasp status h of -1, 0 or 1 (within :data:`~cip_bt.state.GRASP_STATUS_TOLERANCE`,
     so a robot started at a learned mean passes; see :mod:`cip_bt.state`); that
-    ``command(measure())`` is accepted; and that ``hold()`` can be called twice in a
-    row, as behaviours do at every stop. It commands only the state the robot is in,
+    ``command(measure())`` is accepted; that ``hold()`` can be called twice in a row,
+    as behaviours do at every stop; and that ``call_deadline_s``, if the robot declares
+    one, is a positive number of seconds. It commands only the state the robot is in,
     but run it on a real robot only where holding still is safe.
 
     Raises:
@@ -225,6 +227,10 @@ def check_robot(robot: object) -> None:
                 f"the robot has no method {name}(); cip_bt drives a robot through "
                 "measure(), command(target) and hold() (see cip_bt.robot.Robot)"
             )
+    try:
+        call_deadline(robot)
+    except ValueError as exc:
+        raise RobotCheckError(f"{exc} (see cip_bt.robot: a deadline per call)") from None
     x = _checked_sample(robot, "robot.measure()")
     try:
         robot.command(x)  # type: ignore[attr-defined]

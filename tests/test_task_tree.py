@@ -124,13 +124,24 @@ def test_recompiles_on_revision_change_between_runs_only(s1_model, small_anomaly
 def test_the_new_tree_is_swapped_in_by_initialise_and_ticked_in_that_tick(
     s1_model, small_anomaly, s2_model
 ):
-    assert TaskTree.tick is py_trees.decorators.Decorator.tick  # the life cycle, no override
     graph = TaskGraph.from_action(s1_model)
     robot = grasp_robot(s1_model, "small")
     task = TaskTree(graph, robot)
     old = task.decorated
     graph.extend("s1", small_anomaly, s2_model)
-    visited = [node.name for node in task.tick()]
+    # TaskTree.tick only holds the task's line around py_trees' own tick, whose
+    # initialise() does the swap: the life cycle, nothing of it re-implemented
+    ticks = []
+    own = py_trees.decorators.Decorator.tick
+
+    def spy(self):
+        ticks.append(self)
+        yield from own(self)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(py_trees.decorators.Decorator, "tick", spy)
+        visited = [node.name for node in task.tick()]
+    assert ticks[0] is task and ticks.count(task) == 1  # (the guard is a decorator too)
     new = task.decorated
     assert new is not old and old.parent is None and new.parent is task
     assert old.status == Status.INVALID and old.children[0].status == Status.INVALID

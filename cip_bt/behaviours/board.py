@@ -6,6 +6,7 @@ import itertools
 
 import py_trees
 
+from cip_bt.behaviours.line import RobotLine
 from cip_bt.records import (
     AnomalyRecord,
     DecisionRecord,
@@ -36,6 +37,10 @@ class TaskBoard:
     records stay readable here. The next :meth:`reset` (the start of a run) or
     :meth:`open` registers them again.
 
+    The board also carries the task's :class:`~cip_bt.behaviours.line.RobotLine`
+    (:attr:`line`), which every behaviour's robot calls go through, so that one stop
+    reaches them all.
+
     Args:
         namespace: absolute blackboard namespace, for example ``/cip_bt/sorting``.
         name: the blackboard client's name (what the activity stream shows);
@@ -51,6 +56,7 @@ class TaskBoard:
         self.name = name or f"cip_bt{self.namespace}"
         self._client: py_trees.blackboard.Client | None = None
         self._kept: dict[str, object] = _cleared()
+        self.line = RobotLine()
         self.reset()
 
     @property

@@ -9,6 +9,14 @@ published on the task's board, and :class:`RobotFault` is raised for the behavio
 fail its branch. A hold that raises on its own (at an anomaly, at preemption) is
 published as a fault too; nothing is swallowed.
 
+A call that raises something that is not an ``Exception`` (``KeyboardInterrupt``,
+``SystemExit``) is answered with a hold too, and then propagates. Once the task is
+stopping (:mod:`cip_bt.behaviours.line`) every call is refused before it is made, and a
+call under way when the stop came is followed by a hold; either is the run's fault record
+("not called: the task was stopped", "returned after the task was stopped"). A robot
+that declares ``call_deadline_s`` has each call abandoned past it: a fault, the robot
+held.
+
 The tracker calls :meth:`RobotIO.measure` and :meth:`RobotIO.command` at 50 Hz, so
 they check cheaply: the sum of a sample is finite only if every value is, and the
 targets are checked once per series (:meth:`RobotIO.check_targets`) rather than per
@@ -18,10 +26,12 @@ command.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from cip_bt.behaviours.board import TaskBoard
+from cip_bt.behaviours.line import CallTimedOut, RobotLine, call_deadline
 from cip_bt.errors import RobotFault
 from cip_bt.records import FaultRecord
 from cip_bt.robot import Robot
@@ -37,30 +47,46 @@ def _described(exc: BaseException) -> str:
 class RobotIO:
     """The robot calls of one behaviour, each turning any fault into a published record.
 
+    Every call goes through the task's :class:`~cip_bt.behaviours.line.RobotLine` (the
+    board's, or one of its own without a board): refused once the task is stopping, and
+    run within the robot's ``call_deadline_s`` when it declares one.
+
     Args:
         robot: the robot.
         node: the name of the behaviour, for the records.
         board: where records are published; None keeps them in the raised
             :class:`RobotFault` and the return values only.
+
+    Attributes:
+        held: True when this RobotIO has held the robot since it last sent a command
+            (a behaviour stopping then need not hold again); behaviours reset it when
+            they start.
+
+    Raises:
+        ValueError: the robot's ``call_deadline_s`` is neither None nor a positive
+            finite number.
     """
 
-    __slots__ = ("board", "node", "robot")
+    __slots__ = ("_deadline", "board", "held", "line", "node", "robot")
 
     def __init__(self, robot: Robot, *, node: str, board: TaskBoard | None = None) -> None:
         self.robot = robot
         self.node = node
         self.board = board
+        self.line = board.line if board is not None else RobotLine()
+        self._deadline = call_deadline(robot)
+        self.held = False
 
     def measure(self, step: int) -> np.ndarray:
         """The robot's current sample, shape (15,), all finite.
 
         Raises:
-            RobotFault: ``measure()`` raised or returned something else; robot held.
+            RobotFault: ``measure()`` raised, did not return within the deadline or
+                returned something else, or the task is stopping; robot held.
+            BaseException: ``measure()`` raised one that is not an Exception
+                (KeyboardInterrupt, SystemExit); robot held first.
         """
-        try:
-            x = np.asarray(self.robot.measure(), dtype=np.float64)
-        except Exception as exc:  # any robot failure must not reach the host tree
-            raise self.fail(step, "measure", f"robot.measure() raised {_described(exc)}") from exc
+        x = self._call("measure", step)
         if x.shape != _SAMPLE:
             raise self.fail(
                 step, "measure", f"robot.measure() returned shape {x.shape}, expected (15,)"
@@ -74,12 +100,40 @@ class RobotIO:
         """Send ``target``, a row of a series passed by :meth:`check_targets`.
 
         Raises:
-            RobotFault: ``command()`` raised; robot held.
+            RobotFault: ``command()`` raised or did not return within the deadline, or
+                the task is stopping; robot held.
+            BaseException: ``command()`` raised one that is not an Exception; robot
+                held first.
         """
+        self._call("command", step, target)
+        self.held = False
+
+    def _call(self, name: str, step: int, *args: Any) -> Any:
+        """``robot.<name>(*args)`` through the line (a measured sample as float64):
+        refused while the task stops, the robot held after anything it raises."""
+        line = self.line
+        if line.stopping:
+            raise self.fail(step, name, f"robot.{name}() not called: the task was stopped")
+        function = getattr(self.robot, name)
         try:
-            self.robot.command(target)
-        except Exception as exc:
-            raise self.fail(step, "command", f"robot.command() raised {_described(exc)}") from exc
+            if self._deadline is None:
+                result = function(*args)
+            else:
+                result = line.call(lambda: function(*args), self._deadline)
+            if not args:
+                result = np.asarray(result, dtype=np.float64)
+        except CallTimedOut:
+            reason = f"robot.{name}() did not return within {self._deadline:g} s (call_deadline_s)"
+            raise self.fail(step, name, reason) from None
+        except Exception as exc:  # any robot failure must not reach the host tree
+            raise self.fail(step, name, f"robot.{name}() raised {_described(exc)}") from exc
+        except BaseException:
+            self._try_hold()  # KeyboardInterrupt, SystemExit: held, then on their way
+            raise
+        if line.stopping:  # stopped while the call was under way (a signal handler)
+            reason = f"robot.{name}() returned after the task was stopped; held again"
+            raise self.fail(step, name, reason)
+        return result
 
     def check_targets(self, series: np.ndarray, step: int, *, what: str) -> None:
         """Refuse a series of targets that is not (N, 15) finite numbers (a corrupted model).
@@ -122,8 +176,11 @@ class RobotIO:
         return RobotFault(self._publish(record))
 
     def _try_hold(self) -> str | None:
+        self.held = True
         try:
-            self.robot.hold()
+            self.line.call(self.robot.hold, self._deadline)
+        except CallTimedOut:
+            return f"robot.hold() did not return within {self._deadline:g} s (call_deadline_s)"
         except Exception as exc:
             return f"robot.hold() raised {_described(exc)}"
         return None

@@ -227,6 +227,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self._approach = None
         self._visited = {0}
         self._commanded = None
+        self.io.held = False
         if self._owns_board:
             self.board.reset()
         for monitor in self.monitors:
@@ -264,7 +265,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
 
     def terminate(self, new_status: Status) -> None:
         """Hold the robot when stopped while RUNNING (preemption, shutdown)."""
-        if new_status == Status.INVALID and self.status == Status.RUNNING:
+        if new_status == Status.INVALID and self.status == Status.RUNNING and not self.io.held:
             problem = self.io.hold(self.step, why="while stopping the solution pool")
             if problem is not None:
                 self.fault = problem

@@ -17,15 +17,29 @@ class StopOnShutdown:
     """Mixin for py_trees behaviours: ``shutdown()`` stops the behaviour if RUNNING.
 
     Stopping goes through ``stop(INVALID)``, the same path as a preemption, so a
-    tracker below holds the robot exactly once, whoever is stopped first.
+    tracker below holds the robot exactly once, whoever is stopped first. Below a
+    :class:`~cip_bt.task_tree.TaskTree` (an ancestor whose ``stops_its_subtree`` is
+    true) a behaviour leaves it to that task, whose own ``shutdown()`` py_trees calls
+    after its children's and which stops the whole subtree in order with its ticks
+    (:mod:`cip_bt.behaviours.line`).
     """
 
     status: Status
+    parent: py_trees.behaviour.Behaviour | None
 
     def shutdown(self) -> None:
         """Stop (INVALID) if running; a tracker holds the robot as it stops."""
-        if self.status == Status.RUNNING:
+        if self.status == Status.RUNNING and not _below_a_task(self):
             self.stop(Status.INVALID)  # type: ignore[attr-defined]
+
+
+def _below_a_task(node: StopOnShutdown) -> bool:
+    parent = node.parent
+    while parent is not None:
+        if getattr(parent, "stops_its_subtree", False):
+            return True
+        parent = parent.parent
+    return False
 
 
 class ActionSequence(StopOnShutdown, FlatIterate, py_trees.composites.Sequence):

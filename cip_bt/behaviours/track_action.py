@@ -69,7 +69,6 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
         self._mean = model.mean
         self._last = model.n_steps - 1
         self._refused: FaultRecord | None = None
-        self._held = False
         # Allocated at the first run: a compiled tree has many actions, few running.
         self._measured = np.empty((0, STATE_DIM))
 
@@ -86,7 +85,7 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.last_step = None
         self.last_measurement = None
         self.fault = None
-        self._held = False
+        self.io.held = False
         self._mean = self.model.mean
         self._refused = None
         try:
@@ -129,17 +128,16 @@ class TrackAction(StopOnShutdown, py_trees.behaviour.Behaviour):
         if problem is not None:
             self.fault = problem
         if self.status == Status.RUNNING:
-            self._held = True  # stop() must not hold a second time
-            self.stop(Status.INVALID)
+            self.stop(Status.INVALID)  # held already: terminate() does not hold again
         return problem
 
     def terminate(self, new_status: Status) -> None:
-        """Hold the robot when stopped while RUNNING (preemption, shutdown)."""
-        if new_status == Status.INVALID and self.status == Status.RUNNING and not self._held:
+        """Hold the robot when stopped while RUNNING (preemption, shutdown), unless it is
+        held since the last command (a halt, a robot call that raised)."""
+        if new_status == Status.INVALID and self.status == Status.RUNNING and not self.io.held:
             problem = self.io.hold(self._held_step(), why=f"while stopping {self.action}")
             if problem is not None:
                 self.fault = problem
-        self._held = False
 
     def _held_step(self) -> int:
         return self.start_step if self.last_step is None else self.last_step

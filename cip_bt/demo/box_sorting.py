@@ -200,8 +200,8 @@ def write_outputs(result: DemoResult, out: Path) -> dict[str, list[str]]:
     files["graph"] = [str(path) for path in saved_files(out / "graph")]
     pictures = render_task_graph(result.graph, out / "task_graph")
     first = result.graph.action(result.graph.outgoing(result.graph.start.id)[0].name)
-    tree = TaskTree(result.graph, FakeRobot(initial=first.model.mean[0]), namespace="/render")
-    pictures += render_tree(tree, out / "behaviour_tree")
+    with TaskTree(result.graph, FakeRobot(initial=first.model.mean[0])) as tree:
+        pictures += render_tree(tree, out / "behaviour_tree")
     files["pictures"] = [str(p) for p in pictures]
     plots = [
         plot_action(

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from py_trees.common import Status
 
-from cip_bt.behaviours import TaskBoard
+from cip_bt.behaviours import TaskBoard, unique_namespace
 from cip_bt.compiler import compile_action
 from cip_bt.errors import SessionError
 from cip_bt.graph import MergeMatch, TaskGraph
@@ -125,7 +125,9 @@ class CipSession:
         self.graph = TaskGraph.from_action(
             model, task_name=self.task_name, parameters=self.parameters
         )
-        self.tree = TaskTree(self.graph, world.robot, namespace=f"/cip_bt/{self.task_name}")
+        # a namespace of its own: sessions of one task may be open side by side
+        namespace = unique_namespace(f"cip_bt/{self.task_name}")
+        self.tree = TaskTree(self.graph, world.robot, namespace=namespace)
         self.log_edit()
         return self.graph
 

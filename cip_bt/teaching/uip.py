@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cip_bt.behaviours import unique_namespace
 from cip_bt.learning import ActionModel
 from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.state import MODALITIES, ORIENTATION, quat_align
@@ -123,7 +124,7 @@ class UipSession(CipSession):
     def _unwatched(self) -> TaskTree:
         """The task without monitoring, made once; it recompiles with the graph."""
         if self._unmonitored is None:
-            namespace = f"/cip_bt/{self.task_name}/uip"
+            namespace = unique_namespace(f"cip_bt/{self.task_name}/uip")
             self._unmonitored = TaskTree(
                 self._require_graph(), self.world.robot, namespace=namespace, monitoring=False
             )
