@@ -17,7 +17,9 @@ Subcommands::
 GRAPH is a folder with ``graph.yaml`` and ``models.npz``, or, when no such folder
 exists, the name of a shipped task graph (``cip-bt trees`` lists them). ``teach`` and
 ``run`` take ``--robot FILE``, a robot description in place of the bundled Panda.
-``teach`` saves what was taught when the input ends or on Ctrl-C, and says where;
+``teach`` saves what was taught when the input ends, on Ctrl-C, SIGTERM or SIGHUP, and
+says where; ``teach`` and ``dataset import`` never replace a graph already in their
+output folder unasked (``--existing``, :mod:`~cip_bt.cli.existing`);
 ``teach --from-dataset FILE.h5`` takes its first demonstration from a recorded file.
 ``run --json`` prints one JSON object (see :func:`run_record`); when it fails it prints
 ``{"error": {"type": ..., "message": ...}}`` instead, with the same exit status as
@@ -33,7 +35,8 @@ The package: :mod:`~cip_bt.cli.parser` builds the parser from the groups of
 subcommands, each a module with its ``cmd_*`` functions and ``add_parsers``:
 :mod:`~cip_bt.cli.tasks` (demo, teach, run, render, trees), :mod:`~cip_bt.cli.study`,
 :mod:`~cip_bt.cli.dataset` and :mod:`~cip_bt.cli.export`; :mod:`~cip_bt.cli.common`
-holds what they share.
+holds what they share, :mod:`~cip_bt.cli.existing` what teach and dataset import do
+with a graph already at their output.
 """
 
 from __future__ import annotations

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
+import threading
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -70,6 +73,31 @@ def load(graph: str) -> TaskGraph:
         if str(path) in str(exc):
             raise
         raise CliError(f"{path}: cannot be loaded ({first_line(exc)})") from exc
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP arrived: the command ends as on Ctrl-C (what was taught is
+    saved), naming the signal."""
+
+
+@contextlib.contextmanager
+def terminations_raised() -> Iterator[None]:
+    """Inside, SIGTERM and SIGHUP raise :class:`Terminated` in the main thread, as
+    SIGINT raises KeyboardInterrupt; the previous handlers come back after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    numbers = [getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name)]
+
+    def raise_terminated(signum: int, frame: object) -> None:
+        raise Terminated(signal.Signals(signum).name)
+
+    previous = {number: signal.signal(number, raise_terminated) for number in numbers}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
 def first_line(exc: BaseException) -> str:

@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from cip_bt.cli.common import EXIT_OK, FILL_HELP, fills, graph_help, load
+from cip_bt.cli.existing import EXISTING, Output
 from cip_bt.text import printable, printable_lines
+
+IMPORT_EXISTING = tuple(c for c in EXISTING if c != "continue")
+"""``dataset import --existing``: a new graph from a file cannot continue another."""
 
 
 def cmd_dataset_export(args: argparse.Namespace) -> int:
@@ -30,6 +35,14 @@ def cmd_dataset_import(args: argparse.Namespace) -> int:
     from cip_bt.dataset import read_dataset
     from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
 
+    output = Output(
+        Path(args.out),
+        graph=lambda out: out,
+        existing=args.existing,
+        choices=IMPORT_EXISTING,
+        command="dataset import",
+        say=lambda text: print(f"cip-bt dataset import: {text}", file=sys.stderr),
+    )
     recording = read_dataset(args.file, fill=fills(args.fill), rate_hz=args.rate)
     print(
         printable(f"{recording.path}: {len(recording.demonstrations)} demos; observations mapped:")
@@ -45,7 +58,7 @@ def cmd_dataset_import(args: argparse.Namespace) -> int:
         else "encoded again: ActionModel.fit on each action's trials"
     )
     print(printable_lines(f"{how}; {graph.summary()}"))
-    out = Path(args.out)
+    out = output.for_save()
     graph.save(out)
     print(f"saved to {out}")
     return EXIT_OK
@@ -77,6 +90,11 @@ def add_parsers(sub) -> None:
     )
     load_.add_argument("file", help="the HDF5 file")
     load_.add_argument("--out", required=True, help="the graph folder to write")
+    load_.add_argument(
+        "--existing", choices=IMPORT_EXISTING, default="refuse",
+        help="when OUT holds a graph already: refuse (default), write a revision folder "
+        "OUT.2 beside it, or replace it",
+    )
     load_.add_argument("--refit", action="store_true",
                        help="encode every action again even when its model is stored")
     load_.add_argument("--fill", action="append", metavar="NAME=VALUE", help=FILL_HELP)

@@ -16,13 +16,16 @@ from cip_bt.cli.common import (
     EXIT_OK,
     FILL_HELP,
     ROBOT_HELP,
+    Terminated,
     check_scene,
     fills,
     graph_help,
     load,
     render,
+    terminations_raised,
     warn_scene,
 )
+from cip_bt.cli.existing import EXISTING, Output
 from cip_bt.errors import CliError
 from cip_bt.text import printable, printable_lines
 
@@ -53,28 +56,57 @@ def cmd_teach(args: argparse.Namespace) -> int:
     from cip_bt.teaching import CipSession, TerminalTeacher
 
     check_scene(args.scene)
-    out = Path(args.out or f"out/{args.scene}")
+    output = Output(
+        Path(args.out or f"out/{args.scene}"),
+        graph=lambda out: out / "graph",
+        existing=args.existing,
+        choices=EXISTING,
+        command="teach",
+        say=_note,
+    )
+    resumed = _resumed(args, output)
     teacher = TerminalTeacher(seed=args.seed)
     demonstrator = _recorded_teacher(args, teacher) if args.from_dataset else teacher
     ended = None
-    with make_world(args.scene, seed=args.seed, gui=args.gui, robot=args.robot) as world:
+    with terminations_raised(), make_world(
+        args.scene, seed=args.seed, gui=args.gui, robot=args.robot
+    ) as world:
         world.realtime = args.gui
         session = CipSession(world, demonstrator, seed=args.seed, echo=echo)
         try:
-            _teach_dialog(session, teacher, world.conditions, out)
+            _teach_dialog(session, teacher, world.conditions, output, resumed)
         except EOFError:
             ended = "the input ended"
-        except KeyboardInterrupt:
-            ended = "interrupted"
+        except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP
+            ended = f"terminated ({exc})" if isinstance(exc, Terminated) else "interrupted"
     if session.graph is None:
         raise CliError(f"{ended}: nothing was taught, nothing saved")
+    folder = output.for_save()
     if ended is not None:
-        print(f"cip-bt teach: {ended}; saving what was taught to {out / 'graph'}", file=sys.stderr)
-    session.graph.save(out / "graph")
-    files = render(session.graph, out)
+        print(f"cip-bt teach: {ended}; saving what was taught to {folder}", file=sys.stderr)
+    session.graph.save(folder)
+    files = render(session.graph, output.out)
     print(printable_lines(session.graph.summary()))
-    print(f"saved to {out / 'graph'}; pictures: {', '.join(str(f) for f in files)}")
-    return EXIT_ERROR if ended == "interrupted" else EXIT_OK
+    print(f"saved to {folder}; pictures: {', '.join(str(f) for f in files)}")
+    return EXIT_OK if ended in (None, "the input ended") else EXIT_ERROR
+
+
+def _note(text: str) -> None:
+    print(f"cip-bt teach: {text}", file=sys.stderr)
+
+
+def _resumed(args: argparse.Namespace, output: Output):
+    """The saved graph ``teach --existing continue`` goes on with, or None."""
+    if not output.continues:
+        return None
+    if args.from_dataset:
+        raise CliError(
+            "--from-dataset gives a first demonstration; the graph --existing continue "
+            f"goes on with ({output.graph}) has one already"
+        )
+    graph = load(str(output.graph))
+    warn_scene("teach", graph.name, args.scene, f"graph {printable(graph.name)!r}")
+    return graph
 
 
 def echo(line: str) -> None:
@@ -98,17 +130,23 @@ def _recorded_teacher(args: argparse.Namespace, teacher):
     return recorded
 
 
-def _teach_dialog(session, teacher, conditions: Sequence[str], out: Path) -> None:
-    """The first demonstration, then runs of the conditions the person names, until quit."""
-    print(f"Teaching {session.task_name}. First demonstration with condition {conditions[0]}.")
-    session.teach(conditions[0])
+def _teach_dialog(session, teacher, conditions: Sequence[str], output: Output, resumed) -> None:
+    """The first demonstration (or the saved graph to go on with), then runs of the
+    conditions the person names, until quit."""
+    if resumed is None:
+        print(f"Teaching {session.task_name}. First demonstration with condition {conditions[0]}.")
+        session.teach(conditions[0])
+    else:
+        print(f"Teaching {printable(resumed.name)} further, from {output.graph}.")
+        session.resume(resumed)
     while True:
         answer = teacher.ask(f"run which condition ({', '.join(conditions)}), [s]ave, or [q]uit? ")
         if answer in ("q", "quit"):
             return
         if answer in ("s", "save"):
-            session.graph.save(out / "graph")
-            print(f"saved to {out / 'graph'}")
+            folder = output.for_save()
+            session.graph.save(folder)
+            print(f"saved to {folder}")
         elif answer in conditions:
             session.run(answer)
         else:
@@ -254,7 +292,8 @@ def _add_teach(sub) -> None:
         description="An interactive CIP session: demonstrate, run conditions, answer the "
         "robot's questions at anomalies. Demonstrations come from the GUI teach mode "
         "(--gui) or the scripted demonstrator. What was taught is saved on quit, when "
-        "the input ends and on Ctrl-C.",
+        "the input ends, on Ctrl-C, SIGTERM and SIGHUP; a graph already in OUT is "
+        "never replaced unasked (--existing).",
     )
     teach.add_argument("--scene", required=True, help="one of the simulated scenes")
     teach.add_argument("--gui", action="store_true", help="show the simulation in a window")
@@ -267,6 +306,11 @@ def _add_teach(sub) -> None:
         "or robomimic-style) instead of the demonstrator",
     )
     teach.add_argument("--fill", action="append", metavar="NAME=VALUE", help=FILL_HELP)
+    teach.add_argument(
+        "--existing", choices=EXISTING, default="refuse",
+        help="when OUT/graph holds a graph already: refuse (default), continue teaching "
+        "it, write a revision folder OUT.2 beside it, or replace it",
+    )
     teach.set_defaults(func=cmd_teach)
 
 

@@ -122,14 +122,20 @@ class CipSession:
         world.reset(condition, self.next_seed())
         demonstration = self.demonstrate("initial demonstration")
         model = self.repeat_and_encode(demonstration, name="s1")
-        self.graph = TaskGraph.from_action(
-            model, task_name=self.task_name, parameters=self.parameters
+        return self.resume(
+            TaskGraph.from_action(model, task_name=self.task_name, parameters=self.parameters)
         )
+
+    def resume(self, graph: TaskGraph) -> TaskGraph:
+        """Go on teaching ``graph`` (a saved one, say) in place of :meth:`teach`."""
+        if self.graph is not None and self.graph is not graph:
+            raise SessionError(f"this session teaches {self.graph.name!r} already")
+        self.graph = graph
         # a namespace of its own: sessions of one task may be open side by side
         namespace = unique_namespace(f"cip_bt/{self.task_name}")
-        self.tree = TaskTree(self.graph, world.robot, namespace=namespace)
+        self.tree = TaskTree(graph, self.world.robot, namespace=namespace)
         self.log_edit()
-        return self.graph
+        return graph
 
     def run(
         self,
