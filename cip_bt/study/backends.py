@@ -10,19 +10,23 @@ progress). Three backends:
   (``pip install 'cip-bt[ray]'``; Ray is imported only when this backend starts).
 
 A job whose worker process dies raises :class:`WorkerDied` from :meth:`Backend.result`;
-the campaign then runs the job again. Any other error of a job propagates as it is.
+the campaign then runs the job again. Any other error of a job propagates as it is. A
+Ray address that does not answer within :data:`RAY_CONNECT_TIMEOUT_S` raises
+:class:`~cip_bt.errors.BackendError` before Ray is asked to connect.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import socket
 from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Protocol
 
+from cip_bt.errors import BackendError
 from cip_bt.study.jobs import Job, run_program
 from cip_bt.study.results import ProgramResult
 
@@ -174,17 +178,56 @@ def _run(program: Program, job: Job) -> ProgramResult:
     return program(job)
 
 
+RAY_CONNECT_TIMEOUT_S = 10.0
+"""How long :class:`RayCluster` waits for a cluster's address to accept a connection
+before it gives up with :class:`~cip_bt.errors.BackendError` (Ray itself would retry for
+minutes without a word); ``RayCluster(connect_timeout_s=...)`` sets another."""
+
+
+def probe_address(address: str, *, timeout_s: float) -> None:
+    """Refuse a Ray address (``host:port`` or ``ray://host:port``) nothing answers at.
+
+    ``auto``, ``local`` and other addresses without a port are left to Ray.
+
+    Raises:
+        BackendError: no TCP connection within ``timeout_s``, naming the address, the
+            reason and the time waited.
+    """
+    where = address.removeprefix("ray://")
+    host, sep, port = where.rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        return
+    host = host.strip("[]")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            return
+    except TimeoutError:
+        reason = f"no answer within {timeout_s:g} s"
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+    raise BackendError(
+        f"no Ray cluster answers at {address}: {reason} (waited up to {timeout_s:g} s, "
+        "RAY_CONNECT_TIMEOUT_S); start one with 'ray start --head' and give the address "
+        "it prints"
+    )
+
+
 class RayCluster:
     """Ray tasks, one CPU each, on a Ray cluster.
 
     Without ``address`` it joins the Ray instance this process already set up, or the
     cluster named by ``RAY_ADDRESS``, or starts a local one (and stops it when done).
+    An address of the form ``host:port`` (or ``ray://host:port``) must accept a
+    connection within ``connect_timeout_s``, else :class:`~cip_bt.errors.BackendError`;
+    an address that accepts one but is no Ray cluster is Ray's to time out.
 
     Args:
         address: the cluster to connect to (``ray start --head`` prints it), ``auto``
             for the one running on this machine.
         workers: jobs at once; the cluster's CPUs by default.
         program: what runs a job in a Ray worker.
+        connect_timeout_s: how long the address may take to answer
+            (:data:`RAY_CONNECT_TIMEOUT_S`).
     """
 
     name = "ray"
@@ -195,16 +238,21 @@ class RayCluster:
         address: str | None = None,
         workers: int | None = None,
         program: Program = run_program,
+        connect_timeout_s: float = RAY_CONNECT_TIMEOUT_S,
     ) -> None:
         self.address = address
         self.workers = workers or 0
         self.program = program
+        self.connect_timeout_s = float(connect_timeout_s)
         self._started = False
         self._task: Any = None
 
     def __enter__(self) -> RayCluster:
         ray = _ray()
         if not ray.is_initialized():
+            address = self.address or os.environ.get("RAY_ADDRESS")
+            if address:
+                probe_address(address, timeout_s=self.connect_timeout_s)
             if self.address is None and not os.environ.get("RAY_ADDRESS"):
                 # Ray nices its workers to 15; on a shared machine they would then run
                 # only when nothing else wants the cores (the local pool runs at 0)

@@ -5,10 +5,12 @@ from __future__ import annotations
 import functools
 import json
 import os
+import socket
 import sys
 
 import pytest
 
+from cip_bt.errors import BackendError
 from cip_bt.study import (
     Job,
     ProgramResult,
@@ -20,7 +22,7 @@ from cip_bt.study import (
     run_program,
     run_study,
 )
-from cip_bt.study.backends import InProcess, LocalPool
+from cip_bt.study.backends import RAY_CONNECT_TIMEOUT_S, InProcess, LocalPool, probe_address
 
 CONFIG = StudyConfig(users=2, executions=1, tasks=("reorientation",), methods=("CIP", "UIP"))
 
@@ -129,6 +131,35 @@ def test_a_missing_ray_names_the_extra(monkeypatch):
     with pytest.raises(ImportError, match=r"pip install 'cip-bt\[ray\]'"):
         with make_backend("ray"):
             pass
+
+
+def test_a_ray_address_that_does_not_answer_is_a_clear_error_at_once():
+    pytest.importorskip("ray")
+    with socket.socket() as closed:
+        closed.bind(("127.0.0.1", 0))  # a port nothing listens on
+        port = closed.getsockname()[1]
+    with pytest.raises(BackendError, match=rf"no Ray cluster answers at 127\.0\.0\.1:{port}: "):
+        with make_backend("ray", address=f"127.0.0.1:{port}"):
+            pass
+    with pytest.raises(BackendError, match=r"ray://127\.0\.0\.1:1: .*RAY_CONNECT_TIMEOUT_S"):
+        with make_backend("ray", address="ray://127.0.0.1:1"):
+            pass
+    assert RAY_CONNECT_TIMEOUT_S == 10.0
+
+
+def test_the_probe_waits_for_a_silent_address_only_as_long_as_its_timeout(monkeypatch):
+    asked = []
+
+    def silent(address, timeout):
+        asked.append((address, timeout))
+        raise TimeoutError("timed out")
+
+    monkeypatch.setattr(socket, "create_connection", silent)
+    with pytest.raises(BackendError, match=r"at \[::1\]:6379: no answer within 0\.2 s"):
+        probe_address("[::1]:6379", timeout_s=0.2)
+    assert asked == [(("::1", 6379), 0.2)]
+    probe_address("auto", timeout_s=0.2)  # no port: Ray's to find
+    assert len(asked) == 1
 
 
 def test_the_local_pool_runs_again_a_job_whose_worker_process_died(tmp_path):
