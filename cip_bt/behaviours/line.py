@@ -5,15 +5,14 @@ Every robot call of a task's behaviours goes through its :class:`RobotLine` (eac
 :class:`~cip_bt.behaviours.board.TaskBoard`). It does two things:
 
 **Stopping is atomic with respect to ticking.** A :class:`~cip_bt.task_tree.TaskTree`
-holds the line for the whole of each tick (:meth:`RobotLine.begin_tick`,
-:meth:`RobotLine.end_tick`). A stop (``close()``, ``shutdown()``, ``interrupt()``) first
+marks each of its ticks on the line (:meth:`RobotLine.begin_tick`,
+:meth:`RobotLine.end_tick`: no lock is taken unless a stop is waiting). A stop (``close()``, ``shutdown()``, ``interrupt()``) first
 sets :attr:`RobotLine.stopping`, from which moment every robot call is refused before it
 is made, and a call that was under way when it was set is followed by a hold; then
 
 * from another thread, it waits for a tick in progress to end (the tick's remaining
   calls are refused, and the tick ends with the task stopped: INVALID) and stops the task
-  under the line, so that no tick runs meanwhile; a tick that wants to begin while a
-  stop waits lets the stop go first;
+  while no tick runs; a tick that wants to begin while a stop waits lets it go first;
 * from a signal handler that interrupted this very tick (Python runs it on the ticking
   thread, between two bytecodes of the tick), waiting would never end: it holds the
   robot at once (the stopper's hold) and the tick, when it resumes, refuses every further
@@ -26,7 +25,9 @@ A tick that begins after a stop has completed begins a new run, as after any sto
 :mod:`cip_bt.robot`) has each call run on a worker thread of its line; a call that has
 not returned by then is abandoned (the worker is left to finish it, and a new worker
 takes the next call) and :class:`CallTimedOut` is raised for RobotIO to fail the branch
-and hold the robot. Without a deadline calls run on the ticking thread, as before.
+and hold the robot. A call made while the worker is busy (the stopper's hold, from a
+signal handler that cut into a call) gets a worker of its own. Without a deadline calls
+run on the ticking thread.
 """
 
 from __future__ import annotations
