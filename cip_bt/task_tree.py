@@ -17,6 +17,7 @@ from cip_bt.behaviours import (
     RobotIO,
     StopOnShutdown,
     TaskBoard,
+    post_order,
     unique_namespace,
 )
 from cip_bt.behaviours.line import RobotLine
@@ -119,6 +120,8 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         self._tip_message = ""
         self._tip_text = ""
         self._release_after_tick = False
+        self._line = self.board.line
+        self._walk: list[py_trees.behaviour.Behaviour] | None = None
 
     def recompile(self) -> None:
         """Compile the graph now and replace the child (not while RUNNING).
@@ -135,6 +138,7 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         self.children[0] = root
         self.decorated = root
         root.parent = self
+        self._walk = None
         self.compiled_revision = self.graph.revision
 
     def setup(self, **kwargs: Any) -> None:
@@ -163,18 +167,32 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
     def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
         """py_trees' tick of a decorator, holding the task's line throughout (see the
         class): a stop comes between two ticks, or is finished by the tick it cut into."""
-        line = self.board.line
+        line = self._line
         line.begin_tick()
         ended = False
         try:
             for node in super().tick():
                 if node is self:  # the tick's last node: done before the host sees it
                     ended = True
-                    self._end_tick(line)
+                    if line.stopping:
+                        self._end_stopped_tick(line)
+                    else:
+                        line.end_tick()
                 yield node
         finally:
             if not ended:
-                self._end_tick(line)
+                self._end_stopped_tick(line)
+
+    def iterate(self, direct_descendants: bool = False) -> Iterator[py_trees.behaviour.Behaviour]:
+        """:class:`~cip_bt.behaviours.FlatIterate`'s walk, from a list kept until the next
+        recompile: the compiled tree's shape changes only then, and a host
+        ``BehaviourTree`` walks it after every tick."""
+        if direct_descendants:
+            return super().iterate(direct_descendants=True)
+        walk = self._walk
+        if walk is None:
+            walk = self._walk = post_order(self)
+        return iter(walk)
 
     def __enter__(self) -> TaskTree:
         """The task itself; leaving the block closes it."""
@@ -198,7 +216,7 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
 
     def update(self) -> Status:
         """Reflect the task's status; the feedback names the reason of a failure."""
-        if self.board.line.stopping:
+        if self._line.stopping:
             self.feedback_message = "stopped"
             return Status.INVALID  # py_trees' tick then stops the whole task
         status = self.decorated.status
@@ -267,8 +285,8 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         if release:
             self.board.close()
 
-    def _end_tick(self, line: RobotLine) -> None:
-        """At the end of a tick (once): a stop that came during it is finished here."""
+    def _end_stopped_tick(self, line: RobotLine) -> None:
+        """The end of a tick that a stop came in, or that raised: the stop is finished."""
         try:
             if line.stopping:
                 self.stop(Status.INVALID)

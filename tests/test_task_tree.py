@@ -240,3 +240,22 @@ def test_monitoring_switch(s1_model):
     assert result.status == Status.SUCCESS
     with pytest.raises(ValueError, match="unknown actions"):
         compile_tree(graph, robot, monitoring={"s7": False})
+
+
+def test_the_walk_of_a_task_is_py_trees_own_and_follows_a_recompile(
+    s1_model, small_anomaly, s2_model
+):
+    graph = TaskGraph.from_action(s1_model)
+    robot = grasp_robot(s1_model, "small")
+    with TaskTree(graph, robot) as task:
+
+        def default_walk():
+            return list(py_trees.behaviour.Behaviour.iterate(task))
+
+        assert list(task.iterate()) == default_walk()
+        assert list(task.iterate()) == default_walk()  # kept, and still the same
+        graph.extend("s1", small_anomaly, s2_model)
+        task.tick_once()  # the run starts with the recompiled tree
+        walk = list(task.iterate())
+        assert walk == default_walk() and "guard s2" in [n.name for n in walk]
+        assert list(task.iterate(direct_descendants=True)) == [task.decorated, task]

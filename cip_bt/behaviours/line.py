@@ -6,9 +6,10 @@ Every robot call of a task's behaviours goes through its :class:`RobotLine` (eac
 
 **Stopping is atomic with respect to ticking.** A :class:`~cip_bt.task_tree.TaskTree`
 marks each of its ticks on the line (:meth:`RobotLine.begin_tick`,
-:meth:`RobotLine.end_tick`: no lock is taken unless a stop is waiting). A stop (``close()``, ``shutdown()``, ``interrupt()``) first
-sets :attr:`RobotLine.stopping`, from which moment every robot call is refused before it
-is made, and a call that was under way when it was set is followed by a hold; then
+:meth:`RobotLine.end_tick`: no lock is taken unless a stop is waiting). A stop
+(``close()``, ``shutdown()``, ``interrupt()``) first sets :attr:`RobotLine.stopping`,
+from which moment every robot call is refused before it is made, and a call that was
+under way when it was set is followed by a hold; then
 
 * from another thread, it waits for a tick in progress to end (the tick's remaining
   calls are refused, and the tick ends with the task stopped: INVALID) and stops the task
@@ -41,6 +42,7 @@ from typing import Any, TypeVar
 __all__ = ["CallTimedOut", "RobotLine", "call_deadline"]
 
 T = TypeVar("T")
+_ident = threading.get_ident
 
 
 class CallTimedOut(TimeoutError):
@@ -91,7 +93,7 @@ class RobotLine:
 
         A stop asked for from another thread goes first, and ends the run before it.
         """
-        me = threading.get_ident()
+        me = _ident()
         seen = self._stops
         self._ticker = me
         while self._waiting:

@@ -26,7 +26,6 @@ command.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
@@ -86,7 +85,22 @@ class RobotIO:
             BaseException: ``measure()`` raised one that is not an Exception
                 (KeyboardInterrupt, SystemExit); robot held first.
         """
-        x = self._call("measure", step)
+        line = self.line
+        if line.stopping:
+            raise self._refused(step, "measure")
+        try:
+            if self._deadline is None:
+                raw = self.robot.measure()
+            else:
+                raw = line.call(self.robot.measure, self._deadline)
+            x = np.asarray(raw, dtype=np.float64)
+        except Exception as exc:  # any robot failure must not reach the host tree
+            raise self._raised(exc, step, "measure") from exc
+        except BaseException:  # KeyboardInterrupt, SystemExit: held, then on their way
+            self._try_hold()
+            raise
+        if line.stopping:
+            raise self._refused(step, "measure", late=True)
         if x.shape != _SAMPLE:
             raise self.fail(
                 step, "measure", f"robot.measure() returned shape {x.shape}, expected (15,)"
@@ -105,35 +119,39 @@ class RobotIO:
             BaseException: ``command()`` raised one that is not an Exception; robot
                 held first.
         """
-        self._call("command", step, target)
-        self.held = False
-
-    def _call(self, name: str, step: int, *args: Any) -> Any:
-        """``robot.<name>(*args)`` through the line (a measured sample as float64):
-        refused while the task stops, the robot held after anything it raises."""
         line = self.line
         if line.stopping:
-            raise self.fail(step, name, f"robot.{name}() not called: the task was stopped")
-        function = getattr(self.robot, name)
+            raise self._refused(step, "command")
+        robot = self.robot
         try:
             if self._deadline is None:
-                result = function(*args)
+                robot.command(target)
             else:
-                result = line.call(lambda: function(*args), self._deadline)
-            if not args:
-                result = np.asarray(result, dtype=np.float64)
-        except CallTimedOut:
-            reason = f"robot.{name}() did not return within {self._deadline:g} s (call_deadline_s)"
-            raise self.fail(step, name, reason) from None
-        except Exception as exc:  # any robot failure must not reach the host tree
-            raise self.fail(step, name, f"robot.{name}() raised {_described(exc)}") from exc
+                line.call(lambda: robot.command(target), self._deadline)
+        except Exception as exc:
+            raise self._raised(exc, step, "command") from exc
         except BaseException:
-            self._try_hold()  # KeyboardInterrupt, SystemExit: held, then on their way
+            self._try_hold()
             raise
-        if line.stopping:  # stopped while the call was under way (a signal handler)
-            reason = f"robot.{name}() returned after the task was stopped; held again"
-            raise self.fail(step, name, reason)
-        return result
+        if line.stopping:
+            raise self._refused(step, "command", late=True)
+        self.held = False
+
+    def _refused(self, step: int, call: str, *, late: bool = False) -> RobotFault:
+        """The fault of a call the task's stop refused, or cut into (``late``); held."""
+        if late:  # a signal handler stopped the task during the call
+            reason = f"robot.{call}() returned after the task was stopped; held again"
+        else:
+            reason = f"robot.{call}() not called: the task was stopped"
+        return self.fail(step, call, reason)
+
+    def _raised(self, exc: Exception, step: int, call: str) -> RobotFault:
+        """The fault of a call that raised ``exc`` (or ran past its deadline); held."""
+        if isinstance(exc, CallTimedOut):
+            reason = f"robot.{call}() did not return within {self._deadline:g} s (call_deadline_s)"
+        else:
+            reason = f"robot.{call}() raised {_described(exc)}"
+        return self.fail(step, call, reason)
 
     def check_targets(self, series: np.ndarray, step: int, *, what: str) -> None:
         """Refuse a series of targets that is not (N, 15) finite numbers (a corrupted model).
