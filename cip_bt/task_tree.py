@@ -45,18 +45,19 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
     next tick starts it at step 0: a preemption (``stop(INVALID)`` while RUNNING, e.g. a
     higher-priority branch), ``BehaviourTree.shutdown()``, :meth:`shutdown`,
     :meth:`close` and :meth:`interrupt` (``BehaviourTree.interrupt()`` stops nothing:
-    see the README's "Stopping a task").
+    see "Stopping a task" in docs/embedding.md).
 
     **Stopping is atomic with respect to ticking.** :meth:`close`, :meth:`shutdown` and
     :meth:`interrupt` may be called from any thread or from a signal handler: when they
     return, no robot call of the stopped run is made any more and the task is not
-    RUNNING. A tick holds the task's :class:`~cip_bt.behaviours.line.RobotLine`; a stop
-    from another thread refuses the tick's further robot calls and waits for it to
-    end; a stop from a signal handler in the middle of a tick holds the robot at once,
-    and the tick, when it resumes, holds again after the call it was in and ends with
-    the task INVALID (see :mod:`cip_bt.behaviours.line`). This is why :meth:`tick` is
-    overridden: it holds the line, and otherwise is py_trees' own. A tick that begins
-    after a stop begins a new run: a host that stops on a signal also stops ticking.
+    RUNNING. Each tick is marked on the task's :class:`~cip_bt.behaviours.line.RobotLine`;
+    a stop from another thread refuses the tick's further robot calls and waits for it
+    to end; a stop from a signal handler in the middle of a tick holds the robot at
+    once, and the tick, when it resumes, holds again after the call it was in and ends
+    with the task INVALID (see :mod:`cip_bt.behaviours.line`). This is why :meth:`tick`
+    is overridden: it marks the tick on the line, and otherwise is py_trees' own. A
+    tick that begins after a stop begins a new run: a host that stops on a signal also
+    stops ticking.
 
     The records live on the blackboard under :attr:`namespace`, written by a client
     named ``cip_bt/<name>``. ``shutdown()`` and :meth:`close` (also ``with TaskTree(...)
@@ -80,6 +81,9 @@ class TaskTree(BoardRecords, StopOnShutdown, FlatIterate, py_trees.decorators.De
         name: the behaviour's name; the graph's name by default.
         monitoring: False runs every action without anomaly detection (as when a user,
             not the robot, decides where decision states go).
+
+    Attributes:
+        compiled: the :class:`~cip_bt.compiler.CompiledTree` whose root is the child.
 
     Raises:
         NamespaceError: ``namespace`` is held by another open task.

@@ -61,9 +61,9 @@ def test_the_file_is_laid_out_as_robomimic_lays_out_datasets(box_sorting, export
         trials = [t for a in box_sorting.actions.values() for t in a.model.trials]
         assert data.attrs["total"] == sum(len(t) for t in trials)
         env = json.loads(data.attrs["env_args"])
-        assert env["env_name"] == "box-sorting"
+        assert env["env_name"] == "box-sorting" and env["type"] == 2  # robomimic's GYM_TYPE
         assert env["env_kwargs"]["rate_hz"] == CONTROL_RATE_HZ
-        assert set(env) == {"env_name", "env_type", "env_kwargs"}
+        assert set(env) == {"env_name", "type", "env_kwargs"}
         mask = {k: [d.decode() for d in f["mask"][k][()]] for k in f["mask"]}
         assert mask == {
             "s1A": ["demo_0", "demo_1", "demo_2"],
@@ -83,6 +83,13 @@ def test_the_file_is_laid_out_as_robomimic_lays_out_datasets(box_sorting, export
         assert obs["robot0_gripper_width"].shape == obs["robot0_grasp"].shape == (404, 1)
         qpos = obs["robot0_gripper_qpos"][()]
         assert np.array_equal(qpos[:, 0] - qpos[:, 1], trial[:, GRIPPER_WIDTH])
+        # robomimic's transitions: the tracker's command of each step is the next sample
+        assert np.array_equal(demo["actions"][()], np.concatenate([trial[1:], trial[-1:]]))
+        assert demo["actions"].attrs["quat_order"] == "wxyz"
+        assert np.array_equal(demo["next_obs/robot0_eef_pos"][()][:-1], trial[1:, :3])
+        assert set(demo["next_obs"]) == set(obs)
+        assert demo["rewards"][()].tolist() == [0.0] * 403 + [1.0]
+        assert demo["dones"][()].tolist() == [0] * 403 + [1]
         layout = json.loads(demo.attrs["state_layout"])
         assert layout["state"][3:7] == ["qw", "qx", "qy", "qz"]
         assert layout["obs"]["robot0_eef_quat"] == ["qx", "qy", "qz", "qw"]
@@ -119,14 +126,18 @@ def test_extra_keys_are_ignored_and_listed(box_sorting, exported, tmp_path):
         for name in f["data"]:
             n = f["data"][name].attrs["num_samples"]
             f["data"][name]["obs"].create_dataset("robot0_joint_pos", data=np.zeros((n, 7)))
-            f["data"][name].create_dataset("rewards", data=np.zeros(n))
+            f["data"][name].create_dataset("states", data=np.zeros((n, 32)))
     recording = read_dataset(path)
     assert "ignored: robot0_joint_pos" in recording.mapping
+    assert (
+        "not read: actions, dones, next_obs, rewards, states (cip_bt learns from observations)"
+        in recording.mapping
+    )
     imported = recording.to_graph()
     assert np.array_equal(imported.action("s2").model.mean, box_sorting.action("s2").model.mean)
 
 
-def _robomimic_file(path, trials, *, wrench=False, quat_order=None, rate=50):
+def _robomimic_file(path, trials, *, wrench=False, quat_order=None, rate=50, grasp=False):
     """Trials written under robomimic's usual names: quaternion x, y, z, w; two fingers."""
     with h5py.File(path, "w") as f:
         data = f.create_group("data")
@@ -147,6 +158,8 @@ def _robomimic_file(path, trials, *, wrench=False, quat_order=None, rate=50):
             obs["robot0_gripper_qpos"] = np.stack([g / 2, -g / 2], axis=1)
             obs["robot0_joint_pos"] = np.zeros((len(trial), 7))
             obs["object"] = np.zeros((len(trial), 10))
+            if grasp:
+                obs["robot0_grasp"] = trial[:, 14:15]
             if wrench:
                 obs["robot0_eef_force"] = trial[:, 7:10]
                 obs["robot0_eef_torque"] = trial[:, 10:13]
@@ -204,7 +217,6 @@ def test_a_missing_wrench_is_refused_naming_file_and_key(trials, tmp_path):
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ("rate", "recorded at 20 Hz; cip_bt tracks one sample per 50 Hz tick"),
         ("order", "quat_order 'abcd' is not one of ['wxyz', 'xyzw']"),
         ("length", "data/demo_1/obs/robot0_eef_pos: 10 samples, num_samples says"),
         ("position", "no 'robot0_eef_pos' (the end-effector position); it cannot be filled"),
@@ -216,7 +228,6 @@ def test_bad_files_are_refused_with_the_key(trials, tmp_path, change, message):
         tmp_path / "bad.h5",
         trials,
         wrench=True,
-        rate=20 if change == "rate" else 50,
         quat_order="abcd" if change == "order" else None,
     )
     with h5py.File(path, "a") as f:
@@ -284,3 +295,45 @@ def test_without_h5py_the_error_says_how_to_install(monkeypatch):
 def test_a_graph_must_be_a_task_graph(tmp_path):
     with pytest.raises(TypeError, match="TaskGraph"):
         export_dataset({"s1": None}, tmp_path / "x.h5")
+
+
+def test_a_20_hz_file_is_resampled_to_50_hz_and_the_import_says_how(tmp_path):
+    """Position linear, orientation by slerp, h held: checked against the motion itself."""
+    n, rate = 41, 20.0  # 2 s at 20 Hz
+    t = np.arange(n) / rate
+    trial = np.zeros((n, 15))
+    trial[:, 0] = 0.4 + 0.1 * t  # straight line: linear interpolation is exact
+    angle = 0.5 * t  # a constant-rate turn about z: slerp is exact
+    trial[:, 3], trial[:, 6] = np.cos(angle / 2), np.sin(angle / 2)
+    trial[:, GRIPPER_WIDTH] = 0.08
+    trial[:, 14] = np.where(t >= 1.03, 1.0, -1.0)  # closes between two recorded samples
+    path = _robomimic_file(tmp_path / "lift20.h5", [trial], rate=20, grasp=True)
+    recording = read_dataset(path, fill={"wrench": 0.0})
+    (demo,) = recording.demonstrations
+    assert (demo.rate_hz, demo.recorded_hz) == (CONTROL_RATE_HZ, 20.0)
+    assert demo.states.shape == (101, 15)  # 2 s at 50 Hz, both ends kept
+    s = np.arange(101) / CONTROL_RATE_HZ
+    assert np.allclose(demo.states[:, 0], 0.4 + 0.1 * s, atol=1e-12)
+    assert np.allclose(demo.states[:, 3], np.cos(0.25 * s), atol=1e-12)
+    assert np.allclose(demo.states[:, 6], np.sin(0.25 * s), atol=1e-12)
+    # held: the status of the last recorded sample at or before each step (1.05 s on)
+    assert demo.states[:, 14].tolist() == [-1.0] * 53 + [1.0] * 48
+    assert recording.mapping[-1] == (
+        "resampled: demo_0 recorded at 20 Hz, now 50 Hz on the same time span; orientation "
+        "by quaternion slerp; position, wrench and g linearly; h held from the last recorded "
+        "sample"
+    )
+    assert recording.to_graph().action("s1").model.n_steps == 101
+
+
+def test_stored_models_are_not_used_for_resampled_trials(exported, tmp_path):
+    path = tmp_path / "box25.h5"
+    path.write_bytes(exported.read_bytes())
+    with h5py.File(path, "a") as f:
+        for name in f["data"]:
+            f["data"][name].attrs["rate_hz"] = 25.0
+    recording = read_dataset(path)
+    assert not recording.exact and recording.models == {}
+    assert recording.mapping[-1].startswith("stored models not used: the trials were resampled")
+    assert all(d.recorded_hz == 25.0 for d in recording.demonstrations)
+    assert len(recording.demonstrations[0].states) == 2 * 164 - 1

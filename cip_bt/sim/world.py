@@ -19,11 +19,11 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
-from cip_bt.robot import CONTROL_RATE_HZ
 from cip_bt.sim.config import DEFAULT_ROBOT, RobotConfig, load_robot_config
 from cip_bt.sim.controller import solve_ik
 from cip_bt.sim.panda import SimRobot
 from cip_bt.sim.scenes import SCENES, Scene, Task
+from cip_bt.state import CONTROL_RATE_HZ
 
 HOME_ROTATION = np.diag([1.0, -1.0, -1.0])
 """The hand pointing down, fingers closing along the world y axis."""
@@ -38,7 +38,7 @@ time at 10 solver iterations, and the fingers then hold a box at the same width
 whatever the seed (2.00 +- 0.01 cm apart for the wide and small box over seeds 0-4,
 against 2.00-2.09 cm with the cone). With the pyramid, Bullet's multibody solver sets
 up the rows of spinning friction (the Panda's fingers have 0.1 in the URDF) but never
-solves them, so they act only with the cone; see :func:`_drop_unsolved_friction`."""
+solves them, so they act only with the cone; see ``_drop_unsolved_friction``."""
 
 
 class World:

@@ -24,6 +24,7 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from types import TracebackType
 from typing import Any, Protocol
 
 from cip_bt.errors import BackendError
@@ -33,8 +34,10 @@ from cip_bt.study.results import ProgramResult
 BACKENDS = ("local", "ray")
 """The names ``cip-bt study --backend`` takes."""
 
-Program = Callable[[Job], ProgramResult]
-"""What runs a job; :func:`~cip_bt.study.jobs.run_program` unless told otherwise."""
+Program = Callable[[Any], Any]
+"""What runs one item in a worker: :func:`~cip_bt.study.jobs.run_program` (a
+:class:`~cip_bt.study.jobs.Job` to a :class:`~cip_bt.study.results.ProgramResult`)
+unless told otherwise; the evaluation runs its recordings the same way."""
 
 
 class WorkerDied(RuntimeError):
@@ -54,7 +57,12 @@ class Backend(Protocol):
 
     def __enter__(self) -> Backend: ...
 
-    def __exit__(self, *exc: object) -> None: ...
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None: ...
 
     def submit(self, job: Job) -> Any:
         """Start ``job``; returns a handle for :meth:`wait` and :meth:`result`."""

@@ -43,12 +43,11 @@ from cip_bt.study.budget import (
 from cip_bt.study.config import StudyConfig
 from cip_bt.study.pressing import program_uip
 from cip_bt.study.results import ProgramResult
-from cip_bt.study.switches import Switch
 from cip_bt.study.users import SimulatedUser
 
 if TYPE_CHECKING:
     from cip_bt.sim import World
-    from cip_bt.teaching import Execution
+    from cip_bt.teaching import Execution, Switch
 
 
 def program(
@@ -95,8 +94,8 @@ def program_cip(world, teacher, user, result, config, conditions) -> Any:
     from cip_bt.teaching import CipSession
 
     session = CipSession(world, teacher, **graph_session_options(world, user, config))
-    session.teach(conditions[0])
-    result.series = {conditions[0]: first_trials(session.graph.action("s1").model)}
+    graph = session.teach(conditions[0])
+    result.series = {conditions[0]: first_trials(graph.action("s1").model)}
 
     def run(condition: str) -> dict[str, Any]:
         execution = session.run(condition)
@@ -122,7 +121,7 @@ def program_cip(world, teacher, user, result, config, conditions) -> Any:
 def program_sbp(world, teacher, user, result, config, conditions) -> Any:
     """SBP's protocol (module docs)."""
     from cip_bt.learning import DEFAULT_NOISE_FLOOR
-    from cip_bt.teaching.sbp import SbpSession
+    from cip_bt.teaching import SbpSession
 
     session = SbpSession(
         world,
@@ -203,9 +202,7 @@ def evaluate(session: Any, conditions: Sequence[str], *, repeats: int) -> list[d
     A CIP execution also tells the longest run over threshold per modality; an SBP one
     its switches.
     """
-    from cip_bt.teaching import CipSession
-    from cip_bt.teaching.sbp import SbpSession
-    from cip_bt.teaching.uip import UipSession
+    from cip_bt.teaching import CipSession, SbpSession, Switch, UipSession
 
     if isinstance(session, SbpSession):
         executions = session.evaluate(conditions, repeats=repeats)

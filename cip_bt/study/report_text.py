@@ -14,7 +14,7 @@ def fmt_p(p: float) -> str:
 
 
 def rate_cell(cell: Mapping[str, Any]) -> str:
-    """``rate % (k/n, 95 % CI lo-hi %)`` of a :meth:`StudyResult.successes` cell."""
+    """``rate % (k/n, 95 % CI lo-hi %)`` of a :meth:`~cip_bt.study.StudyResult.successes` cell."""
     low, high = cell["ci95"]
     return (
         f"{100 * cell['rate']:.0f} % ({cell['successes']}/{cell['programs']}; "
@@ -27,8 +27,8 @@ def cm(value: float | None) -> str:
     return f"{100 * value:.1f} cm" if value is not None else "-"
 
 
-def median(values: Iterable[float]) -> float:
-    """The median of the finite values, NaN when there are none."""
+def median(values: Iterable[float | None]) -> float:
+    """The median of the finite values (None is skipped), NaN when there are none."""
     finite = [v for v in values if v is not None and np.isfinite(v)]
     return float(np.median(finite)) if finite else float("nan")
 
