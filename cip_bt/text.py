@@ -3,7 +3,7 @@
 A name read from a file someone else wrote (a graph's ``name``, a dataset's observation
 keys) could hold terminal escape sequences, a carriage return or a newline, and fake a
 line of ``cip-bt``'s output when printed raw. :func:`printable` shows every character
-that :meth:`str.isprintable` refuses (control characters, format characters such as
+that ``str.isprintable()`` refuses (control characters, format characters such as
 bidirectional overrides, line and paragraph separators, surrogates) as its Python
 escape (``\\x1b``, ``\\n``, ``\\u202e``); printable text, accented letters included,
 is unchanged.

@@ -124,4 +124,5 @@ nitpick_ignore = [
     ("py:class", "cip_bt.sim.paper_scenes._BlockScene"),
     ("py:class", "cip_bt.study.backends._Call"),
     ("py:class", "cip_bt.validation.T"),  # the TypeVar of check_scalar
+    ("py:class", "cip_bt.behaviours.line.T"),  # the TypeVar of RobotLine.call
 ]

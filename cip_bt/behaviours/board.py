@@ -45,6 +45,9 @@ class TaskBoard:
         namespace: absolute blackboard namespace, for example ``/cip_bt/sorting``.
         name: the blackboard client's name (what the activity stream shows);
             ``cip_bt<namespace>`` by default.
+
+    Attributes:
+        line: the task's :class:`~cip_bt.behaviours.line.RobotLine`.
     """
 
     KEYS = ("anomaly", "fault", "trace", "retries", "retry_limit")

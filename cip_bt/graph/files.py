@@ -139,7 +139,8 @@ def read_graph(folder: str | Path, *, limits: GraphLimits | None = None) -> Grap
             not match (see :mod:`cip_bt.graph.schema` for accepting a hand edit); an
             arrays file that is missing, does not match its checksum, cannot be read,
             declares arrays beyond ``limits`` or holds wrong, missing or extra arrays;
-            learned values that are not what the trials give (:func:`check_derived`);
+            learned values that are not what the trials give
+            (:func:`~cip_bt.learning.derived.derived_disagreement`);
             or a graph that does not validate.
     """
     limits = resolve(limits)

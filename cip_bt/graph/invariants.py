@@ -10,7 +10,7 @@ being edited is unchanged.
 
 * names of actions and nodes: a letter, then letters, digits, ``_``, ``.`` or ``-``;
 * the task's name (:func:`check_task_name`): 1 to :data:`MAX_TASK_NAME_LENGTH`
-  printable characters (:meth:`str.isprintable`: no control or format characters, no
+  printable characters (``str.isprintable()``: no control or format characters, no
   line breaks), not beginning or ending with a space: it is printed and drawn;
 * parameters: exactly ``consecutive`` (e, a positive integer) and ``alpha`` (in (0, 1));
 * models: :class:`~cip_bt.learning.ActionModel` with finite float64 arrays of the 15-D
