@@ -340,8 +340,9 @@ def test_the_command_refuses_external_data_and_says_how_to_allow_it(exported, co
     assert not out.exists()
     assert main(["dataset", "import", str(copy), "--out", str(out), "--allow-external"]) == 0
     assert TaskGraph.load(out).name == "box-sorting"
+    # a graph is there now: replacing it is asked for, and the limit refuses first
     args = ["dataset", "import", str(copy), "--out", str(out), "--limit", "max_demos=3"]
-    assert main(args) == 2
+    assert main([*args, "--existing", "replace"]) == 2
     assert "over the limit max_demos=3" in capsys.readouterr().err
     assert main([*args[:-1], "max_dems=3"]) == 2
     assert "--limit: limit 'max_dems' is not one of" in capsys.readouterr().err

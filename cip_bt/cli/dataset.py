@@ -36,6 +36,7 @@ def cmd_dataset_import(args: argparse.Namespace) -> int:
     from cip_bt.dataset import read_dataset
     from cip_bt.teaching.cip import SESSION_COMPONENTS_PER_SECOND
 
+    limits = _limits(args.limit)  # the arguments first, then what is in the folder
     output = Output(
         Path(args.out),
         graph=lambda out: out,
@@ -50,7 +51,7 @@ def cmd_dataset_import(args: argparse.Namespace) -> int:
         rate_hz=args.rate,
         allow_external=args.allow_external or args.external_root is not None,
         external_root=args.external_root,
-        limits=_limits(args.limit),
+        limits=limits,
     )
     print(
         printable(f"{recording.path}: {len(recording.demonstrations)} demos; observations mapped:")
