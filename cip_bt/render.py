@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import graphviz
 import numpy as np
@@ -20,6 +21,10 @@ import py_trees
 
 from cip_bt.graph import TaskGraph
 from cip_bt.state import BASE_LAYOUT, StateLayout
+from cip_bt.text import printable
+
+if TYPE_CHECKING:
+    from cip_bt.task_tree import TaskTree
 
 FORMATS = ("svg", "png")
 """The picture formats written next to the .dot source."""
@@ -50,11 +55,12 @@ def task_graph_source(graph: TaskGraph, *, svg_ids: bool = False) -> graphviz.Di
     action's edge ``action-<name>`` (so a page can mark them), with classes ``node`` or
     ``action`` and the node's kind; the pictures look the same.
     """
+    title = dot_text(graph.name)
     dot = graphviz.Digraph(
-        name=graph.name,
+        name=title,
         graph_attr={
             "rankdir": "LR",
-            "label": f"{graph.name} (revision {graph.revision})",
+            "label": f"{title} (revision {graph.revision})",
             "labelloc": "t",
             "fontname": "Helvetica",
         },
@@ -81,6 +87,13 @@ def task_graph_source(graph: TaskGraph, *, svg_ids: bool = False) -> graphviz.Di
         else:
             dot.edge(action.source, action.target, label=label, **ids)
     return dot
+
+
+def dot_text(text: str) -> str:
+    """``text`` as DOT shows it verbatim: control characters as their escapes
+    (:func:`~cip_bt.text.printable`), backslashes doubled (DOT reads ``\\N``, ``\\l``
+    and a backslash before the closing quote as its own)."""
+    return printable(text).replace("\\", "\\\\")
 
 
 def render_task_graph(graph: TaskGraph, path: str | Path) -> list[Path]:
@@ -111,12 +124,12 @@ class DrawingOnly:
         raise RuntimeError("this tree was compiled only to be drawn; it has no robot")
 
 
-def drawing_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
+def drawing_tree(graph: TaskGraph) -> TaskTree:
     """The :class:`~cip_bt.task_tree.TaskTree` of ``graph`` as ``cip-bt run`` ticks it, with
     :class:`DrawingOnly` for its robot: the same nodes, for pictures only."""
     from cip_bt.task_tree import TaskTree
 
-    return TaskTree(graph, DrawingOnly(graph.layout), namespace=f"/cip_bt/render/{graph.name}")
+    return TaskTree(graph, DrawingOnly(graph.layout), name=dot_text(graph.name))
 
 
 def render_tree(
@@ -132,7 +145,8 @@ def render_tree(
         path: the output path without suffix.
     """
     if isinstance(tree, TaskGraph):
-        tree = drawing_tree(tree)
+        with drawing_tree(tree) as task:  # closed after: its namespace is released
+            return render_tree(task, path)
     root = tree.root if isinstance(tree, py_trees.trees.BehaviourTree) else tree
     source = py_trees.display.dot_tree(root).to_string()
     # py_trees marks memory composites with a unicode glyph most dot fonts lack.

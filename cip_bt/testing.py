@@ -27,6 +27,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from cip_bt.behaviours.line import call_deadline
 from cip_bt.errors import RobotCheckError
 from cip_bt.graph import TaskGraph
 from cip_bt.learning import ActionModel
@@ -36,6 +37,7 @@ from cip_bt.robot import robot_layout
 from cip_bt.state import (
     BASE_LAYOUT,
     GRASP_STATUS,
+    GRASP_STATUS_TOLERANCE,
     HOLDING,
     LAYOUTS,
     MOVING,
@@ -237,13 +239,16 @@ def check_robot(robot: object) -> None:
 
     Checks that it has ``measure()``, ``command(target)`` and ``hold()``; that
     ``measure()`` returns 15 finite numbers with a unit orientation quaternion and a
-    grasp status h of -1, 0 or 1 (see :mod:`cip_bt.state`); that ``command(measure())``
-    is accepted; and that ``hold()`` can be called twice in a row, as behaviours do
-    at every stop. A robot with a camera (a ``layout`` attribute, such as
-    :func:`cip_bt.vision.with_camera` makes) measures that layout: its 15 dimensions,
-    then a feature that must be a chromaticity (:func:`cip_bt.vision.check_feature`);
-    it is commanded the first 15. It commands only the state the robot is in, but run
-    it on a real robot only where holding still is safe.
+    grasp status h of -1, 0 or 1 (within :data:`~cip_bt.state.GRASP_STATUS_TOLERANCE`,
+    so a robot started at a learned mean passes; see :mod:`cip_bt.state`); that
+    ``command(measure())`` is accepted; that ``hold()`` can be called twice in a row,
+    as behaviours do at every stop; and that ``call_deadline_s``, if the robot declares
+    one, is a positive number of seconds. A robot with a camera (a ``layout``
+    attribute, such as :func:`cip_bt.vision.with_camera` makes) measures that layout:
+    its 15 dimensions, then a feature that must be a chromaticity
+    (:func:`cip_bt.vision.check_feature`); it is commanded the first 15. It commands
+    only the state the robot is in, but run it on a real robot only where holding still
+    is safe.
 
     Raises:
         RobotCheckError: the first problem found, naming the call and what to fix.
@@ -254,6 +259,10 @@ def check_robot(robot: object) -> None:
                 f"the robot has no method {name}(); cip_bt drives a robot through "
                 "measure(), command(target) and hold() (see cip_bt.robot.Robot)"
             )
+    try:
+        call_deadline(robot)
+    except ValueError as exc:
+        raise RobotCheckError(f"{exc} (see cip_bt.robot: a deadline per call)") from None
     layout = _layout_of(robot)
     x = _checked_sample(robot, "robot.measure()", layout)
     part = "" if layout == BASE_LAYOUT else "[:15]"
@@ -334,15 +343,17 @@ def _check_base(x: np.ndarray, call: str) -> None:
     norm = float(np.linalg.norm(x[ORIENTATION]))
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise RobotCheckError(
-            f"{call} returned an orientation quaternion (qw, qx, qy, qz) of norm {norm:.3g}; "
+            f"{call} returned an orientation quaternion (qw, qx, qy, qz) of norm {norm!r}; "
             f"it must be a unit quaternion, scalar first (norm within "
             f"{QUATERNION_NORM_TOLERANCE} of 1)"
         )
     h = float(x[GRASP_STATUS])
-    if h not in (NO_OBJECT, MOVING, HOLDING):
+    nearest = min((NO_OBJECT, MOVING, HOLDING), key=lambda status: abs(h - status))
+    if abs(h - nearest) > GRASP_STATUS_TOLERANCE:
         raise RobotCheckError(
-            f"{call} returned grasp status h = {h:g}; h must be -1 (no object), "
-            "0 (closing or opening) or 1 (holding)"
+            f"{call} returned grasp status h = {h!r}, {abs(h - nearest):.6g} from "
+            f"{nearest:g}; h must be -1 (no object), 0 (closing or opening) or 1 (holding), "
+            f"within {GRASP_STATUS_TOLERANCE:g}"
         )
 
 

@@ -11,7 +11,12 @@
   and every edit;
 * :mod:`~cip_bt.graph.schema`: the fields of ``graph.yaml`` and their strict reading;
 * :mod:`~cip_bt.graph.files`: the saved folder: the bytes of its two files, one atomic
-  save, locks, loading.
+  save, locks, loading;
+* :mod:`~cip_bt.graph.codec`: the bytes of those files, and the parts they decode to;
+* :mod:`~cip_bt.graph.archive`: the arrays file, written deterministically and read
+  within limits;
+* :mod:`~cip_bt.graph.limits`: how large a saved graph may be (:class:`GraphLimits`),
+  and how to raise it.
 
 Every name below is importable from here.
 """
@@ -23,9 +28,11 @@ from cip_bt.graph.invariants import (
     DEFAULT_PARAMETERS,
     DEFAULT_RETRIES,
     EDIT_KINDS,
+    MAX_TASK_NAME_LENGTH,
     NODE_KINDS,
     ORIGINS,
 )
+from cip_bt.graph.limits import GraphLimits
 from cip_bt.graph.parts import Action, Edit, GraphParts, Node
 from cip_bt.graph.schema import SCHEMA_VERSION
 from cip_bt.graph.task_graph import TaskGraph
@@ -36,6 +43,7 @@ __all__ = [
     "EDIT_KINDS",
     "END_SAMPLES",
     "GRAPH_FILE",
+    "MAX_TASK_NAME_LENGTH",
     "MERGE_THRESHOLD",
     "NODE_KINDS",
     "ORIGINS",
@@ -45,6 +53,7 @@ __all__ = [
     "GraphError",
     "GraphFileError",
     "GraphFileWarning",
+    "GraphLimits",
     "GraphParts",
     "MergeMatch",
     "Node",

@@ -37,13 +37,24 @@ def _next_choices(conditions: Sequence[str], *, save: bool) -> list[Option]:
     return [*runs, *extra, Option("quit", "quit", "")]
 
 
-def teach_dialog(session: CipSession, bridge: WebBridge, out: Path) -> None:
-    """The first demonstration, then runs of the conditions the person picks, until quit."""
+def teach_dialog(
+    session: CipSession,
+    bridge: WebBridge,
+    save: Callable[[TaskGraph], Path],
+    *,
+    resumed: TaskGraph | None = None,
+) -> None:
+    """The first demonstration (or ``resumed``, a graph taught further), then runs of the
+    conditions the person picks, until quit; ``save`` writes the graph and says where."""
     conditions = session.world.conditions
-    bridge.say(f"Teaching {session.task_name}. First demonstration with condition "
-               f"{conditions[0]}.")
-    bridge.phase("first demonstration")
-    session.teach(conditions[0])
+    if resumed is None:
+        bridge.say(f"Teaching {session.task_name}. First demonstration with condition "
+                   f"{conditions[0]}.")
+        bridge.phase("first demonstration")
+        session.teach(conditions[0])
+    else:
+        session.resume(resumed)
+        bridge.say(f"Teaching {session.task_name} further, from revision {resumed.revision}.")
     while True:
         bridge.phase("waiting for the next step")
         answer = bridge.questions.ask(
@@ -54,8 +65,7 @@ def teach_dialog(session: CipSession, bridge: WebBridge, out: Path) -> None:
             return
         if answer == "save":
             assert session.graph is not None
-            session.graph.save(out / "graph")
-            bridge.say(f"saved to {out / 'graph'}")
+            bridge.say(f"saved to {save(session.graph)}")
             continue
         condition = answer.split(":", 1)[1]
         bridge.phase(f"running {condition}")
@@ -69,21 +79,24 @@ def teach_in_browser(
     *,
     scene: str,
     seed: int,
-    out: Path,
+    save: Callable[[TaskGraph], Path],
     options: WebOptions,
     robot: str | None = None,
     demonstrator: Callable[[WebTeacher], Teacher] | None = None,
+    resumed: TaskGraph | None = None,
 ) -> tuple[CipSession, str | None]:
     """An interactive CIP session served to the browser (see the module).
 
     Args:
         scene: the simulated scene.
         seed: the session's seed.
-        out: where ``save`` writes the graph (``out/graph``).
+        save: writes the graph when the person says save, and returns its folder.
         options: how it is served.
         robot: a robot description in place of the bundled Panda.
         demonstrator: makes the session's demonstrating teacher from the web teacher
             (``teach --from-dataset``: a recorded first demonstration, then the page).
+        resumed: a saved graph to teach further (``teach --existing continue``) in
+            place of a first demonstration.
 
     Returns:
         The session, and what ended it early (``"interrupted"``, ``"terminated"``) or
@@ -105,7 +118,7 @@ def teach_in_browser(
         bridge.follow_log(session.log, echo=print)
         with bridge.serving():
             try:
-                teach_dialog(session, bridge, out)
+                teach_dialog(session, bridge, save, resumed=resumed)
             except Stopped:
                 ended = "stopped"
             except Terminated:
