@@ -79,9 +79,8 @@ def test_a_regular_install_finds_the_robot_and_the_shipped_trees(tmp_path):
     source.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, source / name)
-    shutil.copytree(
-        ROOT / "cip_bt", source / "cip_bt", ignore=shutil.ignore_patterns("__pycache__")
-    )
+    for name in ("cip_bt", "robots", "trees"):  # robots/ and trees/ map into cip_bt.data
+        shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__"))
     site = tmp_path / "site"
     pip = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(site)]
     subprocess.run([*pip, str(source)], check=True, capture_output=True, timeout=600)

@@ -31,7 +31,7 @@ def feature_spread(*, runs: int = 200, demonstrations: int = 40, seed: int = 0) 
     over ``demonstrations`` scripted demonstrations while the box is carried.
 
     Returns:
-        Per condition: ``mean`` and ``std`` (cr, cg) over the runs at rest, ``range``
+        dict: for each condition ``mean`` and ``std`` (cr, cg) over the runs at rest, ``range``
         (the largest minus the smallest), ``carried_std`` (of the demonstrations' median
         feature while holding the box), ``within_run`` (the largest distance of a
         demonstration's feature from its own first value); and ``floor``, the largest
