@@ -14,7 +14,9 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Mapping
+import os
+import stat
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -25,23 +27,50 @@ MAX_DEPTH = 16
 """How deeply a document's containers may nest."""
 
 
-def read_bounded(path: Path, *, limit: int) -> bytes:
-    """The bytes of ``path``, refused if larger than ``limit`` before any is read.
+def read_bounded(path: Path, *, limit: int,
+                 too_large: Callable[[int], str] | None = None) -> bytes:
+    """The bytes of the regular file ``path``, refused if it holds more than ``limit``.
+
+    The size is taken from the open file (``fstat``) before anything is read, and at
+    most ``limit + 1`` bytes are read, so a file that grows meanwhile, a device or a
+    FIFO never fills the memory or blocks (FIFOs are opened non-blocking and refused).
+
+    Args:
+        too_large: the message for a size over the limit (the limit and how to raise
+            it); by default the size and the limit.
 
     Raises:
-        GraphFileError: the file is missing, unreadable or larger than ``limit``.
+        GraphFileError: not a regular file, too large, or unreadable, naming the file.
     """
+    def refuse(size: int) -> GraphFileError:
+        text = too_large(size) if too_large else f"{size} bytes, more than the {limit} allowed"
+        return GraphFileError(f"{path}: {text}")
+
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
     try:
-        with open(path, "rb") as handle:
-            size = Path(path).stat().st_size
-            if size > limit:
-                raise GraphFileError(f"{path}: {size} bytes, more than the {limit} allowed")
-            data = handle.read(limit + 1)
+        fd = os.open(path, flags)
     except OSError as exc:
         raise GraphFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    if len(data) > limit:  # it grew while being read
-        raise GraphFileError(f"{path}: more than the {limit} bytes allowed")
-    return data
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise GraphFileError(f"{path}: not a regular file")
+        if info.st_size > limit:
+            raise refuse(info.st_size)
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, min(limit + 1 - size, 1 << 24))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise GraphFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+    if size > limit:  # it grew while being read
+        raise refuse(size)
+    return b"".join(chunks)
 
 
 def parse_json(data: bytes, label: str) -> Any:

@@ -19,6 +19,7 @@ from cip_bt.dataset.access import FileAccess
 from cip_bt.dataset.attributes import integer, json_value, number, text
 from cip_bt.dataset.described import check_description, check_edits
 from cip_bt.dataset.layout import (
+    COLOUR,
     FORCE_KEY,
     GRASP,
     POS,
@@ -42,7 +43,7 @@ DEFAULT_ACTION = "s1"
 """The action that demos of a file naming no actions belong to."""
 
 _DEMO = re.compile(r"^demo_(\d{1,9})$")
-_MAPPED = (POS, QUAT, WRENCH_KEY, WIDTH, GRASP, QPOS, FORCE_KEY, TORQUE_KEY)
+_MAPPED = (POS, QUAT, WRENCH_KEY, WIDTH, GRASP, QPOS, FORCE_KEY, TORQUE_KEY, COLOUR)
 
 
 def read_dataset(
@@ -223,7 +224,8 @@ def _demo(access, name, index, mapping: ObsMapping, rate, known, n: int) -> Demo
             raise DatasetError(f"{here}/obs/{key}: {shape[0]} samples, num_samples says {n}")
         arrays[key] = np.asarray(access.read(at), dtype=np.float64)
     states = mapping.states(arrays, n)
-    check_states(states, name=f"{here}/obs")  # validates; the stored values stay bit for bit
+    # validates only: the stored values stay bit for bit
+    check_states(states, name=f"{here}/obs", layout=mapping.layout)
     demo_rate = number(access, where, "rate_hz") or rate
     if demo_rate is None:
         raise DatasetError(
@@ -232,7 +234,8 @@ def _demo(access, name, index, mapping: ObsMapping, rate, known, n: int) -> Demo
         )
     recorded = None
     if demo_rate != CONTROL_RATE_HZ:
-        states = check_states(resample(states, demo_rate, CONTROL_RATE_HZ), name=f"{here}/obs")
+        resampled = resample(states, demo_rate, CONTROL_RATE_HZ)
+        states = check_states(resampled, name=f"{here}/obs", layout=mapping.layout)
         recorded = demo_rate
     action = text(access, where, "action") or DEFAULT_ACTION
     if known is not None and action not in known:

@@ -12,14 +12,16 @@ manifest the same way, the folder fsynced; only then are arrays files no manifes
 removed. A kill at any instant leaves the old inbox or the new one. Stale temporaries of
 a killed save are removed by the next save.
 
-**Reading treats the files as untrusted**: under a shared lock, the manifest's size is
-checked before it is read (:data:`MAX_MANIFEST_BYTES`), its JSON strictly
-(:mod:`cip_bt.documents`), the number of questions (:data:`~cip_bt.inbox.box.MAX_QUESTIONS`),
-every field by type and value, the checksums; the arrays file's size
-(:data:`MAX_ARRAYS_BYTES`), its members' count and declared sizes before anything is
-decompressed, each array's header against its size (:func:`cip_bt.graph.files.read_arrays`),
-and each question's shapes. Every error is one :class:`~cip_bt.errors.GraphFileError`
-line naming the file and the field; nothing is half-loaded.
+**Reading treats the files as untrusted**, as a graph's are: under a shared lock, the
+manifest's size is checked before it is read (:data:`MAX_MANIFEST_BYTES`; only a regular
+file is read), its JSON strictly (:mod:`cip_bt.documents`), the number of questions
+(:data:`~cip_bt.inbox.box.MAX_QUESTIONS`), every field by type and value, the checksums;
+the arrays file within the graph's own limits (:class:`~cip_bt.graph.GraphLimits`: its
+size on disk, its members' count and declared sizes before anything is inflated, each
+array's header against its size, :func:`cip_bt.graph.archive.read_arrays`), and each
+question's shapes. Every error is one :class:`~cip_bt.errors.GraphFileError` line naming
+the file and the field; nothing is half-loaded. Printed, the fields go through
+:func:`cip_bt.text.printable`.
 """
 
 from __future__ import annotations
@@ -44,7 +46,9 @@ from cip_bt.documents import (
     read_bounded,
 )
 from cip_bt.errors import GraphFileError
-from cip_bt.graph.files import read_arrays, write_arrays
+from cip_bt.graph import GraphLimits
+from cip_bt.graph.archive import read_arrays, write_arrays
+from cip_bt.graph.limits import read_limited, resolve
 from cip_bt.inbox.box import MAX_QUESTIONS, Inbox
 from cip_bt.inbox.question import STATUSES, Question
 
@@ -53,9 +57,8 @@ INBOX_FILE = "inbox.json"
 INBOX_VERSION = 1
 """The layout of :data:`INBOX_FILE` this code writes and reads."""
 MAX_MANIFEST_BYTES = 16 * 1024 * 1024
-"""The largest manifest read."""
-MAX_ARRAYS_BYTES = 512 * 1024 * 1024
-"""The largest arrays file read, and the most its members may declare in all."""
+"""The largest manifest read (some 32 kB a question, snapshot included, for
+:data:`~cip_bt.inbox.box.MAX_QUESTIONS`)."""
 
 _ARRAYS = re.compile(r"^inbox-[0-9a-f]{16}\.npz$")
 _TEMPORARY = re.compile(r"^\.(inbox\.json|inbox-[0-9a-f]{16}\.npz)\..*\.tmp$")
@@ -88,19 +91,23 @@ def save_inbox(inbox: Inbox, folder: str | Path) -> Path:
     })
     with folder_lock(folder, exclusive=True) as fd:
         for path in folder.iterdir():
-            if _TEMPORARY.match(path.name):
+            if _TEMPORARY.match(path.name) and _regular(path):
                 path.unlink(missing_ok=True)
         write_atomically(folder / name, arrays)
         write_atomically(folder / INBOX_FILE, manifest, before_rename=lambda: _sync(fd))
         _sync(fd)
         for path in folder.iterdir():
-            if _ARRAYS.match(path.name) and path.name != name:
+            if _ARRAYS.match(path.name) and path.name != name and _regular(path):
                 path.unlink(missing_ok=True)
     return folder / INBOX_FILE
 
 
-def load_inbox(folder: str | Path, *, graph: str) -> Inbox:
+def load_inbox(folder: str | Path, *, graph: str, limits: GraphLimits | None = None) -> Inbox:
     """The inbox saved in ``folder``; an empty one for ``graph`` if it has none.
+
+    Args:
+        limits: how large its arrays file may be (a graph's limits; by default those of
+            :meth:`GraphLimits.from_environment <cip_bt.graph.GraphLimits.from_environment>`).
 
     Raises:
         GraphFileError: anything the module's reading refuses, naming file and field;
@@ -108,8 +115,9 @@ def load_inbox(folder: str | Path, *, graph: str) -> Inbox:
     """
     folder = Path(folder)
     path = folder / INBOX_FILE
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         return Inbox(graph)
+    limits = resolve(limits)
     label = str(path)
     with folder_lock(folder, exclusive=False):
         raw = parse_json(read_bounded(path, limit=MAX_MANIFEST_BYTES), label)
@@ -120,7 +128,7 @@ def load_inbox(folder: str | Path, *, graph: str) -> Inbox:
                 f"{INBOX_VERSION}"
             )
         check_sha256(document, label)
-        arrays = _arrays(folder, document, label)
+        arrays = _arrays(folder, document, label, limits)
     if document["graph"] != graph:
         raise GraphFileError(f"{label}: graph: the inbox of {document['graph']!r}, not {graph!r}")
     entries = expect(document["questions"], list, f"{label}: questions")
@@ -134,12 +142,13 @@ def load_inbox(folder: str | Path, *, graph: str) -> Inbox:
         raise GraphFileError(f"{label}: {exc}") from None
 
 
-def _arrays(folder: Path, document: dict[str, Any], label: str) -> dict[str, np.ndarray]:
+def _arrays(folder: Path, document: dict[str, Any], label: str,
+            limits: GraphLimits) -> dict[str, np.ndarray]:
     name = expect(document["arrays_file"], str, f"{label}: arrays_file")
     if not _ARRAYS.match(name):
         raise GraphFileError(f"{label}: arrays_file: {name!r} is not an inbox arrays file name")
     path = folder / name
-    data = read_bounded(path, limit=MAX_ARRAYS_BYTES)
+    data = read_limited(path, limit=limits.archive_bytes, name="archive_bytes", limits=limits)
     if hashlib.sha256(data).hexdigest() != document["arrays_sha256"]:
         raise GraphFileError(f"{path}: checksum differs from arrays_sha256 in {label}")
     try:
@@ -148,9 +157,7 @@ def _arrays(folder: Path, document: dict[str, Any], label: str) -> dict[str, np.
         raise GraphFileError(f"{path}: not a readable .npz archive ({exc})") from None
     if len(infos) > len(_KINDS) * MAX_QUESTIONS:
         raise GraphFileError(f"{path}: {len(infos)} arrays, more than an inbox holds")
-    if sum(info.file_size for info in infos) > MAX_ARRAYS_BYTES:
-        raise GraphFileError(f"{path}: its arrays declare more than {MAX_ARRAYS_BYTES} bytes")
-    return read_arrays(data, str(path))
+    return read_arrays(data, str(path), limits=limits)
 
 
 def _question(entry: Any, arrays: dict[str, np.ndarray], where: str) -> Question:
@@ -206,6 +213,11 @@ def _check_shapes(arrays: dict[str, np.ndarray], ints: dict[str, int], modalitie
         raise GraphFileError(
             f"{where}: ratio_series: shape {series.shape}, expected {(own, modalities)}"
         )
+
+
+def _regular(path: Path) -> bool:
+    """A regular file, not a link: what a save wrote (anything else is left alone)."""
+    return path.is_file() and not path.is_symlink()
 
 
 def _sync(fd: int | None) -> None:

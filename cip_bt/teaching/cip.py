@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from py_trees.common import Status
 
-from cip_bt.behaviours import TaskBoard
+from cip_bt.behaviours import TaskBoard, unique_namespace
 from cip_bt.compiler import compile_action
 from cip_bt.errors import SessionError
 from cip_bt.graph import MergeMatch, TaskGraph
@@ -122,17 +122,19 @@ class CipSession:
         world.reset(condition, self.next_seed())
         demonstration = self.demonstrate("initial demonstration")
         model = self.repeat_and_encode(demonstration, name="s1")
-        self.graph = TaskGraph.from_action(
-            model, task_name=self.task_name, parameters=self.parameters
+        return self.resume(
+            TaskGraph.from_action(model, task_name=self.task_name, parameters=self.parameters)
         )
-        self.tree = TaskTree(self.graph, world.robot, namespace=f"/cip_bt/{self.task_name}")
-        self.log_edit()
-        return self.graph
 
     def resume(self, graph: TaskGraph) -> TaskGraph:
-        """Go on teaching ``graph`` (a saved one, say), as if :meth:`teach` made it."""
+        """Go on teaching ``graph`` (a saved one, say) in place of :meth:`teach`."""
+        if self.graph is not None and self.graph is not graph:
+            raise SessionError(f"this session teaches {self.graph.name!r} already")
         self.graph = graph
-        self.tree = TaskTree(graph, self.world.robot, namespace=f"/cip_bt/{self.task_name}")
+        # a namespace of its own: sessions of one task may be open side by side
+        namespace = unique_namespace(f"cip_bt/{self.task_name}")
+        self.tree = TaskTree(graph, self.world.robot, namespace=namespace)
+        self.log_edit()
         return graph
 
     def run(
@@ -223,16 +225,14 @@ class CipSession:
     def handle(self, anomaly: AnomalyRecord, *, start: int = 1) -> Choice:
         """Ask the teacher what to do about ``anomaly`` and do it; ``start`` is which
         start of its action in the run the anomaly came in (a loop runs it again)."""
-        graph = self._require_graph()
-        choice = Choice(self.teacher.choose(anomaly, world=self.world, graph=graph))
+        choice = Choice(self.teacher.choose(anomaly, world=self.world, graph=self._require_graph()))
         self.log.add("choice", f"  the user answers: {choice.value}", choice=choice.value)
         self.apply(choice, anomaly, start=start)
         return choice
 
     def apply(self, choice: Choice, anomaly: AnomalyRecord, *, start: int = 1) -> None:
         """Do ``choice`` about ``anomaly``, the robot where it stopped (abort: nothing)."""
-        graph = self._require_graph()
-        if choice == Choice.EXTEND and graph.branch_decision(anomaly) is not None:
+        if choice == Choice.EXTEND and self._require_graph().branch_decision(anomaly) is not None:
             self.add_branch(anomaly, start=start)
         elif choice == Choice.EXTEND:
             self.extend(anomaly, start=start)

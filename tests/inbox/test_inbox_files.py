@@ -5,6 +5,7 @@ graph and inbox saves leave each other's files alone."""
 from __future__ import annotations
 
 import json
+import os
 import zipfile
 
 import numpy as np
@@ -13,7 +14,7 @@ from helpers import ask, pushed
 
 from cip_bt.documents import document_bytes
 from cip_bt.errors import GraphFileError, InboxError
-from cip_bt.graph import TaskGraph, saved_files
+from cip_bt.graph import GraphLimits, TaskGraph, saved_files
 from cip_bt.inbox import INBOX_FILE, Inbox, load_inbox, save_inbox
 from cip_bt.inbox import files as inbox_files
 from cip_bt.policies import TaskPolicies, read_policies, write_policies
@@ -115,11 +116,22 @@ def test_sizes_are_checked_before_anything_is_read_or_decompressed(saved, monkey
     monkeypatch.undo()
     # an archive whose members declare more than the limit in all
     document = json.loads((folder / INBOX_FILE).read_text())
-    monkeypatch.setattr(inbox_files, "MAX_ARRAYS_BYTES", 35_000)
     with zipfile.ZipFile(folder / document["arrays_file"]) as archive:
         declared = sum(i.file_size for i in archive.infolist())
     assert declared > 35_000 > (folder / document["arrays_file"]).stat().st_size
-    with pytest.raises(GraphFileError, match="declare more than 35000 bytes"):
+    with pytest.raises(GraphFileError, match="over the limit of 35,000 .GraphLimits.total_bytes"):
+        load_inbox(folder, graph="grasp", limits=GraphLimits(total_bytes=35_000))
+    monkeypatch.setenv("CIP_BT_MAX_ARCHIVE_BYTES", "1000")  # as the command line sets it
+    with pytest.raises(GraphFileError, match="its size is .* over the limit of 1,000"):
+        load_inbox(folder, graph="grasp")
+
+
+def test_only_regular_files_are_read(saved, tmp_path):
+    folder = saved[0]
+    manifest = folder / INBOX_FILE
+    manifest.rename(tmp_path / "moved.json")
+    os.mkfifo(manifest)  # a reader that opened it blocking would wait for ever
+    with pytest.raises(GraphFileError, match="inbox.json: not a regular file"):
         load_inbox(folder, graph="grasp")
 
 

@@ -28,6 +28,7 @@ CONDITIONS = {
     ),
     "late-part": ("on-time", "late"),
     "conveyor": ("wide-light", "wide-heavy", "small-light", "small-heavy"),
+    "colour-sorting": ("red", "blue"),
 }
 
 
