@@ -111,3 +111,16 @@ def test_inbox_answer_needs_an_id_and_a_choice_unless_the_page_answers(folder, c
     assert main(["inbox", "answer", str(folder), "q1", "--web"]) == EXIT_ERROR
     assert "with --web the page says which question to answer" in capsys.readouterr().err
     assert load_inbox(folder, graph="grasp").get("q1").is_open
+
+
+def test_what_the_inbox_file_says_is_printed_with_its_control_characters_escaped(
+        tmp_path, s1_model, capsys):
+    graph = TaskGraph.from_action(s1_model, task_name="grasp")
+    inbox = Inbox("grasp")
+    ask(inbox, graph, pushed(s1_model), condition="wide\x1b[2J\rq9 [answered]")
+    graph.save(tmp_path)
+    save_inbox(inbox, tmp_path)
+    assert main(["inbox", "show", str(tmp_path), "q1"]) == EXIT_OK
+    shown = capsys.readouterr().out
+    assert "\x1b" not in shown and "\r" not in shown
+    assert "condition wide\\x1b[2J\\rq9 [answered])" in shown

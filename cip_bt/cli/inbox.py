@@ -20,6 +20,7 @@ from pathlib import Path
 from cip_bt.cli.common import EXIT_ERROR, EXIT_OK, check_scene, load
 from cip_bt.cli.tasks import _add_web
 from cip_bt.errors import CliError, InboxError
+from cip_bt.text import printable, printable_lines
 
 
 def cmd_inbox_list(args: argparse.Namespace) -> int:
@@ -27,18 +28,18 @@ def cmd_inbox_list(args: argparse.Namespace) -> int:
     from cip_bt.inbox import group_questions
 
     graph, inbox = _load(args.graph)
-    print(f"{graph.name} (revision {graph.revision}): {len(inbox)} questions, "
+    _say(f"{graph.name} (revision {graph.revision}): {len(inbox)} questions, "
           + ", ".join(f"{n} {k}" for k, n in inbox.counts().items()))
     for question in inbox:
-        print(f"  {question.describe()}")
+        _say(f"  {question.describe()}")
     grouping = group_questions(graph, inbox.open())
     for group in grouping.groups:
         anomaly = group.leader.anomaly()
-        print(f"situation {' '.join(group.ids)}: {anomaly.modality} anomaly in "
+        _say(f"situation {' '.join(group.ids)}: {anomaly.modality} anomaly in "
               f"{anomaly.action} at step {anomaly.t_anomaly} of revision {graph.revision}; "
               f"answer {group.ids[0]}")
     for refused in grouping.refused:
-        print(f"no longer standing: {refused.refusal()}")
+        _say(f"no longer standing: {refused.refusal()}")
     return EXIT_OK
 
 
@@ -48,30 +49,30 @@ def cmd_inbox_show(args: argparse.Namespace) -> int:
 
     graph, inbox = _load(args.graph)
     question = _get(inbox, args.id)
-    print(question.describe())
-    print(f"  asked at revision {question.revision}; {len(question.samples)} samples of the "
+    _say(question.describe())
+    _say(f"  asked at revision {question.revision}; {len(question.samples)} samples of the "
           f"run up to the anomaly ({question.t_anomaly + 1} of {question.action}), "
           f"{len(question.after)} after it ({question.policy})")
     peak = question.ratio_series.max(axis=0)
-    print("  largest D/epsilon in the action: "
+    _say("  largest D/epsilon in the action: "
           + ", ".join(f"{k} {v:.2f}" for k, v in zip(question.ratios, peak, strict=True)))
     if question.snapshot is not None:
         snap = question.snapshot
-        print(f"  snapshot: scene {snap.get('scene')}, condition {snap.get('condition')}, "
+        _say(f"  snapshot: scene {snap.get('scene')}, condition {snap.get('condition')}, "
               f"seed {snap.get('seed')}, at {snap.get('time', 0.0):.2f} s")
     if question.answer is not None:
-        print(f"  {question.status}: {question.answer}")
+        _say(f"  {question.status}: {question.answer}")
     if question.is_open:
         found = replay(graph, question)
         why = found.refusal()
         if why is None:
             now = found.anomaly()
-            print(f"  stands at revision {graph.revision}: {now.modality} anomaly in "
+            _say(f"  stands at revision {graph.revision}: {now.modality} anomaly in "
                   f"{now.action} at step {now.t_anomaly}; answers: extend, refine_auto"
                   + (", refine_user" if graph.nodes[graph.action(now.action).target].kind
                      == "end" else ""))
         else:
-            print(f"  {why}")
+            _say(f"  {why}")
     return EXIT_OK
 
 
@@ -97,8 +98,8 @@ def cmd_inbox_answer(args: argparse.Namespace) -> int:
     folder = Path(args.graph)
     graph.save(folder)  # the graph first: an inbox never says answered before it is
     save_inbox(inbox, folder)
-    print(done.describe())
-    print(graph.summary())
+    _say(done.describe())
+    _say(graph.summary())
     return EXIT_OK
 
 
@@ -117,9 +118,9 @@ def _answer_web(args: argparse.Namespace) -> int:
         options=options, robot=args.robot,
     )
     if ended is not None:
-        print(f"cip-bt inbox: {ended}; what was answered is saved in {args.graph}",
+        _say(f"cip-bt inbox: {ended}; what was answered is saved in {args.graph}",
               file=sys.stderr)
-    print(session.graph.summary() if session.graph else "")
+    _say(session.graph.summary() if session.graph else "")
     return EXIT_ERROR if ended in ("interrupted", "terminated") else EXIT_OK
 
 
@@ -134,7 +135,7 @@ def cmd_inbox_dismiss(args: argparse.Namespace) -> int:
     except InboxError as exc:
         raise CliError(str(exc)) from None
     save_inbox(inbox, Path(args.graph))
-    print(question.describe())
+    _say(question.describe())
     return EXIT_OK
 
 
@@ -152,11 +153,11 @@ def cmd_inbox_clear(args: argparse.Namespace) -> int:
     graph.save(folder)
     save_inbox(inbox, folder)
     for line in clearing.to_dict()["answers"]:
-        print(f"answered {line}")
-    print(f"{len(clearing.answers)} answers, {len(clearing.dismissed)} dismissed, "
+        _say(f"answered {line}")
+    _say(f"{len(clearing.answers)} answers, {len(clearing.dismissed)} dismissed, "
           f"{clearing.checks} checks, {clearing.demonstrations} demonstrations, "
           f"{clearing.ticks / 50.0:.0f} s simulated; {inbox.counts()}")
-    print(graph.summary())
+    _say(graph.summary())
     return EXIT_OK
 
 
@@ -218,9 +219,15 @@ def _scene(args: argparse.Namespace, name: str) -> str:
 
     scene = args.scene or (name if name in SCENES else None)
     if scene is None:
-        raise CliError(f"--scene is needed: graph {name!r} is not named after a scene")
+        raise CliError(f"--scene is needed: graph {printable(name)!r} is not named after a scene")
     check_scene(scene)
     return scene
+
+
+def _say(text: object, **options) -> None:
+    """Print ``text``, each line through :func:`~cip_bt.text.printable`: names, reasons and
+    snapshots come from the inbox's file, which anyone may have written."""
+    print(printable_lines(text), **options)
 
 
 def add_parsers(sub) -> None:
