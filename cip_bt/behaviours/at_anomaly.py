@@ -12,7 +12,7 @@ answer. The other two policies keep the cell safe and, for the second, working:
 
 A policy never resumes the action whose monitor fired, nor any other action: it moves
 only along its own safe path, and only after an anomaly of one of the actions it is
-given (:attr:`AnomalyPolicy.actions`), with no fault or retry limit beside it. Its
+given (its ``actions``), with no fault or retry limit beside it. Its
 first tick takes the robot (it measures and publishes a
 :class:`~cip_bt.records.PolicyRecord` with status "running", commanding nothing, so
 the robot is still held where the anomaly stopped it); it moves from the next tick on;
