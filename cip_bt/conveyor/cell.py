@@ -38,7 +38,8 @@ if TYPE_CHECKING:
 
 OPERATOR_S = 60.0
 """Under hold, how long after the robot stopped an operator comes by [s]: the time a
-question costs the line when nobody stands by (swept by ``benchmarks/conveyor.py``)."""
+question costs the line when nobody stands by (``--operator-s`` of ``cip-bt conveyor`` and
+``benchmarks/conveyor.py``)."""
 SETTLE_TICKS = 25
 """Ticks the world runs on after a run before the part is judged."""
 
