@@ -187,6 +187,11 @@ class Scene(ABC):
         robot's tool centre point (3,) [m]."""
         return
 
+    @property
+    def movables(self) -> dict[str, int]:
+        """The movable objects of the current condition: their PyBullet bodies by name."""
+        return {name: getattr(self, name) for name in self._movables}
+
     def renew_objects(self) -> None:
         """Remove the movable objects and create them afresh (at a parking pose).
 

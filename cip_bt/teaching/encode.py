@@ -8,6 +8,7 @@ the same lines for every method.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -50,9 +51,11 @@ def repeat_and_fit(
     *,
     seed: int,
     components_per_second: float,
+    more: Sequence[np.ndarray] = (),
     **fit_options: Any,
 ) -> ActionModel:
-    """The robot repeats ``demonstration`` from where it is; both trials are encoded.
+    """The robot repeats ``demonstration`` from where it is; both trials are encoded,
+    with the further demonstrations ``more`` of the same action after them.
 
     The caller puts the robot where the repetition starts (the scene restored, or the
     robot brought back to t_alpha) and logs the encoding its own way. ``fit_options``
@@ -67,7 +70,7 @@ def repeat_and_fit(
         n_steps=len(repetition),
     )
     return ActionModel.fit(
-        [demonstration, repetition],
+        [demonstration, repetition, *more],
         seed=seed,
         components_per_second=components_per_second,
         **fit_options,

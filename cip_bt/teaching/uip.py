@@ -156,10 +156,25 @@ class UipSession(CipSession):
         tick = ticks[0]
         return Sensed(tick, anomaly.action, int(anomaly.t_thresh), anomaly.modality, hand[tick])
 
-    def check(self, condition: str) -> Execution:
-        """A programming run on ``condition`` that the user watches without pressing."""
-        self.world.reset(condition, self.next_seed())
-        execution = execute(self._unwatched(), self.world)
+    def check(
+        self,
+        condition: str,
+        *,
+        seed: int | None = None,
+        watch: Callable[[World], object] | None = None,
+    ) -> Execution:
+        """A programming run on ``condition`` that the user watches without pressing.
+
+        Args:
+            condition: the scene's condition.
+            seed: the placement; a fresh one by default.
+            watch: called after every tick with the world (what the user sees); what it
+                returns is ignored.
+        """
+        self.world.reset(condition, self.next_seed() if seed is None else seed)
+        world = self.world
+        until = None if watch is None else (lambda: bool(watch(world)) and False)
+        execution = execute(self._unwatched(), world, until=until)
         self.executions.append(execution)
         self.log.add("run", "  check " + execution.describe(), **execution.to_dict())
         return execution

@@ -11,6 +11,11 @@ are no decision states: any step of any solution can be an entry point, which is
 makes the method prone to perceptual aliasing. Each switch is recorded as a
 :class:`~cip_bt.teaching.sbp.switches.Transition`.
 
+A transition that does not arrive fails. How long it may take is, by default, the
+duration of the solution it enters: in that time the robot could have executed that
+whole solution, so a state of it still not reached is out of the robot's reach (the
+hand blocked by the table or an object). ``arrival_ticks`` sets a fixed limit instead.
+
 A solution already executed stays a candidate: the paper's pool has no memory.
 ``exclude_visited=True`` leaves out every solution already executed in this run (a
 departure from Sect. 2.3, kept as an option to measure its effect).
@@ -41,8 +46,6 @@ ARRIVAL_POSITION = 0.005
 """The robot has reached an entry state when it is this close [m] ..."""
 ARRIVAL_ANGLE = math.radians(3.0)
 """... and turned to within this angle of it."""
-MAX_TRANSITION_TICKS = 150
-"""A transition to an entry state that takes longer than 3 s fails."""
 
 
 class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
@@ -54,7 +57,9 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
     on a fault. The robot is held in every failure and when stopped while RUNNING;
     :attr:`reason` says why, :attr:`fault` holds faults (robot calls through
     :class:`~cip_bt.behaviours.robot_io.RobotIO`, a corrupted solution refused before
-    anything is commanded, a hold that raised), :attr:`transitions` every switch made.
+    anything is commanded, a hold that raised), :attr:`transitions` every switch made,
+    :attr:`arrivals` the ticks each took to reach its entry state (None while it
+    approaches, or when it never did).
     Faults are published on :attr:`board` like those of a compiled task.
 
     Args:
@@ -65,6 +70,8 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         max_switches: how many switches one execution may make.
         exclude_visited: leave solutions already executed in this run out of the
             entry-point search (not the paper's pool; off by default).
+        arrival_ticks: ticks a transition may take to arrive; None (the default): the
+            number of steps of the solution it enters.
         board: where faults are published; by default a board of its own at a fresh
             namespace, released by ``shutdown()`` (or when the pool is collected).
     """
@@ -78,6 +85,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         consecutive: int = DEFAULT_CONSECUTIVE,
         max_switches: int = 2,
         exclude_visited: bool = False,
+        arrival_ticks: int | None = None,
         board: TaskBoard | None = None,
     ) -> None:
         super().__init__(name=name)
@@ -93,11 +101,15 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.io = RobotIO(robot, node=name, board=self.board)
         self.max_switches = int(check_scalar(max_switches, "max_switches", int, min_val=0))
         self.exclude_visited = bool(check_scalar(exclude_visited, "exclude_visited", bool))
+        if arrival_ticks is not None:
+            check_scalar(arrival_ticks, "arrival_ticks", int, min_val=1)
+        self.arrival_ticks = arrival_ticks
         self.factors = [full_whitening(m) for m in self.solutions]
         self.monitors = [AnomalyMonitor(m, consecutive=consecutive) for m in self.solutions]
         self.current = 0
         self.step = 0
         self.transitions: list[Transition] = []
+        self.arrivals: list[int | None] = []
         self.fault: FaultRecord | None = None
         self.anomaly: Anomaly | None = None
         self.reason = ""
@@ -111,6 +123,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self.current = 0
         self.step = 0
         self.transitions = []
+        self.arrivals = []
         self.fault = None
         self.anomaly = None
         self.reason = ""
@@ -197,6 +210,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
             approach[_GRIPPER] = self._commanded[_GRIPPER]
         self._approach = approach
         self._approach_ticks = 0
+        self.arrivals.append(None)
         self.io.command(self._approach, self.step)
         self.feedback_message = (
             f"{found.modality} anomaly: switching to solution {solution} at step {step}"
@@ -210,10 +224,12 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         near = np.linalg.norm(x[POSITION] - target[POSITION]) <= ARRIVAL_POSITION
         turned = quat_angle(x[ORIENTATION], target[ORIENTATION]) <= ARRIVAL_ANGLE
         if near and turned:
+            self.arrivals[-1] = self._approach_ticks
             self._approach = None
             self.feedback_message = f"tracking solution {self.current} from step {self.step}"
             return Status.RUNNING
-        if self._approach_ticks >= MAX_TRANSITION_TICKS:
+        limit = self.arrival_ticks or self.solutions[self.current].n_steps
+        if self._approach_ticks >= limit:
             return self._fail("the entry state of the alternative solution was not reached")
         self.io.command(target, self.step)
         return Status.RUNNING

@@ -1,12 +1,13 @@
 """SbpSession: sequential batch programming (SBP, Sect. 2.3 and 6.2), the first baseline.
 
 Teaching and execution are separate phases. The teacher first demonstrates every
-solution, one per condition, each followed by its robot repetition and encoded as an
-action of a solution pool. Execution runs the nominal solution; at an anomaly a
-:class:`~cip_bt.teaching.sbp.pool.SolutionPool` switches to the nearest state, in
-Mahalanobis distance, of any other solution and continues from there. A user who checks
-the pool and sees a condition fail may :meth:`SbpSession.replace` its solution with a
-new demonstration.
+solution, one per condition, several times if asked (``demonstrations``, each from home
+with the objects set out afresh); the robot repeats the first demonstration, and all of
+them are encoded together as one action of a solution pool. Execution runs the nominal
+solution; at an anomaly a :class:`~cip_bt.teaching.sbp.pool.SolutionPool` switches to
+the nearest state, in Mahalanobis distance, of any other solution and continues from
+there. A user who checks the pool and sees a condition fail may
+:meth:`SbpSession.replace` its solution with as many new demonstrations.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from cip_bt.teaching.log import SessionLog
 from cip_bt.teaching.sbp.pool import SolutionPool
 from cip_bt.teaching.sbp.switches import Transition
 from cip_bt.teaching.teacher import Teacher
+from cip_bt.validation import check_scalar
 
 if TYPE_CHECKING:
     from cip_bt.sim import World
@@ -46,6 +48,10 @@ class SbpSession:
         noise_floor: the sensor-resolution floor the solutions are encoded with
             (:data:`~cip_bt.learning.noise.DEFAULT_NOISE_FLOOR` by default).
         fit_options: further keywords for :meth:`ActionModel.fit`.
+        demonstrations: demonstrations of each solution (the robot repeats the first).
+        arrival_ticks: how long a switch may take to reach its entry state
+            (:class:`~cip_bt.teaching.sbp.pool.SolutionPool`); None: the duration of
+            the solution it enters.
 
     Attributes:
         solutions: the encoded solutions, the nominal one first.
@@ -67,7 +73,12 @@ class SbpSession:
         exclude_visited: bool = False,
         noise_floor: np.ndarray | None = None,
         fit_options: dict[str, Any] | None = None,
+        demonstrations: int = 1,
+        arrival_ticks: int | None = None,
     ) -> None:
+        check_scalar(demonstrations, "demonstrations", int, min_val=1)
+        self.demonstrations = demonstrations
+        self.arrival_ticks = arrival_ticks
         self.world = world
         self.exclude_visited = bool(exclude_visited)
         self.noise_floor = noise_floor
@@ -114,21 +125,30 @@ class SbpSession:
         return self.solutions[index]
 
     def demonstrate_solution(self, condition: str) -> ActionModel:
-        """One demonstration of ``condition`` from home, its repetition, their encoding."""
+        """The demonstrations of ``condition`` from home, the repetition of the first in
+        its placement, all encoded together."""
         world = self.world
-        world.reset(condition, self.next_seed())
-        what = f"the user demonstrates the solution for {condition}"
-        demonstration = demonstrate(world, self.teacher, self.log, what, condition=condition)
+        first_seed = self.next_seed()
+        trials = []
+        for number in range(self.demonstrations):
+            world.reset(condition, first_seed if number == 0 else self.next_seed())
+            what = f"the user demonstrates the solution for {condition}"
+            if self.demonstrations > 1:
+                what += f" ({number + 1} of {self.demonstrations})"
+            trials.append(demonstrate(world, self.teacher, self.log, what, condition=condition))
+        if self.demonstrations > 1:  # the repetition in the first one's placement
+            world.reset(condition, first_seed)
         self.teacher.restore(world)
         options = dict(self.fit_options)
         if self.noise_floor is not None:
             options["noise_floor"] = self.noise_floor
         return repeat_and_fit(
             world,
-            demonstration,
+            trials[0],
             self.log,
             seed=self.seed,
             components_per_second=self.components_per_second,
+            more=trials[1:],
             **options,
         )
 
@@ -140,6 +160,7 @@ class SbpSession:
             robot=self.world.robot,
             consecutive=self.consecutive,
             exclude_visited=self.exclude_visited,
+            arrival_ticks=self.arrival_ticks,
         )
         return py_trees.composites.Sequence(
             "sbp", memory=True, children=[pool, py_trees.behaviours.Success(name="end")]
@@ -168,6 +189,7 @@ class SbpSession:
             fault=pool.fault,
             details={
                 "transitions": [t.to_dict() for t in pool.transitions],
+                "arrivals": list(pool.arrivals),
                 "reason": pool.reason,
             },
         )

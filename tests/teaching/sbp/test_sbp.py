@@ -131,3 +131,40 @@ def test_a_visited_solution_stays_a_candidate_unless_excluded(pool):
     excluding = run(exclude_visited=True)
     assert [t.to_solution for t in excluding.transitions] == [1]
     assert "no other solution" in excluding.reason
+
+
+def _blocked(pool, **options):
+    """A switch to the small solution whose entry the hand never reaches (held 5 cm off);
+    the pool, and the ticks from the switch to the end."""
+    wide, small = pool
+    robot = FakeRobot(initial=wide.mean[0]).override("g", SMALL_OBJECT, start=SMALL_FROM)
+    node = SolutionPool("pool", solutions=pool, robot=robot, **options)
+    while not node.transitions and node.status != Status.FAILURE:
+        node.tick_once()
+        robot.step()
+    switched = robot.t
+    robot.deviate("z", 0.05, start=switched)
+    tick_until_done(node, step=robot.step)
+    return node, robot.t - switched
+
+
+def test_a_switch_that_does_not_arrive_fails_after_the_entered_solutions_duration(pool):
+    node, ticks = _blocked(pool)
+    assert node.status == Status.FAILURE
+    assert node.reason == "the entry state of the alternative solution was not reached"
+    assert node.arrivals == [None]
+    assert ticks == node.solutions[1].n_steps  # the default: the entered solution's duration
+    short, ticks = _blocked(pool, arrival_ticks=20)
+    assert short.status == Status.FAILURE and short.arrivals == [None] and ticks == 20
+    with pytest.raises(ValueError, match="arrival_ticks must be >= 1"):
+        robot = FakeRobot(initial=pool[0].mean[0])
+        SolutionPool("pool", solutions=pool, robot=robot, arrival_ticks=0)
+
+
+def test_a_switch_that_arrives_records_how_long_it_took(pool):
+    wide, small = pool
+    robot = FakeRobot(initial=wide.mean[0]).override("g", SMALL_OBJECT, start=SMALL_FROM)
+    node = SolutionPool("pool", solutions=pool, robot=robot)
+    tick_until_done(node, step=robot.step)
+    assert len(node.arrivals) == len(node.transitions) >= 1
+    assert all(a is not None and a >= 1 for a in node.arrivals)
