@@ -3,7 +3,9 @@
 ``cip-bt study`` runs the study (its settings: users, executions, seed, workers, the
 protocol, the threshold floor, SBP's exclusion of visited solutions, the methods and
 tasks) and writes its outputs; ``--sweep NAME`` runs one of the sweeps instead;
-``--report DIR`` writes DIR/report.md again from the results, variants and sweeps there.
+``--report DIR`` writes DIR/report.md again from the results, variants and sweeps there;
+``--check DIR`` reruns a seeded sample of DIR's programs and says, program by program,
+whether they agree with results.json (exit code 1 if any does not).
 ``--backend ray [--address ADDR]`` runs the jobs on a Ray cluster instead of local worker
 processes; the results are the same.
 """
@@ -18,7 +20,18 @@ from pathlib import Path
 from cip_bt.cli.common import EXIT_OK, add_backend_options, backend_of
 from cip_bt.errors import CliError
 
-SWEEP_NAMES = ("uip-press", "sbp-floor", "sbp-spacing", "turn", "cip-e", "cip-alpha")
+EXIT_DIFFERS = 1
+"""``cip-bt study --check``: a rerun program did not agree with the shipped results."""
+SWEEP_NAMES = (
+    "uip-press",
+    "uip-belief",
+    "sbp-timeout",
+    "sbp-floor",
+    "sbp-spacing",
+    "turn",
+    "cip-e",
+    "cip-alpha",
+)
 """The sweeps ``cip-bt study --sweep`` runs (cip_bt.study.sweeps.SWEEPS; named here so that
 the parser does not load the simulation)."""
 
@@ -34,6 +47,8 @@ def cmd_study(args: argparse.Namespace) -> int:
             raise CliError(f"{args.report}: no results.json to write a report from")
         print(f"== wrote {rewrite_report(Path(args.report))}")
         return EXIT_OK
+    if args.check is not None:
+        return _check(args)
     config = _config(args)
     backend = backend_of(args, workers=config.workers)
     started = time.perf_counter()
@@ -53,6 +68,31 @@ def cmd_study(args: argparse.Namespace) -> int:
         print(f"== {result.campaign.summary()}")
     print(f"== {time.perf_counter() - started:.0f} s; results in {out}")
     return EXIT_OK
+
+
+def _check(args: argparse.Namespace) -> int:
+    """``--check DIR``: rerun a sample of DIR's programs, compare, write check.json."""
+    from cip_bt.progress import ProgressLines
+    from cip_bt.study.check import CHECK_PER_METHOD, check_lines, run_check
+
+    folder = Path(args.check)
+    if not (folder / "results.json").exists():
+        raise CliError(f"{args.check}: no results.json to check")
+    per_method = args.sample if args.sample is not None else CHECK_PER_METHOD
+    if per_method < 1:
+        raise CliError(f"--sample must be at least 1, got {per_method}")
+    backend = backend_of(args, workers=args.workers)
+    started = time.perf_counter()
+    record = run_check(
+        folder, per_method=per_method, backend=backend, progress=ProgressLines(print)
+    )
+    record["wall_time_s"] = time.perf_counter() - started
+    out = Path(args.out or "out/check")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "check.json").write_text(json.dumps(record, indent=2) + "\n")
+    print("\n".join(check_lines(record)))
+    print(f"== {record['wall_time_s']:.0f} s; the check in {out / 'check.json'}")
+    return EXIT_OK if all(row["agrees"] for row in record["programs"]) else EXIT_DIFFERS
 
 
 def _config(args: argparse.Namespace):
@@ -135,5 +175,19 @@ def add_parsers(sub) -> None:
         default=None,
         metavar="DIR",
         help="write DIR/report.md again from its results, variants and sweeps",
+    )
+    add(
+        "--check",
+        default=None,
+        metavar="DIR",
+        help="rerun a seeded sample of DIR's programs and compare them with its "
+        "results.json (exit code 1 if any differs); check.json goes to --out "
+        "(default out/check)",
+    )
+    add(
+        "--sample",
+        type=int,
+        default=None,
+        help="with --check: programs of each method to rerun (default 2)",
     )
     study.set_defaults(func=cmd_study)

@@ -11,10 +11,14 @@ progress). Three backends:
 
 A job whose worker process dies raises :class:`WorkerDied` from :meth:`Backend.result`;
 the campaign then runs the job again. Any other error of a job propagates as it is.
+
+Worker processes start with :data:`~cip_bt.study.machine.WORKER_ENV` in their
+environment (one BLAS and OpenMP thread), on either backend.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 from collections import deque
@@ -25,6 +29,7 @@ from types import TracebackType
 from typing import Any, Protocol
 
 from cip_bt.study.jobs import Job, run_program
+from cip_bt.study.machine import WORKER_ENV, worker_environment
 from cip_bt.study.results import ProgramResult
 
 BACKENDS = ("local", "ray")
@@ -125,12 +130,20 @@ class LocalPool:
         self.workers = workers or os.cpu_count() or 1
         self.program = program
         self._pool: ProcessPoolExecutor | None = None
+        self._environment: contextlib.ExitStack | None = None
 
     def __enter__(self) -> LocalPool:
+        self._environment = contextlib.ExitStack()
+        self._environment.enter_context(worker_environment())  # workers start with it
         return self
 
     def __exit__(self, exc_type: object, *exc: object) -> None:
-        self._close(stop=exc_type is not None)
+        try:
+            self._close(stop=exc_type is not None)
+        finally:
+            if self._environment is not None:
+                self._environment.close()
+                self._environment = None
 
     def _close(self, *, stop: bool = False) -> None:
         """Shut the pool down; ``stop`` ends running jobs at once (an error, Ctrl-C)."""
@@ -223,7 +236,9 @@ class RayCluster:
         if not self.workers:
             self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
         # no retries inside Ray: the campaign resubmits, and so knows and says which
-        self._task = ray.remote(num_cpus=1, max_retries=0)(_run)
+        # the task's own environment: whoever started the instance, its workers get it
+        env = {"env_vars": dict(WORKER_ENV)}
+        self._task = ray.remote(num_cpus=1, max_retries=0, runtime_env=env)(_run)
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -1,8 +1,10 @@
 """A study's unit of work: one Job per (user, task, method), and run_program, which runs it.
 
 Every program runs in its own fresh world, seeded from the study seed, the user and the
-task alone; so a job gives the same result on whichever worker, process or machine it
-runs, and in whatever order.
+task alone, with its BLAS and OpenMP threads pinned (:func:`~cip_bt.study.machine.pinned`);
+so a job gives the same result on whichever worker or process it runs, and in whatever
+order. What it computed with is recorded with its result
+(:func:`~cip_bt.study.machine.environment`): another machine may round otherwise.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cip_bt.study.config import StudyConfig
+from cip_bt.study.machine import environment, pinned
 from cip_bt.study.programming import evaluate, program
 from cip_bt.study.results import ProgramResult
 from cip_bt.study.users import SimulatedUser, task_key
@@ -34,7 +37,7 @@ class Job:
     @property
     def simulated_user(self) -> SimulatedUser:
         """The user who programs."""
-        return SimulatedUser(index=self.user, study_seed=self.config.seed, fixed=self.config.fixed)
+        return self.config.user(self.user)
 
     @property
     def user_seed(self) -> int:
@@ -71,7 +74,15 @@ def study_world(task: str, *, seed: int, spacing: float | None = None) -> World:
 
 
 def run_program(job: Job) -> ProgramResult:
-    """Program ``job.task`` with ``job.method`` as user ``job.user``, then evaluate it."""
+    """Program ``job.task`` with ``job.method`` as user ``job.user``, then evaluate it;
+    with pinned threads, its environment recorded."""
+    with pinned():
+        result = _run_program(job)
+        result.environment = environment()  # at the end: every library is loaded then
+    return result
+
+
+def _run_program(job: Job) -> ProgramResult:
     started = time.perf_counter()
     result = ProgramResult(user=job.user, task=job.task, method=job.method, success=False)
     save_graph = Path(job.save_graph) if job.save_graph else None

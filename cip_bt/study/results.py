@@ -41,6 +41,8 @@ class ProgramResult:
         rounds: the programming rounds the user ran, the executions used and why they
             stopped (:func:`~cip_bt.study.budget.checking_rounds`).
         thresholds: every action's thresholds, Eq. 4's raw value and the one used.
+        environment: what the worker computed with
+            (:func:`~cip_bt.study.machine.environment`).
         series: the first demonstration and its repetition (not in results.json; the
             study computes the spread of users' demonstrations from them).
     """
@@ -59,6 +61,7 @@ class ProgramResult:
     error: str = ""
     rounds: dict[str, Any] = field(default_factory=dict)
     thresholds: list[dict[str, Any]] = field(default_factory=list)
+    environment: dict[str, Any] = field(default_factory=dict)
     series: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
@@ -72,6 +75,18 @@ class ProgramResult:
     def runs(self) -> int:
         """All task executions of the program: programming and evaluation."""
         return self.programming_runs + len(self.executions)
+
+
+def first_press(program: ProgramResult) -> dict[str, Any] | None:
+    """The first press a UIP user made, or None."""
+    made = [r for r in program.details.get("presses", []) if r.get("pressed")]
+    return made[0] if made else None
+
+
+def before_close(press: Mapping[str, Any]) -> bool:
+    """Was the press before the fingers were seen to start closing?"""
+    close = press.get("cue_ticks", {}).get("close")
+    return close is None or press["tick"] < close
 
 
 @dataclass
@@ -275,10 +290,12 @@ class StudyResult:
                 "population": self.population,
                 "wall_time_s": self.seconds,
                 "executions_total": sum(p.runs for p in self.programs),
-                "programs": [
-                    p.to_dict()
-                    for p in sorted(self.programs, key=lambda p: (p.task, p.method, p.user))
-                ],
+                **_shared_environments(
+                    [
+                        p.to_dict()
+                        for p in sorted(self.programs, key=lambda p: (p.task, p.method, p.user))
+                    ]
+                ),
             }
         )
 
@@ -292,7 +309,13 @@ class StudyResult:
             if key not in data:
                 raise ValueError(f"study results need {key!r}; got {sorted(data)}")
         names = [f.name for f in fields(ProgramResult) if f.name != "series"]
-        programs = [ProgramResult(**{k: p[k] for k in names if k in p}) for p in data["programs"]]
+        shared = list(data.get("environments", []))
+        programs = [
+            ProgramResult(**{k: p[k] for k in names if k in p}) for p in data["programs"]
+        ]
+        for program in programs:
+            if isinstance(program.environment, int):
+                program.environment = dict(shared[program.environment])
         programs.sort(key=lambda p: (p.user, p.task, p.method))
         return cls(
             config=StudyConfig.from_dict(dict(data["config"])),
@@ -301,3 +324,19 @@ class StudyResult:
             users=list(data.get("users", [])),
             population=dict(data.get("population", {})),
         )
+
+
+def _shared_environments(programs: list[dict[str, Any]]) -> dict[str, Any]:
+    """results.json keeps each distinct worker environment once, under ``environments``;
+    a program names its own by its index there."""
+    import json
+
+    shared: list[dict[str, Any]] = []
+    keys: list[str] = []
+    for program in programs:
+        key = json.dumps(program.get("environment", {}), sort_keys=True)
+        if key not in keys:
+            keys.append(key)
+            shared.append(program.get("environment", {}))
+        program["environment"] = keys.index(key)
+    return {"environments": shared, "programs": programs}

@@ -23,7 +23,6 @@ from cip_bt.study.jobs import Job, jobs_for, run_program, study_world
 from cip_bt.study.outputs import write_outputs
 from cip_bt.study.population import demonstration_spread
 from cip_bt.study.results import ProgramResult, StudyResult
-from cip_bt.study.users import SimulatedUser
 
 __all__ = [
     "RETRIES",
@@ -190,10 +189,7 @@ def run_study(
     graphs = Path(out) / "graphs" if out is not None else None
     backend = backend if backend is not None else make_backend("local", workers=config.workers)
     campaign = run_campaign(jobs_for(config, graphs=graphs), backend=backend, progress=progress)
-    users = [
-        SimulatedUser(index=u, study_seed=config.seed, fixed=config.fixed).profile.to_dict()
-        for u in range(config.users)
-    ]
+    users = [config.user(u).profile.to_dict() for u in range(config.users)]
     result = StudyResult(
         config=config,
         programs=campaign.programs,
@@ -203,8 +199,8 @@ def run_study(
         campaign=campaign,
     )
     if out is not None:
-        write_outputs(result, Path(out))
         campaign.write(Path(out))
+        write_outputs(result, Path(out))
     return result
 
 
