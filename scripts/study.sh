@@ -1,19 +1,26 @@
 #!/usr/bin/env bash
 # Runs what docs/study holds, from a fresh clone: the default study, its variants and its
 # sweeps, one after another, into $STUDY_OUT (default out/study), then writes its report.md
-# again with all of them. Arguments (e.g. --workers 2) go to every run.
+# again with all of them. Arguments (e.g. --workers 2) go to every run. $CIP_BT names an
+# installed cip-bt to run instead of setting up .venv.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-"$root/scripts/setup-env.sh"
 cd "$root"
+if [ -z "${CIP_BT:-}" ]; then
+    "$root/scripts/setup-env.sh"
+    CIP_BT=.venv/bin/cip-bt
+fi
 out="${STUDY_OUT:-out/study}"
-study() { .venv/bin/cip-bt study "$@"; }
+study() { $CIP_BT study "$@"; }
+# the default study (equal budgets), then the paper's protocols for all three methods
 study --out "$out" "$@"
-study --floors off --out "$out/variants/floors-off" "$@"
-# the paper's protocols change only SBP's and UIP's; exclude-visited only SBP's
-study --protocol paper --methods SBP,UIP --out "$out/variants/paper" "$@"
-study --exclude-visited --methods SBP --out "$out/variants/sbp-exclude-visited" "$@"
+study --protocol paper --out "$out/variants/paper" "$@"
 # the sweeps with as many users as docs/study's were run with
+study --sweep uip-belief --users 10 --out "$out/sweeps/uip-belief" "$@"
+study --sweep sbp-timeout --users 5 --out "$out/sweeps/sbp-timeout" "$@"
+study --floors off --out "$out/variants/floors-off" "$@"
+# exclude-visited changes only SBP's
+study --exclude-visited --methods SBP --out "$out/variants/sbp-exclude-visited" "$@"
 study --sweep uip-press --users 3 --out "$out/sweeps/uip-press" "$@"
 for sweep in sbp-floor sbp-spacing; do
     study --sweep "$sweep" --users 5 --out "$out/sweeps/$sweep" "$@"
@@ -21,4 +28,7 @@ done
 for sweep in turn cip-e cip-alpha; do
     study --sweep "$sweep" --users 3 --out "$out/sweeps/$sweep" "$@"
 done
+# three times the paper's participants, the paper's protocols; its first 21 users are
+# the paper variant's
+study --protocol paper --users 63 --out "$out/variants/paper-63" "$@"
 study --report "$out"

@@ -82,6 +82,35 @@ def checking_rounds(
     return {"rounds": trace, "executions": used, "stopped": "patience"}
 
 
+def user_rounds(
+    run: Callable[[str], dict[str, Any]],
+    user: SimulatedUser,
+    config: StudyConfig,
+    conditions: Sequence[str],
+) -> dict[str, Any]:
+    """The equal protocol's rounds (:func:`checking_rounds`): the other conditions first,
+    the nominal one last, within the user's patience and the budget."""
+    return checking_rounds(
+        run,
+        [*conditions[1:], conditions[0]],
+        rounds=rounds_for(user, config, conditions),
+        clean_rounds=config.budget.clean_rounds,
+        executions=config.budget.executions,
+    )
+
+
+def once(
+    run: Callable[[str], dict[str, Any]], conditions: Sequence[str], *, stopped: str
+) -> dict[str, Any]:
+    """The paper's protocols: one programming execution of each of ``conditions`` and
+    nothing more; ``stopped`` says why the user stopped."""
+    done = checking_rounds(
+        run, conditions, rounds=1, clean_rounds=1, executions=len(conditions)
+    )
+    done["stopped"] = stopped
+    return done
+
+
 def rounds_for(user: SimulatedUser, config: StudyConfig, conditions: Sequence[str]) -> int:
     """The rounds a user runs at most: their patience, within the budget's executions."""
     per_round = max(1, len(conditions))

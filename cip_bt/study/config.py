@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cip_bt.validation import check_scalar
+
+if TYPE_CHECKING:
+    from cip_bt.study.users import SimulatedUser
 
 TASKS = ("reorientation", "contact-sorting")
 """Task 1 and task 2 of the paper (Sect. 6.4), as simulated scenes."""
@@ -30,6 +33,11 @@ protocol allows; ``paper``: SBP without checking, UIP with one press and no retr
 class Budget:
     """The allowance every user has for one program, whatever the method.
 
+    The demonstrations are as many as the executions: every programming execution may
+    end in one (an answer to the robot, a press, a replaced solution), and an SBP user's
+    first pool (up to 4 demonstrations of each of 2 solutions) leaves room to replace a
+    solution. So the allowance binds CIP and UIP by their executions and patience alone.
+
     Attributes:
         demonstrations: demonstrations a user gives at most (initial ones included).
         executions: programming executions a user runs at most (checks, runs during
@@ -38,7 +46,7 @@ class Budget:
             condition was visibly done.
     """
 
-    demonstrations: int = 4
+    demonstrations: int = 12
     executions: int = 12
     clean_rounds: int = 2
 
@@ -72,6 +80,11 @@ class StudyConfig:
         alpha: where CIP's decision state goes, t_alpha = t_thresh + alpha e (Eq. 5).
         press_offset: impose every UIP press at t_sense plus this [s] (the uip-press
             sweep); None: users press from what they see.
+        sight_share: the share of users who believe the robot can tell the conditions
+            apart as soon as they can see them (the uip-belief sweep), the other beliefs
+            sharing the rest equally; None: every belief alike (1/4).
+        sbp_timeout: how long [s] an SBP switch may take to reach its entry state (the
+            sbp-timeout sweep); None: the duration of the solution it enters.
         fixed: user parameters set for every user, as (name, value) pairs.
     """
 
@@ -90,6 +103,8 @@ class StudyConfig:
     consecutive: int = 30
     alpha: float = 1.0 / 3.0
     press_offset: float | None = None
+    sight_share: float | None = None
+    sbp_timeout: float | None = None
     fixed: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
@@ -114,11 +129,28 @@ class StudyConfig:
             raise ValueError(f"consecutive must be at least 1, got {self.consecutive}")
         if not 0.0 < self.alpha < 1.0:
             raise ValueError(f"alpha must be in (0, 1), got {self.alpha}")
+        if self.sight_share is not None and not 0.0 <= self.sight_share <= 1.0:
+            raise ValueError(f"sight_share must be in [0, 1], got {self.sight_share}")
+        if self.sbp_timeout is not None and not self.sbp_timeout > 0:
+            raise ValueError(f"sbp_timeout must be > 0, got {self.sbp_timeout}")
         from cip_bt.study.users import POPULATION
 
         unknown = sorted({name for name, _ in self.fixed} - set(POPULATION))
         if unknown:
             raise ValueError(f"unknown user parameters {unknown}; valid: {', '.join(POPULATION)}")
+
+    def user(self, index: int) -> SimulatedUser:
+        """The study's user ``index``: their seed, fixed parameters and distributions."""
+        from cip_bt.study.distributions import Weighted
+        from cip_bt.study.perception import BELIEFS
+        from cip_bt.study.users import SimulatedUser
+
+        population: tuple[tuple[str, Weighted], ...] = ()
+        if self.sight_share is not None:
+            rest = (1.0 - self.sight_share) / (len(BELIEFS) - 1)
+            weights = tuple(self.sight_share if b == "sight" else rest for b in BELIEFS)
+            population = (("belief", Weighted(BELIEFS, weights)),)
+        return SimulatedUser(index, self.seed, fixed=self.fixed, population=population)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values for results.json."""

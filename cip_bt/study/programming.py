@@ -11,9 +11,10 @@ each method has its own protocol (``protocol="equal"``, the default):
 * **CIP**: the first demonstration on the nominal condition; then monitored executions
   in rounds, the user answering the robot at every anomaly (extend or refine, the
   :class:`~cip_bt.teaching.ScriptedTeacher`'s rule).
-* **SBP**: one demonstration (and robot repetition) per condition into the solution
-  pool, up front; then the user checks the pool in rounds, and replaces the solution of
-  a condition that failed with a new demonstration of it.
+* **SBP**: each condition's solution into the solution pool, up front, from the
+  user's several demonstrations of it (a user parameter) and the robot's repetition of
+  the first; then the user checks the pool in rounds, and replaces the solution of a
+  condition that failed with as many new demonstrations of it.
 * **UIP**: the first demonstration; then executions in rounds, not monitored (in UIP the
   robot detects nothing itself while programming). The user knows the other condition
   needs another behaviour, so in its first execution they watch and press the button
@@ -21,8 +22,10 @@ each method has its own protocol (``protocol="equal"``, the default):
   check, the next execution of the failing condition is again one with a press, at a
   later cue.
 
-``protocol="paper"`` is the paper's strict protocols: CIP as above, SBP without
-checking (its demonstrations only), UIP with one press and no check or retry.
+``protocol="paper"`` is the paper's strict protocols, the programs then evaluated with
+the user absent (as every evaluation here is): CIP with its first demonstration and one
+monitored execution of every other condition (answering the anomaly it raises), SBP
+without checking (its demonstrations only), UIP with one press and no check or retry.
 
 The sessions are imported inside the functions, which run in the worker processes.
 """
@@ -35,10 +38,10 @@ from typing import TYPE_CHECKING, Any
 
 from cip_bt.study.budget import (
     BudgetedTeacher,
-    checking_rounds,
     fit_options,
     graph_session_options,
-    rounds_for,
+    once,
+    user_rounds,
 )
 from cip_bt.study.config import StudyConfig
 from cip_bt.study.pressing import program_uip
@@ -106,13 +109,10 @@ def program_cip(world, teacher, user, result, config, conditions) -> Any:
             out["answer"] = session.log.of("choice")[-1].data["choice"]
         return out
 
-    result.rounds = checking_rounds(
-        run,
-        [*conditions[1:], conditions[0]],
-        rounds=rounds_for(user, config, conditions),
-        clean_rounds=config.budget.clean_rounds,
-        executions=config.budget.executions,
-    )
+    if config.protocol == "paper":
+        result.rounds = once(run, conditions[1:], stopped="one execution")
+    else:
+        result.rounds = user_rounds(run, user, config, conditions)
     result.programming_runs = result.rounds["executions"]
     result.interactions = session.log.count("choice")
     return session
@@ -131,9 +131,11 @@ def program_sbp(world, teacher, user, result, config, conditions) -> Any:
         exclude_visited=config.exclude_visited,
         noise_floor=DEFAULT_NOISE_FLOOR * config.sbp_noise_floor_scale,
         fit_options=fit_options(config),
+        demonstrations=user.profile.solution_demonstrations,
+        arrival_ticks=arrival_ticks(config),
     )
     session.program(conditions)
-    result.series = {c: first_trials(m) for c, m in zip(conditions, session.solutions, strict=True)}
+    result.series = {c: all_trials(m) for c, m in zip(conditions, session.solutions, strict=True)}
     if config.protocol == "paper":
         result.rounds = {"rounds": [], "executions": 0, "stopped": "no checking"}
         return session
@@ -150,13 +152,7 @@ def program_sbp(world, teacher, user, result, config, conditions) -> Any:
             out["replaced"] = True
         return out
 
-    result.rounds = checking_rounds(
-        run,
-        [*conditions[1:], conditions[0]],
-        rounds=rounds_for(user, config, conditions),
-        clean_rounds=config.budget.clean_rounds,
-        executions=config.budget.executions,
-    )
+    result.rounds = user_rounds(run, user, config, conditions)
     result.programming_runs = result.rounds["executions"]
     result.interactions = len(replaced)
     return session
@@ -165,6 +161,21 @@ def program_sbp(world, teacher, user, result, config, conditions) -> Any:
 def first_trials(model: Any) -> tuple[Any, Any]:
     """An action's demonstration and its (aligned) robot repetition."""
     return model.trials[0].copy(), model.trials[1].copy()
+
+
+def all_trials(model: Any) -> tuple[Any, ...]:
+    """An action's demonstration, its (aligned) robot repetition, then its further
+    (aligned) demonstrations."""
+    return tuple(trial.copy() for trial in model.trials)
+
+
+def arrival_ticks(config: StudyConfig) -> int | None:
+    """SBP's arrival limit in ticks; None: the duration of the solution entered."""
+    if config.sbp_timeout is None:
+        return None
+    from cip_bt.state import CONTROL_RATE_HZ
+
+    return max(1, int(round(config.sbp_timeout * CONTROL_RATE_HZ)))
 
 
 def threshold_record(name: str, model: Any) -> dict[str, Any]:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from cip_bt.study.report_text import cm, median, table
-from cip_bt.study.results import ProgramResult, StudyResult
+from cip_bt.study.results import ProgramResult, StudyResult, before_close, first_press
 from cip_bt.teaching import Switch
 
 PAPER_EARLY = {
@@ -32,18 +32,6 @@ PAPER_EARLY = {
 
 def _uip(result: StudyResult, task: str) -> list[ProgramResult]:
     return [p for p in result.programs if p.task == task and p.method == "UIP"]
-
-
-def first_press(program: ProgramResult) -> dict[str, Any] | None:
-    """The first press a UIP user made, or None."""
-    made = [r for r in program.details.get("presses", []) if r.get("pressed")]
-    return made[0] if made else None
-
-
-def before_close(press: Mapping[str, Any]) -> bool:
-    """Was the press before the fingers were seen to start closing?"""
-    close = press.get("cue_ticks", {}).get("close")
-    return close is None or press["tick"] < close
 
 
 def presses_section(result: StudyResult) -> list[str]:
@@ -244,7 +232,7 @@ def population_section(result: StudyResult) -> list[str]:
         values = (f"{scale * f(result.users, key):.3g}" for f in (_min, _median, _max))
         rows.append([f"{key} [{unit}]" if unit else key, *values])
     lines += table(["parameter", "min", "median", "max"], rows) + [""]
-    for key in ("turn", "path", "cue", "patience"):
+    for key in ("turn", "path", "belief", "patience", "solution_demonstrations"):
         counts = Counter(u[key] for u in result.users)
         lines.append(f"- {key}: " + ", ".join(f"{v} {n}" for v, n in sorted(counts.items())))
     return lines + _spread(result.population)

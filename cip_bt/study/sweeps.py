@@ -9,6 +9,13 @@ executions (:data:`SWEEP_EXECUTIONS`); the same users at every value (paired).
 * ``uip-press``: UIP with every press imposed at t_sense plus an offset from -1.5 s to
   +1 s, one press and nothing else (the paper's protocol), so the curve shows what a
   press at that time gives, without retries mixed in;
+* ``uip-belief``: UIP against the share of users who believe the robot can tell the
+  conditions apart as soon as they can see them (the other beliefs sharing the rest
+  equally), from none to all; the paper's protocol. Each point also counts the first
+  presses before the fingers closed and before t_sense;
+* ``sbp-timeout``: SBP against how long a switch may take to reach its entry state,
+  fixed times and the default (the duration of the solution entered); the paper's
+  protocol;
 * ``sbp-floor``: SBP against the scale of the noise floor its solutions are encoded
   with (the floor sets how wide the confidence bound of a step with little spread is,
   and so the Mahalanobis entry point); the paper's protocol (no checking), so that the
@@ -33,7 +40,7 @@ from cip_bt.records import plain
 from cip_bt.study.backends import Backend, make_backend
 from cip_bt.study.config import METHODS, TASKS, StudyConfig
 from cip_bt.study.jobs import jobs_for
-from cip_bt.study.results import ProgramResult, StudyResult
+from cip_bt.study.results import ProgramResult, StudyResult, before_close, first_press
 from cip_bt.study.runner import Campaign, run_campaign
 
 SWEEP_USERS = 10
@@ -54,6 +61,7 @@ class Sweep:
         tasks: the tasks it runs.
         protocol: the protocol it runs.
         label: the axis label of the plot.
+        none_label: how the value None is shown (the setting's default).
     """
 
     name: str
@@ -63,6 +71,7 @@ class Sweep:
     tasks: tuple[str, ...]
     protocol: str
     label: str
+    none_label: str = "default"
 
     def config(self, base: StudyConfig, value: Any) -> StudyConfig:
         """``base`` with this sweep's methods, tasks, protocol, and its setting at ``value``."""
@@ -84,6 +93,25 @@ SWEEPS: dict[str, Sweep] = {
             TASKS,
             "paper",
             "press offset to t_sense [s]",
+        ),
+        Sweep(
+            "uip-belief",
+            "sight_share",
+            (0.0, 0.25, 0.5, 0.75, 1.0),
+            ("UIP",),
+            TASKS,
+            "paper",
+            "share of users who believe the robot tells what they see",
+        ),
+        Sweep(
+            "sbp-timeout",
+            "sbp_timeout",
+            (1.0, 2.0, 3.0, 6.0, None),
+            ("SBP",),
+            TASKS,
+            "paper",
+            "time a switch may take to reach its entry [s]",
+            none_label="the solution's duration",
         ),
         Sweep(
             "sbp-floor",
@@ -162,6 +190,7 @@ def run_sweep(
             "setting": sweep.setting,
             "label": sweep.label,
             "protocol": sweep.protocol,
+            "none_label": sweep.none_label,
             "users": base.users,
             "executions": base.executions,
             "seed": base.seed,
@@ -186,10 +215,25 @@ def _point(value: Any, config: StudyConfig, programs: list[ProgramResult]) -> di
     ]
     if offsets:
         point["press_offsets_s"] = offsets
+        point["first_presses"] = _first_presses(programs)
     errors = [p.error for p in programs if p.error]
     if errors:
         point["errors"] = errors
     return point
+
+
+def _first_presses(programs: list[ProgramResult]) -> dict[str, dict[str, int]]:
+    """Per task: UIP's first presses, those before the fingers closed, before t_sense."""
+    out: dict[str, dict[str, int]] = {}
+    for program in programs:
+        first = first_press(program)
+        if first is None:
+            continue
+        counts = out.setdefault(program.task, {"n": 0, "before_close": 0, "before_t_sense": 0})
+        counts["n"] += 1
+        counts["before_close"] += int(before_close(first))
+        counts["before_t_sense"] += int(bool(first.get("early")))
+    return out
 
 
 def write_sweep(data: dict[str, Any], out: Path, campaign: Campaign | None = None) -> None:

@@ -33,10 +33,25 @@ tremor         uniform 0-0.8 mm RMS             8-12 Hz physiological tremor of 
                                                 guiding the arm; its inertia damps it
 patience       uniform over 3..6 rounds         checking rounds a user runs at most,
                                                 within the common budget
-cue            uniform over the five cues       the visible event a UIP user presses at
+belief         sight, touch, lift, place:       when a UIP user believes the robot can
+               1/4 each                         tell the conditions apart, so presses
                                                 (:mod:`~cip_bt.study.perception`); no
-                                                data say which one people use, so none is
-                                                preferred
+                                                data say what people believe: uniform,
+                                                the least informative choice. A study may
+                                                set the share of ``sight``
+                                                (``StudyConfig.sight_share``, the
+                                                uip-belief sweep); the other beliefs
+                                                share the rest equally
+eye_azimuth    uniform -120..120 deg            where a user stands to watch, around the
+                                                workspace (:mod:`~cip_bt.study.sight`):
+                                                anywhere but behind the robot (180 deg)
+eye_distance   uniform 0.9-1.4 m                a step back from the table's edge, which
+                                                lies 0.45-0.7 m from the workspace
+eye_height     uniform 0.4-1 m                  above the table top: seated (about 0.45 m
+                                                above a 0.75 m table) to standing (0.95 m)
+solution_      uniform over 2..4                how many times an SBP user demonstrates
+demonstrations                                  each solution: several (the paper's SBP),
+                                                a handful at most; no data say how many
 ============== ================================ ==========================================
 
 The reaction time of each button press is drawn per press
@@ -55,8 +70,9 @@ from typing import Any
 import numpy as np
 
 from cip_bt.sim.manner import PATHS, TURNS, Manner
-from cip_bt.study.distributions import Choice, Distribution, LogNormal, Uniform
-from cip_bt.study.perception import CUES
+from cip_bt.study.distributions import Choice, Distribution, LogNormal, Uniform, Weighted
+from cip_bt.study.perception import BELIEFS
+from cip_bt.study.sight import Viewpoint
 
 
 def task_key(task: str) -> int:
@@ -77,7 +93,11 @@ POPULATION: dict[str, Distribution] = {
     "path": Choice(PATHS),
     "tremor": Uniform(0.0, 0.0008),
     "patience": Choice((3, 4, 5, 6)),
-    "cue": Choice(CUES),
+    "belief": Weighted(BELIEFS, (1 / len(BELIEFS),) * len(BELIEFS)),
+    "eye_azimuth": Uniform(-2 * math.pi / 3, 2 * math.pi / 3),
+    "eye_distance": Uniform(0.9, 1.4),
+    "eye_height": Uniform(0.4, 1.0),
+    "solution_demonstrations": Choice((2, 3, 4)),
 }
 """The named distribution of every user parameter (the table in the module docs)."""
 
@@ -98,24 +118,41 @@ class UserProfile:
     path: str
     tremor: float
     patience: int
-    cue: str
+    belief: str
+    eye_azimuth: float
+    eye_distance: float
+    eye_height: float
+    solution_demonstrations: int
 
     @classmethod
-    def draw(cls, seed: int, *, fixed: Mapping[str, Any] | None = None) -> UserProfile:
-        """The profile of the user with ``seed``; ``fixed`` sets parameters for everyone.
+    def draw(
+        cls,
+        seed: int,
+        *,
+        fixed: Mapping[str, Any] | None = None,
+        population: Mapping[str, Distribution] | None = None,
+    ) -> UserProfile:
+        """The profile of the user with ``seed``; ``fixed`` sets parameters for everyone,
+        ``population`` draws some from other distributions than :data:`POPULATION`'s.
 
         Raises:
-            ValueError: ``fixed`` names a parameter that does not exist.
+            ValueError: ``fixed`` or ``population`` names a parameter that does not exist.
         """
         fixed = dict(fixed or {})
-        unknown = sorted(set(fixed) - set(POPULATION))
+        drawn = {**POPULATION, **(population or {})}
+        unknown = sorted((set(fixed) | set(drawn)) - set(POPULATION))
         if unknown:
             raise ValueError(f"unknown user parameters {unknown}; valid: {', '.join(POPULATION)}")
         values: dict[str, Any] = {}  # str, int and float fields
-        for name, distribution in POPULATION.items():
+        for name, distribution in drawn.items():
             rng = np.random.default_rng([seed, zlib.crc32(name.encode())])
             values[name] = fixed[name] if name in fixed else distribution.draw(rng)
         return cls(**values)
+
+    @property
+    def viewpoint(self) -> Viewpoint:
+        """Where the user watches from."""
+        return Viewpoint(self.eye_azimuth, self.eye_distance, self.eye_height)
 
     def manner(self) -> Manner:
         """How this user demonstrates (the demonstrator's :class:`Manner`)."""
@@ -154,11 +191,14 @@ class SimulatedUser:
         index: the user's number in the study, from 0.
         study_seed: the seed of the study.
         fixed: parameters set for every user, as (name, value) pairs.
+        population: parameters drawn from other distributions than
+            :data:`POPULATION`'s, as (name, distribution) pairs.
     """
 
     index: int
     study_seed: int
     fixed: tuple[tuple[str, Any], ...] = ()
+    population: tuple[tuple[str, Distribution], ...] = ()
 
     @property
     def seed(self) -> int:
@@ -168,7 +208,7 @@ class SimulatedUser:
     @property
     def profile(self) -> UserProfile:
         """The user's parameters."""
-        return UserProfile.draw(self.seed, fixed=dict(self.fixed))
+        return UserProfile.draw(self.seed, fixed=dict(self.fixed), population=dict(self.population))
 
     def session_seed(self, task: str) -> int:
         """The placements of the user's sessions on ``task``; the same for every method."""

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from cip_bt.study.perception import (
+    BELIEF_CUES,
+    BELIEFS,
     CUES,
     REACTION_TIME,
-    RETRY_CUES,
     ButtonPress,
     CueDetector,
     View,
@@ -18,9 +19,10 @@ from cip_bt.study.perception import (
 OBJECT = np.array([0.45, -0.22, 0.01])
 
 
-def pick_and_place() -> list[View]:
+def pick_and_place(*, seen_from: int = 10, touch_from: int = 72) -> list[View]:
     """A scripted pick and place at 50 Hz: approach 0-49, rest, close 70-79, lift 80-99,
-    carry 100-149, lower 150-179, rest from 180."""
+    carry 100-149, lower 150-179, rest from 180; what differs in sight from
+    ``seen_from``, touched from ``touch_from``."""
     views = []
     hand = np.array([0.45, 0.0, 0.30])
     grasp = OBJECT + [0.0, 0.0, 0.002]
@@ -38,7 +40,8 @@ def pick_and_place() -> list[View]:
             hand = hand + [0.0, 0.0, -0.0015]
         if k >= 80:
             obj = hand - [0.0, 0.0, 0.002]
-        views.append(View(k, hand.copy(), fingers, obj.copy()))
+        sees, touching = k >= seen_from, k >= touch_from
+        views.append(View(k, hand.copy(), fingers, obj.copy(), sees=sees, touching=touching))
     return views
 
 
@@ -47,7 +50,8 @@ def test_the_cues_come_in_order_at_the_visible_events():
     for view in pick_and_place():
         detector.see(view)
     t = detector.times
-    assert list(t) == ["reach", "close", "lift", "carry", "lower", "set-down"]
+    assert list(t) == ["seen", "reach", "close", "touch", "lift", "carry", "lower", "set-down"]
+    assert (t["seen"], t["touch"]) == (10, 72)
     assert 49 <= t["reach"] <= 51  # the hand stops at the object
     assert t["close"] == 70  # 4 mm narrower than the widest, past the 3 mm a person sees
     assert 80 <= t["lift"] <= 82  # 5 mm off the table
@@ -79,9 +83,21 @@ def test_a_press_comes_at_the_cue_plus_the_reaction_time_or_where_imposed():
     assert not any(never.observe(v) for v in views[:150])
 
 
-def test_a_retrying_user_waits_for_the_next_later_cue():
-    assert [later_cue(c) for c in CUES] == list(RETRY_CUES[1:])
+def test_a_retrying_user_waits_for_the_next_cue_they_saw_after_theirs():
+    assert [later_cue(c) for c in CUES[:-1]] == list(CUES[1:])
     assert later_cue("set-down") == "set-down"
+    # contact-sorting: the carried block touches the other one after the lowering began
+    seen = {"seen": 0, "reach": 40, "close": 60, "lift": 80, "lower": 150, "touch": 160}
+    assert later_cue("lift", seen) == "lower" and later_cue("lower", seen) == "touch"
+    assert later_cue("touch", seen) == "touch"  # nothing later seen: kept
+    assert later_cue("seen", {"seen": 0, "reach": 0, "close": 5}) == "close"
+    assert later_cue("carry", seen) == "lower"  # not seen in the check: the usual order
+
+
+def test_each_belief_presses_at_a_cue_of_its_own():
+    assert set(BELIEF_CUES) == set(BELIEFS)
+    assert set(BELIEF_CUES.values()) <= set(CUES)
+    assert len(set(BELIEF_CUES.values())) == len(BELIEFS)
 
 
 def test_reaction_times_are_lognormal_around_450_ms():

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from cip_bt.sim.manner import PATHS, TURNS, Manner
-from cip_bt.study import CUES, POPULATION, Job, SimulatedUser, StudyConfig, UserProfile
-from cip_bt.study.distributions import Choice, LogNormal, Uniform
+from cip_bt.study import POPULATION, Job, SimulatedUser, StudyConfig, UserProfile
+from cip_bt.study.distributions import Choice, LogNormal, Uniform, Weighted
+from cip_bt.study.perception import BELIEFS
 
 
 def test_every_parameter_comes_from_its_named_distribution():
@@ -23,11 +24,33 @@ def test_every_parameter_comes_from_its_named_distribution():
             assert distribution.low <= min(values) and max(values) <= distribution.high
             assert np.median(values) == pytest.approx(distribution.median, rel=0.08), name
         else:
-            assert isinstance(distribution, Choice)
+            assert isinstance(distribution, (Choice, Weighted))
             counts = {o: values.count(o) for o in distribution.options}
             assert min(counts.values()) > 400 / len(counts) * 0.6, (name, counts)
     assert POPULATION["turn"].options == TURNS and POPULATION["path"].options == PATHS
-    assert POPULATION["cue"].options == CUES
+    assert POPULATION["belief"] == Weighted(BELIEFS, (0.25,) * 4)
+
+
+def test_the_share_of_sight_believers_moves_only_who_believes_in_sight():
+    def beliefs(share):
+        config = StudyConfig(sight_share=share)
+        return [config.user(u).profile.belief for u in range(200)]
+
+    default, none, half, every = beliefs(None), beliefs(0.0), beliefs(0.5), beliefs(1.0)
+    assert default == [SimulatedUser(u, 0).profile.belief for u in range(200)]
+    assert "sight" not in none and set(every) == {"sight"}
+    assert 0.4 < half.count("sight") / 200 < 0.6
+    # a user who does not believe in sight holds the same belief at every share
+    for a, b in zip(none, half, strict=True):
+        assert b in ("sight", a)
+    config = StudyConfig(sight_share=0.5)
+    drawn, default = config.user(3).profile.to_dict(), SimulatedUser(3, 0).profile.to_dict()
+    del drawn["belief"], default["belief"]
+    assert drawn == default
+    with pytest.raises(ValueError, match=r"sight_share must be in \[0, 1\]"):
+        StudyConfig(sight_share=1.5)
+    with pytest.raises(ValueError, match="sum to 1"):
+        Weighted(("a", "b"), (0.5, 0.6))
 
 
 def test_a_profile_is_the_users_own_and_fixed_parameters_apply_to_all():
