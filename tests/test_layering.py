@@ -191,3 +191,11 @@ def test_the_report_and_figures_need_the_results_never_the_runner(module):
     reached = _reach(module, "cip_bt.study")
     assert "cip_bt.study.results" in reached
     assert not reached & {"cip_bt.study", "cip_bt.study.runner", "cip_bt.study.programming"}
+
+
+@pytest.mark.parametrize("module", ["cip_bt.study.jobs", "cip_bt.study.backends"])
+def test_no_program_of_the_study_reads_the_papers_findings(module):
+    # a job (and all it reaches) makes a program; only the report reads the paper
+    reached = _reach(module, "cip_bt.study")
+    assert "cip_bt.study.pressing" in reached or module.endswith("backends")
+    assert not {m for m in reached if m.startswith("cip_bt.study.report")}

@@ -27,11 +27,26 @@ def write_outputs(result: StudyResult, out: Path) -> None:
 
 
 def rewrite_report(out: Path) -> Path:
-    """report.md of the study in ``out``, with its variants and sweeps; returns its path.
+    """report.md of the study in ``out``, with its variants, sweeps and check (and the
+    uip-belief sweep's figure beside the paper's early presses); returns its path.
 
     Raises:
         FileNotFoundError: ``out`` holds no results.json.
     """
+    import json
+
+    from cip_bt.study.plots import plot_belief_sweep
+    from cip_bt.study.report_paper import PAPER_EARLY
+
+    sweep = Path(out) / "sweeps" / "uip-belief" / "sweep.json"
+    if sweep.exists():
+        measures = {
+            task: "before_close" if measure == "close" else "before_t_sense"
+            for task, (_, _, measure, _) in PAPER_EARLY.items()
+        }
+        marks = {task: count / of for task, (count, of, _, _) in PAPER_EARLY.items()}
+        data = json.loads(sweep.read_text())
+        plot_belief_sweep(data, Path(out) / "uip_belief.png", measures=measures, marks=marks)
     path = Path(out) / "report.md"
     path.write_text(folder_report(out))
     return path

@@ -3,6 +3,7 @@ decision-state distances (Fig. 15), UIP's presses against t_sense, and sweeps.""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -140,3 +141,57 @@ def plot_sweep(data: dict[str, Any], path: str | Path) -> Path:
     ax.legend(fontsize=7)
     ax.set_title(f"sweep {data['name']}: {data['users']} users, {data['protocol']} protocol")
     return save_figure(figure, path)
+
+
+def plot_belief_sweep(
+    data: dict[str, Any],
+    path: str | Path,
+    *,
+    measures: Mapping[str, str],
+    marks: Mapping[str, float],
+) -> Path:
+    """The uip-belief sweep: per task the share of first presses as early as
+    ``measures`` names (``before_close`` or ``before_t_sense``), with 95 % Wilson
+    intervals, and UIP's success rate, against the share of sight believers; ``marks``
+    draws a comparison share per task as a dashed line."""
+    points = data["points"]
+    xs = np.array([p["value"] for p in points], dtype=float)
+    figure = Figure(figsize=(9.0, 3.6))
+    early_ax, success_ax = figure.subplots(1, 2)
+    styles = {"reorientation": ("tab:orange", "-"), "contact-sorting": ("tab:purple", "--")}
+    for task, key in measures.items():
+        colour, style = styles.get(task, ("k", "-"))
+        counts = [p.get("first_presses", {}).get(task, {"n": 0, key: 0}) for p in points]
+        _rate_curve(early_ax, xs, [(c[key], c["n"]) for c in counts], colour, style, task)
+        if task in marks:
+            early_ax.axhline(100 * marks[task], color=colour, linestyle=":", linewidth=1.2)
+        cells = [p["successes"].get(task, {}).get("UIP") for p in points]
+        pairs = [(c["successes"], c["programs"]) if c else (0, 0) for c in cells]
+        _rate_curve(success_ax, xs, pairs, colour, style, task)
+    early_ax.set_ylabel("early first presses [%]")
+    early_ax.set_title("before closing (reorientation), before t_sense (contact)", fontsize=8)
+    success_ax.set_ylabel("successful UIP programs [%]")
+    for ax in (early_ax, success_ax):
+        ax.set_xlabel("share of users who believe the robot tells what they see")
+        ax.set_ylim(-5, 105)
+        ax.legend(fontsize=7)
+    figure.suptitle(
+        f"uip-belief: {data['users']} users, {data['protocol']} protocol; dotted: the paper",
+        fontsize=9,
+    )
+    return save_figure(figure, path)
+
+
+def _rate_curve(ax: Any, xs: np.ndarray, counts: list[tuple[int, int]], colour, style, label):
+    """Rates of ``counts`` (k, n) with 95 % Wilson intervals; points with n = 0 left out."""
+    from cip_bt.study.statistics import wilson
+
+    keep = [i for i, (_, n) in enumerate(counts) if n]
+    if not keep:
+        return
+    rate = np.array([100 * counts[i][0] / counts[i][1] for i in keep])
+    bounds = np.array([wilson(*counts[i]) for i in keep]) * 100
+    ax.errorbar(
+        xs[keep], rate, yerr=[rate - bounds[:, 0], bounds[:, 1] - rate], capsize=3,
+        linestyle=style, marker="o", color=colour, label=label,
+    )

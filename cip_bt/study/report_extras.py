@@ -14,8 +14,9 @@ from cip_bt.study.results import StudyResult
 from cip_bt.study.statistics import holm, mcnemar
 
 VARIANTS = {
-    "paper": "the paper's strict protocols: SBP without checking, UIP with one press and "
-    "no check or retry (CIP as in the default)",
+    "paper": "the paper's strict protocols: CIP with one answered execution, SBP without "
+    "checking, UIP with one press, none with a check or retry",
+    "paper-63": "the paper's strict protocols with 63 users",
     "floors-off": "the thresholds of pure Eq. 3-4: no chi-square floor under any threshold",
     "sbp-exclude-visited": "SBP's pool leaves the solutions it has already executed out of "
     "its entry-point search (the departure from Sect. 2.3 the earlier pool had)",
@@ -100,6 +101,8 @@ def sweep_table(data: Mapping[str, Any]) -> list[str]:
     for point in points:
         value = point["value"]
         shown = f"{value:.3g}" if isinstance(value, float) else str(value)
+        if value is None:
+            shown = data.get("none_label", "default")
         row = [shown, *(rate_cell(point["successes"][t][m]) for t, m in columns)]
         if offsets:
             row.append(f"{median(point.get('press_offsets_s', [])):+.2f}")

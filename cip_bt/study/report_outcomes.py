@@ -7,9 +7,8 @@ from collections import Counter
 from collections.abc import Mapping
 from typing import Any
 
-from cip_bt.study.report_mechanisms import first_press
 from cip_bt.study.report_text import cm, table
-from cip_bt.study.results import ProgramResult, StudyResult
+from cip_bt.study.results import ProgramResult, StudyResult, first_press
 from cip_bt.teaching import Switch
 
 

@@ -46,9 +46,10 @@ def _run(success: bool, **more) -> dict:
     return {"condition": "occupied", "success": success, "anomaly": None, "path": [], **more}
 
 
-def _press(tick: int, t_sense: int, cue: str = "lower") -> dict:
+def _press(tick: int, t_sense: int, cue: str = "lower", belief: str = "place") -> dict:
     return {
         "condition": "occupied",
+        "belief": belief,
         "cue": cue,
         "reaction_s": 0.4,
         "pressed": True,
@@ -134,7 +135,7 @@ def result() -> StudyResult:
             1,
             4,
             [_state(0.51)],
-            {"presses": [_press(440, 425, cue="set-down")]},
+            {"presses": [_press(440, 425, cue="set-down", belief="lift")]},
             rounds=clean,
         ),
     ]
@@ -148,10 +149,11 @@ def test_the_report_tells_rates_with_intervals_tests_and_the_paper(result):
         "| contact-sorting | 100 % (2/2; 34-100) | 50 % (1/2; 9-91) | 50 % (1/2; 9-91) |" in lines
     )
     row = next(x for x in lines if x.startswith("| contact-sorting | SBP vs UIP |"))
-    assert row.endswith("| p < .001 (SBP better) |")
+    assert row == "| contact-sorting | SBP vs UIP | p < .001 (SBP better) | 1 / 1, 1.000 |"
     assert any("we read the marks as swapped" in x for x in lines)
-    point = next(x for x in lines if x.startswith("- **contact-sorting, SBP vs UIP**"))
-    assert "the paper: SBP better (p < .001); here: no significant difference" in point
+    at = lines.index("- **contact-sorting, SBP vs UIP**: the paper: SBP better (p < .001).")
+    point = lines[at + 1]
+    assert point.startswith("  - equal (2 users): no significant difference")
     assert "a departure" in point and "UIP failed 1 of 2" in point
     assert "1 first presses came before t_sense" in point
     assert "(1 / 1, Holm p 1.000; 50 % vs 50 %)" in point
@@ -163,11 +165,12 @@ def test_the_report_tells_rates_with_intervals_tests_and_the_paper(result):
 
 def test_the_report_tells_presses_switches_thresholds_and_failures(result):
     lines = report(result).splitlines()
-    assert "| lower | 1 | 0 | 1 | -0.96 | 0 |" in lines
-    assert "| set-down | 1 | 0 | 0 | +0.30 | 1 |" in lines
-    assert any(
-        x.startswith("- First presses before t_sense: 1 of 2. The paper: 16 of 21") for x in lines
-    )
+    assert "| place | 1 | 0 | 0 | 1 | -0.96 | 0 |" in lines
+    assert "| lift | 1 | 0 | 0 | 0 | +0.30 | 1 |" in lines
+    early = next(x for x in lines if x.startswith("- First presses before t_sense: 1 of 2."))
+    assert "The paper: 16 of 21" in early
+    # were each of 21 early with probability 1/2, 16 or more: 0.013
+    assert early.endswith("with probability 0.013 (binomial).")
     row = next(x for x in lines if x.startswith("| contact-sorting | 1 | 1 before grasp"))
     assert "| 60 (50, 20, 3) | 138 (130, 40, 1) |" in row
     assert "| CIP | 1/2 (50 %) | 0/2 (0 %) | 2/2 (100 %) | 0.80 |" in lines
@@ -187,10 +190,10 @@ def test_the_report_of_the_results_json_is_the_report_of_the_result(result, tmp_
     assert report(data) == report(result)
     assert StudyResult.from_dict(data).to_dict() == data
     (tmp_path / "results.json").write_text(json.dumps(data))
-    (tmp_path / "variants" / "paper").mkdir(parents=True)
-    (tmp_path / "variants" / "paper" / "results.json").write_text(json.dumps(data))
+    (tmp_path / "variants" / "floors-off").mkdir(parents=True)
+    (tmp_path / "variants" / "floors-off" / "results.json").write_text(json.dumps(data))
     text = folder_report(tmp_path)
-    assert "### paper" in text and "the paper's strict protocols" in text
+    assert "### floors-off" in text and "the thresholds of pure Eq. 3-4" in text
     del data["programs"]
     with pytest.raises(ValueError, match="study results need 'programs'"):
         report(data)
@@ -204,11 +207,11 @@ def test_a_variant_of_some_methods_is_paired_with_the_default_and_holm_adjusted(
         if p.method in methods
     ]
     variant = StudyResult(
-        config=replace(result.config, methods=methods, protocol="paper"),
+        config=replace(result.config, methods=methods, exclude_visited=True),
         programs=programs,
         seconds=60.0,
     )
-    lines = report(result, variants={"paper": variant}).splitlines()
+    lines = report(result, variants={"sbp-exclude-visited": variant}).splitlines()
     assert any(
         x.endswith("It ran SBP, UIP only: the change leaves CIP as in the default.") for x in lines
     )
@@ -223,7 +226,7 @@ def test_a_variant_of_some_methods_is_paired_with_the_default_and_holm_adjusted(
         "| contact-sorting | UIP | 50 % (1/2; 9-91) | 50 % (1/2; 9-91) | 0 / 0 | 1.000 | 1.000 |"
         in lines
     )
-    variant_rows = lines[lines.index("### paper") :]
+    variant_rows = lines[lines.index("### sbp-exclude-visited") :]
     assert not any(x.startswith("| contact-sorting | CIP |") for x in variant_rows)
 
 
@@ -276,9 +279,34 @@ def test_the_shipped_report_is_the_report_of_the_shipped_results():
         assert (path.parent / "sweep.md").read_text() == "\n".join(sweep_table(data)) + "\n"
 
 
+def test_the_paper_protocol_is_tested_on_its_own_users_beside_the_default(result):
+    # under the paper's protocol UIP fails both users, CIP keeps both
+    programs = [replace(p, success=p.method != "UIP") for p in result.programs]
+    paper = StudyResult(
+        config=replace(result.config, protocol="paper"), programs=programs, seconds=30.0
+    )
+    lines = report(result, variants={"paper": paper}).splitlines()
+    rows = [x for x in lines if x.startswith("| contact-sorting | paper (2 users) |")]
+    assert rows == [
+        "| contact-sorting | paper (2 users) | 100 % (2/2; 34-100) | 100 % (2/2; 34-100) "
+        "| 0 % (0/2; 0-66) | 4.00 (p .135) |"
+    ]
+    pair = next(x for x in lines if x.startswith("| contact-sorting | CIP vs UIP |"))
+    assert pair == (
+        "| contact-sorting | CIP vs UIP | p < .001 (CIP better) | 1 / 0, 1.000 | 2 / 0, 1.000 |"
+    )
+    at = lines.index("- **contact-sorting, CIP vs UIP**: the paper: CIP better (p < .001).")
+    assert lines[at + 2].startswith("  - paper (2 users): no significant difference (2 / 0")
+    between = next(x for x in lines if x.startswith("| contact-sorting | UIP | 2 |"))
+    assert between == "| contact-sorting | UIP | 2 | 1 | 0 | +0.0 |"
+    assert "### paper" not in lines  # a protocol, not a change of the default
+    assert "| 50 % | 10/21: 39 (28-68) | 32/63: 24 (39-63) |" in lines
+
+
 def test_every_variant_and_sweep_is_shipped():
-    variants = sorted((DOCS / "variants").glob("*/results.json"))
-    assert {v.parent.name for v in variants} == {"paper", "floors-off", "sbp-exclude-visited"}
+    variants = {v.parent.name for v in (DOCS / "variants").glob("*/results.json")}
+    assert {"paper", "floors-off", "sbp-exclude-visited"} <= variants
+    assert variants <= {"paper", "paper-63", "floors-off", "sbp-exclude-visited"}
     sweeps = {p.parent.name for p in (DOCS / "sweeps").glob("*/sweep.json")}
     assert sweeps == set(SWEEPS)
     for name in sweeps:
