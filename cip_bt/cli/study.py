@@ -3,7 +3,8 @@
 ``cip-bt study`` runs the study (its settings: users, executions, seed, workers, the
 protocol, the threshold floor, SBP's exclusion of visited solutions, the methods and
 tasks) and writes its outputs; ``--sweep NAME`` runs one of the sweeps instead;
-``--report DIR`` writes DIR/report.md again from the results, variants and sweeps there;
+``--report DIR`` writes DIR/report.md again from the results, variants, sweeps and check
+there (and each variant's report and each sweep's table and figure);
 ``--check DIR`` reruns a seeded sample of DIR's programs and says, program by program,
 whether they agree with results.json (exit code 1 if any does not).
 ``--backend ray [--address ADDR]`` runs the jobs on a Ray cluster instead of local worker
@@ -39,13 +40,15 @@ the parser does not load the simulation)."""
 def cmd_study(args: argparse.Namespace) -> int:
     """``cip-bt study``: run the study or a sweep, or write a report again."""
     from cip_bt.progress import ProgressLines
-    from cip_bt.study import rewrite_report, run_study, run_sweep
+    from cip_bt.study import run_study, run_sweep
+    from cip_bt.study.outputs import rewrite_all
     from cip_bt.study.runner import campaign_summary
 
     if args.report is not None:
         if not (Path(args.report) / "results.json").exists():
             raise CliError(f"{args.report}: no results.json to write a report from")
-        print(f"== wrote {rewrite_report(Path(args.report))}")
+        written = rewrite_all(Path(args.report))
+        print(f"== wrote {written[-1]} and {len(written) - 1} more")
         return EXIT_OK
     if args.check is not None:
         return _check(args)
@@ -174,7 +177,8 @@ def add_parsers(sub) -> None:
         "--report",
         default=None,
         metavar="DIR",
-        help="write DIR/report.md again from its results, variants and sweeps",
+        help="write DIR/report.md again from its results, variants, sweeps and check, "
+        "and the variants' reports and the sweeps' tables and figures",
     )
     add(
         "--check",

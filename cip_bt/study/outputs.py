@@ -1,8 +1,8 @@
 """What a study writes: results.json, report.md and its figures.
 
-The report of a folder also shows the variants (``variants/NAME/results.json``) and
-sweeps (``sweeps/NAME/sweep.json``) found in it; :func:`rewrite_report` makes it again
-after one of those was added.
+The report of a folder also shows the variants (``variants/NAME/results.json``), sweeps
+(``sweeps/NAME/sweep.json``) and check (``check.json``) found in it; :func:`rewrite_report`
+makes it again after one of those was added, :func:`rewrite_all` every report below it.
 """
 
 from __future__ import annotations
@@ -50,3 +50,23 @@ def rewrite_report(out: Path) -> Path:
     path = Path(out) / "report.md"
     path.write_text(folder_report(out))
     return path
+
+
+def rewrite_all(out: Path) -> list[Path]:
+    """Every report of the study in ``out`` written again from its results: each
+    variant's report.md, each sweep's sweep.md and sweep.png, then the study's own
+    (:func:`rewrite_report`); returns the paths written."""
+    import json
+
+    from cip_bt.study.plots import plot_sweep
+    from cip_bt.study.report_extras import sweep_table
+
+    out = Path(out)
+    written = []
+    for results in sorted((out / "variants").glob("*/results.json")):
+        written.append(rewrite_report(results.parent))
+    for sweep in sorted((out / "sweeps").glob("*/sweep.json")):
+        data = json.loads(sweep.read_text())
+        (sweep.parent / "sweep.md").write_text("\n".join(sweep_table(data)) + "\n")
+        written += [sweep.parent / "sweep.md", plot_sweep(data, sweep.parent / "sweep.png")]
+    return [*written, rewrite_report(out)]

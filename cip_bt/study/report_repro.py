@@ -128,13 +128,34 @@ def size_section(results: Sequence[tuple[str, StudyResult]]) -> list[str]:
     lines += table(["rate", "21 users", "63 users"], rows)
     lines.append("")
     for label, result in results:
-        seconds = [p.seconds for p in result.programs]
-        per = sum(seconds) / len(seconds) if seconds else 0.0
-        workers = result.campaign.workers if result.campaign is not None else None
-        lines.append(
-            f"- {label}: {len(result.programs)} programs, {per:.0f} s of a worker per "
-            f"program on average, {result.seconds / 60:.0f} min of wall time"
-            + (f" on {workers} workers" if workers else "")
-            + "."
-        )
+        lines.append(f"- {label}: " + _cost(result) + ".")
+    if not any(result.config.users >= 63 for _, result in results):
+        lines.append("- " + _projection(results[-1][1], users=63))
     return lines
+
+
+def _per_program(result: StudyResult) -> float:
+    seconds = [p.seconds for p in result.programs]
+    return sum(seconds) / len(seconds) if seconds else 0.0
+
+
+def _cost(result: StudyResult) -> str:
+    workers = result.config.workers
+    return (
+        f"{len(result.programs)} programs, {_per_program(result):.0f} s of a worker per "
+        f"program on average, {result.seconds / 60:.0f} min of wall time"
+        + (f" on {workers} workers" if workers else "")
+    )
+
+
+def _projection(result: StudyResult, *, users: int) -> str:
+    """What the same study with ``users`` users would take, at its cost per program."""
+    config = result.config
+    programs = users * len(config.tasks) * len(config.methods)
+    workers = config.workers or 1
+    minutes = programs * _per_program(result) / workers / 60
+    return (
+        f"{users} users under the {config.protocol} protocol were not run: {programs} "
+        f"programs at {_per_program(result):.0f} s each on {workers} workers would take "
+        f"about {minutes:.0f} min."
+    )
