@@ -11,7 +11,7 @@ from typing import Any
 
 from cip_bt.study.report_text import fmt_p, median, rate_cell, table
 from cip_bt.study.results import StudyResult
-from cip_bt.study.statistics import holm, mcnemar
+from cip_bt.study.statistics import holm, mcnemar, wilson
 
 VARIANTS = {
     "paper": "the paper's strict protocols: CIP with one answered execution, SBP without "
@@ -32,7 +32,9 @@ def variants_section(main: StudyResult, variants: Mapping[str, StudyResult]) -> 
     lines.append(
         "Each variant is the same study (the same users, placements and seeds) with one "
         "thing changed; the McNemar test pairs each user's program in the default with "
-        "the same user's in the variant."
+        "the same user's in the variant. A variant run with fewer users is compared with "
+        "the default's programs of those users (the default column's count says how "
+        "many)."
     )
     for name, variant in variants.items():
         lines += ["", f"### {name}", "", f"{VARIANTS.get(name, name)}.{_ran(main, variant)}", ""]
@@ -48,12 +50,15 @@ def variants_section(main: StudyResult, variants: Mapping[str, StudyResult]) -> 
 def _ran(main: StudyResult, variant: StudyResult) -> str:
     """Which methods a variant ran, when not all of the default's."""
     left = [m for m in main.config.methods if m not in variant.config.methods]
-    if not left:
-        return ""
-    return (
-        f" It ran {', '.join(variant.config.methods)} only: the change leaves "
-        f"{', '.join(left)} as in the default."
-    )
+    text = ""
+    if variant.config.users < main.config.users:
+        text += f" It ran the first {variant.config.users} users only."
+    if left:
+        text += (
+            f" It ran {', '.join(variant.config.methods)} only: the change leaves "
+            f"{', '.join(left)} as in the default."
+        )
+    return text
 
 
 def _variant_table(main: StudyResult, variant: StudyResult) -> list[str]:
@@ -64,15 +69,17 @@ def _variant_table(main: StudyResult, variant: StudyResult) -> list[str]:
         for method in variant.config.methods:
             if task not in ours or method not in ours[task]:
                 continue
-            a = _outcomes(main, task, method)
-            b = _outcomes(variant, task, method)
+            a, b = _paired(main, variant, task, method)
             only_a, only_b, p = mcnemar(a, b)
             ps.append(p)
+            shown = ours[task][method]
+            if len(a) < main.config.users:  # the default's rate over the variant's users
+                shown = _cell(a)
             rows.append(
                 [
                     task,
                     method,
-                    rate_cell(ours[task][method]),
+                    rate_cell(shown),
                     rate_cell(theirs[task][method]),
                     f"{only_a} / {only_b}",
                     fmt_p(p),
@@ -84,9 +91,20 @@ def _variant_table(main: StudyResult, variant: StudyResult) -> list[str]:
     return table([*head, "p (Holm)"], rows)
 
 
-def _outcomes(result: StudyResult, task: str, method: str) -> list[bool]:
-    index = result.config.methods.index(method)
-    return list(result.outcomes(task)[:, index])
+def _paired(
+    main: StudyResult, variant: StudyResult, task: str, method: str
+) -> tuple[list[bool], list[bool]]:
+    """The outcomes of the users both ran, in the default and in the variant."""
+    ours = {p.user: p.success for p in main.programs if (p.task, p.method) == (task, method)}
+    theirs = {p.user: p.success for p in variant.programs if (p.task, p.method) == (task, method)}
+    users = sorted(set(ours) & set(theirs))
+    return [ours[u] for u in users], [theirs[u] for u in users]
+
+
+def _cell(outcomes: list[bool]) -> dict[str, Any]:
+    """A rate cell of :meth:`StudyResult.successes`'s form."""
+    k, n = sum(outcomes), len(outcomes)
+    return {"successes": k, "programs": n, "rate": k / n, "ci95": list(wilson(k, n))}
 
 
 def sweep_table(data: Mapping[str, Any]) -> list[str]:
