@@ -15,20 +15,19 @@ study() { $CIP_BT study "$@"; }
 # the default study (equal budgets), then the paper's protocols for all three methods
 study --out "$out" "$@"
 study --protocol paper --out "$out/variants/paper" "$@"
-# the sweeps with as many users as docs/study's were run with
+# the sweeps and the smaller variants with as many users as docs/study's were run with
 study --sweep uip-belief --users 10 --out "$out/sweeps/uip-belief" "$@"
 study --sweep sbp-timeout --users 5 --out "$out/sweeps/sbp-timeout" "$@"
-study --floors off --out "$out/variants/floors-off" "$@"
 # exclude-visited changes only SBP's
 study --exclude-visited --methods SBP --out "$out/variants/sbp-exclude-visited" "$@"
-study --sweep uip-press --users 3 --out "$out/sweeps/uip-press" "$@"
+for sweep in cip-e cip-alpha turn uip-press; do
+    study --sweep "$sweep" --users 3 --out "$out/sweeps/$sweep" "$@"
+done
 for sweep in sbp-floor sbp-spacing; do
     study --sweep "$sweep" --users 5 --out "$out/sweeps/$sweep" "$@"
 done
-for sweep in turn cip-e cip-alpha; do
-    study --sweep "$sweep" --users 3 --out "$out/sweeps/$sweep" "$@"
-done
-# three times the paper's participants, the paper's protocols; its first 21 users are
-# the paper variant's
+study --floors off --users 7 --out "$out/variants/floors-off" "$@"
+# three times the paper's participants under the paper's protocols; its first 21 users
+# are the paper variant's
 study --protocol paper --users 63 --out "$out/variants/paper-63" "$@"
 study --report "$out"
