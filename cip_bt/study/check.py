@@ -3,7 +3,7 @@
 ``cip-bt study --check DIR`` (:func:`run_check`) draws :data:`CHECK_PER_METHOD` programs
 of every method from ``DIR/results.json``, by a generator seeded with the study's seed
 and :data:`CHECK_KEY`, runs each again as the job it was, and compares them program by
-program (:func:`compare`):
+program (:func:`~cip_bt.study.agreement.compare`):
 
 * the outcome: whether the program succeeded, and each evaluation execution;
 * the encodings: every action's thresholds (Eq. 4's raw value and the one used, per
@@ -11,18 +11,17 @@ program (:func:`compare`):
   of every decision state (CIP, UIP), the tick of every UIP press.
 
 Integers (outcomes, steps, ticks) must be equal; thresholds within a relative
-:data:`TOLERANCE`. A mismatch means that this machine computed some number otherwise
-(another kernel, version or thread count: :mod:`~cip_bt.study.machine`, whose records of
-both machines the check sets side by side) and that the program then took another way:
-the shipped figures are then one draw of that user's program, which this machine would
-replace with another; the study's statistics stay comparable, its programs one by one
-do not.
+:data:`~cip_bt.study.agreement.TOLERANCE`. A mismatch means that this machine computed
+some number otherwise (another kernel, version or thread count:
+:mod:`~cip_bt.study.machine`, whose records of both machines the check sets side by
+side) and that the program then took another way: the shipped figures are then one draw
+of that user's program, which this machine would replace with another; the study's
+statistics stay comparable, its programs one by one do not.
 """
 
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from cip_bt.records import plain
+from cip_bt.study.agreement import TOLERANCE, compare, counts, encodings, plain_json
 from cip_bt.study.backends import Backend, make_backend
 from cip_bt.study.config import StudyConfig
 from cip_bt.study.jobs import Job
@@ -40,9 +40,8 @@ CHECK_PER_METHOD = 2
 """Programs of each method a check reruns, unless told otherwise."""
 CHECK_KEY = 2023
 """Seeds the draw with the study's seed: the same study always checks the same programs."""
-TOLERANCE = 1e-6
-"""Relative tolerance of a threshold: a sum in another order moves one by about 1e-16,
-a trajectory that took another way by 1e-3 or more."""
+
+__all__ = ["CHECK_KEY", "CHECK_PER_METHOD", "TOLERANCE", "check_lines", "draw", "run_check"]
 
 
 def draw(data: Mapping[str, Any], *, per_method: int = CHECK_PER_METHOD) -> list[dict[str, Any]]:
@@ -56,50 +55,6 @@ def draw(data: Mapping[str, Any], *, per_method: int = CHECK_PER_METHOD) -> list
         picks = rng.choice(len(mine), size=min(per_method, len(mine)), replace=False)
         chosen += [mine[int(k)] for k in picks]
     return [data["programs"][i] for i in sorted(chosen)]
-
-
-def encodings(program: Mapping[str, Any]) -> dict[str, Any]:
-    """What a check compares of one program (its results.json form)."""
-    return {
-        "outcome": [bool(program["success"]), *(bool(e["success"]) for e in program["executions"])],
-        "thresholds": {
-            f"{r['action']} {modality} {kind}": float(r[kind][modality])
-            for r in program.get("thresholds", [])
-            for kind in ("raw", "used")
-            for modality in r[kind]
-        },
-        "entry steps": [
-            [(t["to_solution"], t["to_step"]) for t in e.get("transitions", [])]
-            for e in program["executions"]
-        ],
-        "decision-state steps": [
-            (d["id"], d.get("split_step")) for d in program.get("decision_states", [])
-        ],
-        "press ticks": [r.get("tick") for r in program.get("details", {}).get("presses", [])],
-    }
-
-
-def compare(shipped: Mapping[str, Any], rerun: Mapping[str, Any]) -> list[str]:
-    """How ``rerun`` departs from ``shipped`` (both :func:`encodings`), one line each."""
-    out = []
-    for key in shipped:
-        a, b = shipped[key], rerun[key]
-        if key == "thresholds":
-            for name in sorted(set(a) | set(b)):
-                x, y = a.get(name), b.get(name)
-                if x is None or y is None or not math.isclose(x, y, rel_tol=TOLERANCE):
-                    out.append(f"threshold {name}: {_num(x)} shipped, {_num(y)} here")
-        elif _plain(a) != _plain(b):
-            out.append(f"{key}: {_plain(a)} shipped, {_plain(b)} here")
-    return out
-
-
-def _num(value: float | None) -> str:
-    return "missing" if value is None else f"{value:.6g}"
-
-
-def _plain(value: Any) -> Any:
-    return json.loads(json.dumps(value))
 
 
 def run_check(
@@ -123,7 +78,7 @@ def run_check(
     shared = data.get("environments", [])
     rows = []
     for shipped, result in zip(drawn, campaign.programs, strict=True):
-        rerun = _plain(plain(result.to_dict()))
+        rerun = plain_json(plain(result.to_dict()))
         found = compare(encodings(shipped), encodings(rerun))
         before = shipped.get("environment")
         here = rerun.get("environment", {})
@@ -134,24 +89,13 @@ def run_check(
                 "task": shipped["task"],
                 "method": shipped["method"],
                 "agrees": not found,
-                "compared": _counts(encodings(shipped)),
+                "compared": counts(encodings(shipped)),
                 "differences": found,
                 "environment": differences(env, here) if env else ["not recorded"],
                 "kernels": kernel_settings(env) if env else {},
             }
         )
     return {"tolerance": TOLERANCE, "per_method": per_method, "programs": rows}
-
-
-def _counts(found: Mapping[str, Any]) -> dict[str, int]:
-    """How many numbers of each kind a check compared."""
-    return {
-        "outcomes": len(found["outcome"]),
-        "thresholds": len(found["thresholds"]),
-        "entry steps": sum(len(e) for e in found["entry steps"]),
-        "decision-state steps": len(found["decision-state steps"]),
-        "press ticks": len(found["press ticks"]),
-    }
 
 
 def check_lines(record: Mapping[str, Any]) -> list[str]:

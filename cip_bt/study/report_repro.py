@@ -8,6 +8,7 @@ from collections import Counter
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from cip_bt.study.agreement import compare, encodings
 from cip_bt.study.report_text import table
 from cip_bt.study.results import StudyResult
 from cip_bt.study.statistics import wilson
@@ -129,6 +130,9 @@ def size_section(results: Sequence[tuple[str, StudyResult]]) -> list[str]:
     lines.append("")
     for label, result in results:
         lines.append(f"- {label}: " + _cost(result) + ".")
+    papers = [r for _, r in results if r.config.protocol == "paper"]
+    if len(papers) > 1:
+        lines += replication_lines(papers[0], papers[-1], label="The 63-user run")
     if not any(result.config.users >= 63 for _, result in results):
         lines.append("- " + _projection(results[-1][1], users=63))
     return lines
@@ -159,3 +163,25 @@ def _projection(result: StudyResult, *, users: int) -> str:
         f"programs at {_per_program(result):.0f} s each on {workers} workers would take "
         f"about {minutes:.0f} min."
     )
+
+
+def replication_lines(first: StudyResult, again: StudyResult, *, label: str) -> list[str]:
+    """Whether the programs of the users two runs share agree (the check's comparison)."""
+    theirs = {(p.user, p.task, p.method): p for p in again.programs}
+    pairs = [(p, theirs[k]) for p in first.programs if (k := (p.user, p.task, p.method)) in theirs]
+    if not pairs:
+        return []
+    differing = [
+        a for a, b in pairs if compare(encodings(a.to_dict()), encodings(b.to_dict()))
+    ]
+    return [
+        "",
+        f"{label}: its programs of the users both ran agree with the other run's in "
+        f"{len(pairs) - len(differing)} of {len(pairs)} (outcomes and encodings, as the "
+        "check compares them): the same seeds, another campaign, the same programs"
+        + ("." if not differing else f"; differing: {_names(differing)}."),
+    ]
+
+
+def _names(programs: list[Any]) -> str:
+    return ", ".join(f"user {p.user} {p.task} {p.method}" for p in programs[:5])

@@ -8,7 +8,8 @@ import json
 import pytest
 
 from cip_bt.cli import main
-from cip_bt.study.check import TOLERANCE, compare, draw, encodings
+from cip_bt.study.agreement import TOLERANCE, compare, encodings
+from cip_bt.study.check import draw
 
 
 def _program(user: int, method: str, *, pose: float = 2.48, entry: int = 348) -> dict:
