@@ -134,7 +134,8 @@ def plot_sweep(data: dict[str, Any], path: str | Path) -> Path:
                 label=f"{method}, {task}",
             )
     if not numeric:
-        ax.set_xticks(xs, [str(v) for v in values])
+        shown = data.get("none_label", "default")
+        ax.set_xticks(xs, [shown if v is None else str(v) for v in values], fontsize=7)
     ax.set_xlabel(data["label"])
     ax.set_ylabel("successful programs [%]")
     ax.set_ylim(-5, 105)
