@@ -13,12 +13,18 @@ import shutil
 import subprocess
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import graphviz
 import numpy as np
 import py_trees
 
 from cip_bt.graph import TaskGraph
+from cip_bt.state import BASE_LAYOUT, StateLayout
+from cip_bt.text import printable
+
+if TYPE_CHECKING:
+    from cip_bt.task_tree import TaskTree
 
 FORMATS = ("svg", "png")
 """The picture formats written next to the .dot source."""
@@ -36,7 +42,7 @@ def have_dot() -> bool:
     return shutil.which("dot") is not None
 
 
-def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
+def task_graph_source(graph: TaskGraph, *, svg_ids: bool = False) -> graphviz.Digraph:
     """The graphviz description of a task graph (Fig. 3h style).
 
     Start, end, decision states and merge nodes are drawn as distinct shapes; decision
@@ -44,12 +50,17 @@ def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
     split step, actions with name and duration. A merge node is one node with several
     incoming edges. A back edge is dashed, labelled with its retry limit, and leaves the
     left-to-right ranking alone (``constraint=false``), so a loop reads as going back.
+
+    With ``svg_ids`` every node's SVG element gets the id ``node-<id>`` and every
+    action's edge ``action-<name>`` (so a page can mark them), with classes ``node`` or
+    ``action`` and the node's kind; the pictures look the same.
     """
+    title = dot_text(graph.name)
     dot = graphviz.Digraph(
-        name=graph.name,
+        name=title,
         graph_attr={
             "rankdir": "LR",
-            "label": f"{graph.name} (revision {graph.revision})",
+            "label": f"{title} (revision {graph.revision})",
             "labelloc": "t",
             "fontname": "Helvetica",
         },
@@ -64,15 +75,25 @@ def task_graph_source(graph: TaskGraph) -> graphviz.Digraph:
             label = f"{node.id}\n{node.split_action} @ {node.split_step}"
         else:
             label = node.id
-        dot.node(node.id, label=label, **_NODE_STYLE[node.kind])
+        ids = {"id": f"node-{node.id}", "class": f"node {node.kind}"} if svg_ids else {}
+        dot.node(node.id, label=label, **_NODE_STYLE[node.kind], **ids)
     for action in graph.actions.values():
         label = f"{action.name}\n{action.duration:.2f} s ({action.n_steps} steps)"
+        ids = {"id": f"action-{action.name}", "class": "action"} if svg_ids else {}
         if action.back_edge:
             label += f"\nback, <= {action.retries} retries"
-            dot.edge(action.source, action.target, label=label, style="dashed", constraint="false")
+            dot.edge(action.source, action.target, label=label, style="dashed",
+                     constraint="false", **ids)
         else:
-            dot.edge(action.source, action.target, label=label)
+            dot.edge(action.source, action.target, label=label, **ids)
     return dot
+
+
+def dot_text(text: str) -> str:
+    """``text`` as DOT shows it verbatim: control characters as their escapes
+    (:func:`~cip_bt.text.printable`), backslashes doubled (DOT reads ``\\N``, ``\\l``
+    and a backslash before the closing quote as its own)."""
+    return printable(text).replace("\\", "\\\\")
 
 
 def render_task_graph(graph: TaskGraph, path: str | Path) -> list[Path]:
@@ -81,7 +102,14 @@ def render_task_graph(graph: TaskGraph, path: str | Path) -> list[Path]:
 
 
 class DrawingOnly:
-    """A robot stand-in for trees that are only drawn: every call raises RuntimeError."""
+    """A robot stand-in for trees that are only drawn: every call raises RuntimeError.
+
+    Args:
+        layout: the state layout it stands in for (the drawn graph's).
+    """
+
+    def __init__(self, layout: StateLayout = BASE_LAYOUT) -> None:
+        self.layout = layout
 
     def measure(self) -> np.ndarray:
         """Refuse: a tree built for a picture measures nothing."""
@@ -96,12 +124,12 @@ class DrawingOnly:
         raise RuntimeError("this tree was compiled only to be drawn; it has no robot")
 
 
-def drawing_tree(graph: TaskGraph) -> py_trees.behaviour.Behaviour:
+def drawing_tree(graph: TaskGraph) -> TaskTree:
     """The :class:`~cip_bt.task_tree.TaskTree` of ``graph`` as ``cip-bt run`` ticks it, with
     :class:`DrawingOnly` for its robot: the same nodes, for pictures only."""
     from cip_bt.task_tree import TaskTree
 
-    return TaskTree(graph, DrawingOnly(), namespace=f"/cip_bt/render/{graph.name}")
+    return TaskTree(graph, DrawingOnly(graph.layout), name=dot_text(graph.name))
 
 
 def render_tree(
@@ -117,7 +145,8 @@ def render_tree(
         path: the output path without suffix.
     """
     if isinstance(tree, TaskGraph):
-        tree = drawing_tree(tree)
+        with drawing_tree(tree) as task:  # closed after: its namespace is released
+            return render_tree(task, path)
     root = tree.root if isinstance(tree, py_trees.trees.BehaviourTree) else tree
     source = py_trees.display.dot_tree(root).to_string()
     # py_trees marks memory composites with a unicode glyph most dot fonts lack.

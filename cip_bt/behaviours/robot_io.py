@@ -9,6 +9,14 @@ published on the task's board, and :class:`RobotFault` is raised for the behavio
 fail its branch. A hold that raises on its own (at an anomaly, at preemption) is
 published as a fault too; nothing is swallowed.
 
+A call that raises something that is not an ``Exception`` (``KeyboardInterrupt``,
+``SystemExit``) is answered with a hold too, and then propagates. Once the task is
+stopping (:mod:`cip_bt.behaviours.line`) every call is refused before it is made, and a
+call under way when the stop came is followed by a hold; either is the run's fault record
+("not called: the task was stopped", "returned after the task was stopped"). A robot
+that declares ``call_deadline_s`` has each call abandoned past it: a fault, the robot
+held.
+
 The tracker calls :meth:`RobotIO.measure` and :meth:`RobotIO.command` at 50 Hz, so
 they check cheaply: the sum of a sample is finite only if every value is, and the
 targets are checked once per series (:meth:`RobotIO.check_targets`) rather than per
@@ -22,12 +30,11 @@ import math
 import numpy as np
 
 from cip_bt.behaviours.board import TaskBoard
+from cip_bt.behaviours.line import CallTimedOut, RobotLine, call_deadline
 from cip_bt.errors import RobotFault
 from cip_bt.records import FaultRecord
-from cip_bt.robot import Robot
-from cip_bt.state import STATE_DIM
-
-_SAMPLE = (STATE_DIM,)
+from cip_bt.robot import Robot, robot_layout
+from cip_bt.state import BASE_LAYOUT, STATE_DIM, StateLayout
 
 
 def _described(exc: BaseException) -> str:
@@ -37,49 +44,128 @@ def _described(exc: BaseException) -> str:
 class RobotIO:
     """The robot calls of one behaviour, each turning any fault into a published record.
 
+    Every call goes through the task's :class:`~cip_bt.behaviours.line.RobotLine` (the
+    board's, or one of its own without a board): refused once the task is stopping, and
+    run within the robot's ``call_deadline_s`` when it declares one.
+
     Args:
         robot: the robot.
         node: the name of the behaviour, for the records.
         board: where records are published; None keeps them in the raised
             :class:`RobotFault` and the return values only.
+        layout: the layout of the samples the behaviour uses (its model's). A robot
+            whose layout extends it (a camera's feature after the 15 dimensions) is
+            measured in full and the sample cut to ``layout``.
+
+    Attributes:
+        held: True when this RobotIO has held the robot since it last sent a command
+            (a behaviour stopping then need not hold again); behaviours reset it when
+            they start.
+
+    Raises:
+        ValueError: the robot's ``call_deadline_s`` is neither None nor a positive
+            finite number.
     """
 
-    __slots__ = ("board", "node", "robot")
+    __slots__ = ("_deadline", "_shape", "_take", "board", "held", "line", "node", "robot")
 
-    def __init__(self, robot: Robot, *, node: str, board: TaskBoard | None = None) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        node: str,
+        board: TaskBoard | None = None,
+        layout: StateLayout = BASE_LAYOUT,
+    ) -> None:
         self.robot = robot
         self.node = node
         self.board = board
+        measured = robot_layout(robot)
+        wider = measured != layout and measured.extends(layout)
+        self._shape = (measured.dim,) if wider else (layout.dim,)
+        self._take = layout.dim if wider else None
+        self.line = board.line if board is not None else RobotLine()
+        self._deadline = call_deadline(robot)
+        self.held = False
 
     def measure(self, step: int) -> np.ndarray:
-        """The robot's current sample, shape (15,), all finite.
+        """The robot's current sample, all finite, of the behaviour's layout.
 
         Raises:
-            RobotFault: ``measure()`` raised or returned something else; robot held.
+            RobotFault: ``measure()`` raised, did not return within the deadline or
+                returned something else, or the task is stopping; robot held.
+            BaseException: ``measure()`` raised one that is not an Exception
+                (KeyboardInterrupt, SystemExit); robot held first.
         """
+        line = self.line
+        if line.stopping:
+            raise self._refused(step, "measure")
         try:
-            x = np.asarray(self.robot.measure(), dtype=np.float64)
+            if self._deadline is None:
+                raw = self.robot.measure()
+            else:
+                raw = line.call(self.robot.measure, self._deadline)
+            x = np.asarray(raw, dtype=np.float64)
         except Exception as exc:  # any robot failure must not reach the host tree
-            raise self.fail(step, "measure", f"robot.measure() raised {_described(exc)}") from exc
-        if x.shape != _SAMPLE:
+            raise self._raised(exc, step, "measure") from exc
+        except BaseException:  # KeyboardInterrupt, SystemExit: held, then on their way
+            self._try_hold()
+            raise
+        if line.stopping:
+            raise self._refused(step, "measure", late=True)
+        if x.shape != self._shape:
             raise self.fail(
-                step, "measure", f"robot.measure() returned shape {x.shape}, expected (15,)"
+                step,
+                "measure",
+                f"robot.measure() returned shape {x.shape}, expected {self._shape}",
             )
         # A sum is NaN or inf if any value is; much cheaper than np.isfinite per tick.
         if not math.isfinite(sum(x.tolist())):
             raise self.fail(step, "measure", "robot.measure() returned NaN or inf")
-        return x
+        return x if self._take is None else x[: self._take]
 
     def command(self, target: np.ndarray, step: int) -> None:
         """Send ``target``, a row of a series passed by :meth:`check_targets`.
 
         Raises:
-            RobotFault: ``command()`` raised; robot held.
+            RobotFault: ``command()`` raised or did not return within the deadline, or
+                the task is stopping; robot held.
+            BaseException: ``command()`` raised one that is not an Exception; robot
+                held first.
         """
+        line = self.line
+        if line.stopping:
+            raise self._refused(step, "command")
+        robot = self.robot
         try:
-            self.robot.command(target)
+            if self._deadline is None:
+                robot.command(target)
+            else:
+                line.call(lambda: robot.command(target), self._deadline)
         except Exception as exc:
-            raise self.fail(step, "command", f"robot.command() raised {_described(exc)}") from exc
+            raise self._raised(exc, step, "command") from exc
+        except BaseException:
+            self._try_hold()
+            raise
+        if line.stopping:
+            raise self._refused(step, "command", late=True)
+        self.held = False
+
+    def _refused(self, step: int, call: str, *, late: bool = False) -> RobotFault:
+        """The fault of a call the task's stop refused, or cut into (``late``); held."""
+        if late:  # a signal handler stopped the task during the call
+            reason = f"robot.{call}() returned after the task was stopped; held again"
+        else:
+            reason = f"robot.{call}() not called: the task was stopped"
+        return self.fail(step, call, reason)
+
+    def _raised(self, exc: Exception, step: int, call: str) -> RobotFault:
+        """The fault of a call that raised ``exc`` (or ran past its deadline); held."""
+        if isinstance(exc, CallTimedOut):
+            reason = f"robot.{call}() did not return within {self._deadline:g} s (call_deadline_s)"
+        else:
+            reason = f"robot.{call}() raised {_described(exc)}"
+        return self.fail(step, call, reason)
 
     def check_targets(self, series: np.ndarray, step: int, *, what: str) -> None:
         """Refuse a series of targets that is not (N, 15) finite numbers (a corrupted model).
@@ -122,8 +208,11 @@ class RobotIO:
         return RobotFault(self._publish(record))
 
     def _try_hold(self) -> str | None:
+        self.held = True
         try:
-            self.robot.hold()
+            self.line.call(self.robot.hold, self._deadline)
+        except CallTimedOut:
+            return f"robot.hold() did not return within {self._deadline:g} s (call_deadline_s)"
         except Exception as exc:
             return f"robot.hold() raised {_described(exc)}"
         return None

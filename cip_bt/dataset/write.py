@@ -9,19 +9,22 @@ from typing import Any
 import numpy as np
 
 from cip_bt.atomic import atomic_path
-from cip_bt.dataset.layout import QUAT, QUAT_ORDER, STATE_LAYOUT, state_to_obs
+from cip_bt.dataset.layout import COLOUR_LAYOUT, QUAT, QUAT_ORDER, STATE_LAYOUT, state_to_obs
+from cip_bt.dataset.transitions import action_attrs, env_args, next_obs, transitions
 from cip_bt.graph import TaskGraph
 from cip_bt.records import plain
-from cip_bt.state import DIMENSION_NAMES, STATE_DIM
+from cip_bt.state import BASE_LAYOUT, StateLayout, layout_of_width
 
 FORMAT = "cip_bt-demonstrations"
 """The value of ``data.attrs['cip_bt_format']``: a file written by :func:`export_dataset`."""
 
-FORMAT_VERSION = 1
-"""The version of the layout :func:`export_dataset` writes and :func:`read_dataset` reads."""
+FORMAT_VERSION = 2
+"""The version of the layout :func:`export_dataset` writes. 2 added robomimic's
+transitions (``next_obs``, ``actions``, ``rewards``, ``dones``) and its integer
+``env_args['type']``; :func:`~cip_bt.dataset.read_dataset` reads 1 and 2."""
 
-ENV_TYPE = "cip_bt"
-"""``env_args['env_type']``: cip_bt's simulation is not one of robomimic's environments."""
+READS_VERSIONS = (1, 2)
+"""The versions of cip_bt's own layout :func:`~cip_bt.dataset.read_dataset` reads."""
 
 _COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
 
@@ -93,38 +96,43 @@ def _write(handle: Any, graph: TaskGraph, scene: str) -> None:
             group.create_dataset(key, data=array, **options)
     attrs = data.attrs
     attrs["total"] = total
-    attrs["env_args"] = json.dumps(
-        {"env_name": scene, "env_type": ENV_TYPE, "env_kwargs": {"scene": scene, "rate_hz": rate}}
-    )
+    attrs["env_args"] = json.dumps(env_args(scene, rate))
     attrs["cip_bt_format"] = FORMAT
     attrs["cip_bt_format_version"] = FORMAT_VERSION
     attrs["cip_bt_version"] = __version__
-    attrs["state_layout"] = json.dumps(_layout())
+    attrs["state_layout"] = json.dumps(_layout(graph.layout))
     attrs["quat_order"] = QUAT_ORDER
     attrs["graph"] = json.dumps(plain(_describe(graph, demos)))
     attrs["edits"] = json.dumps(plain([e.to_dict() for e in graph.edits]))
 
 
 def _write_demo(group: Any, states: np.ndarray, action: str, trial: int, rate: float) -> None:
-    obs = group.create_group("obs")
-    for key, value in state_to_obs(states).items():
-        obs.create_dataset(key, data=value, **_COMPRESSION)
-    obs[QUAT].attrs["quat_order"] = QUAT_ORDER
+    observations = state_to_obs(states)
+    for name, values in (("obs", observations), ("next_obs", next_obs(observations))):
+        obs = group.create_group(name)
+        for key, value in values.items():
+            obs.create_dataset(key, data=value, **_COMPRESSION)
+        obs[QUAT].attrs["quat_order"] = QUAT_ORDER
+    for key, value in transitions(states).items():
+        group.create_dataset(key, data=value, **(_COMPRESSION if value.ndim == 2 else {}))
+    group["actions"].attrs.update(action_attrs())
     group.attrs["num_samples"] = len(states)
     group.attrs["action"] = action
     group.attrs["trial"] = trial
     group.attrs["rate_hz"] = rate
     group.attrs["quat_order"] = QUAT_ORDER
-    group.attrs["state_layout"] = json.dumps(_layout())
+    group.attrs["state_layout"] = json.dumps(_layout(layout_of_width(states.shape[1])))
 
 
-def _layout() -> dict[str, Any]:
+def _layout(layout: StateLayout) -> dict[str, Any]:
+    obs = STATE_LAYOUT if layout == BASE_LAYOUT else {**STATE_LAYOUT, **COLOUR_LAYOUT}
     return {
-        "state_dim": STATE_DIM,
-        "state": list(DIMENSION_NAMES),
+        "state_dim": layout.dim,
+        "state": list(layout.dimension_names),
         "quaternion": f"scalar-first (qw, qx, qy, qz) in the state; {QUAT_ORDER} in {QUAT}",
-        "obs": STATE_LAYOUT,
+        "obs": obs,
     }
+
 
 
 def _describe(graph: TaskGraph, demos: dict[str, list[str]]) -> dict[str, Any]:

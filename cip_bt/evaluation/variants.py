@@ -22,10 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cip_bt.evaluation.detect import NAMES, deviation
+from cip_bt.evaluation.detect import deviation
 from cip_bt.evaluation.runs import Record
 from cip_bt.graph import TaskGraph
-from cip_bt.learning import ActionModel
+from cip_bt.learning import ActionModel, min_trial_steps
 from cip_bt.learning.thresholds import rule_thresholds
 
 __all__ = [
@@ -58,7 +58,7 @@ class Detector:
 
 
 def thresholds_of(models: Mapping[str, ActionModel], rule: str) -> dict[str, np.ndarray]:
-    """Epsilon per action, (3,) in ``MODALITIES`` order, that ``rule`` makes."""
+    """Epsilon per action, (M,) in the order of the models' layout, that ``rule`` makes."""
     out = {}
     for name, model in models.items():
         if rule == BASELINE:
@@ -68,7 +68,7 @@ def thresholds_of(models: Mapping[str, ActionModel], rule: str) -> dict[str, np.
             out[name] = BASELINE_MARGIN * np.maximum(largest, 1e-9)
         else:
             eps = rule_thresholds(rule, model.mean, model.whitening, model.trials)
-            out[name] = np.array([eps[n] for n in NAMES])
+            out[name] = np.array([eps[n] for n in model.layout.modalities])
     return out
 
 
@@ -88,12 +88,20 @@ def refined_variants(
     """``trials-(2 + k)`` for k = 0 .. ``refinements``: each action fitted on its first
     two trials, then refined with the k first nominal executions that ran it.
 
+    An action too short to be fitted (fewer steps than :func:`min_trial_steps`: the
+    head of a split close to its action's start) keeps the graph's model in every
+    variant; it is shorter than e, so no threshold of it ever fires.
+
     Raises:
         ValueError: fewer calibration executions of an action than ``refinements``.
     """
     variants: dict[str, dict[str, ActionModel]] = {}
     for name, action in graph.actions.items():
         shipped = action.model
+        if shipped.n_steps < min_trial_steps(shipped.rate_hz):
+            for k in range(refinements + 1):
+                variants.setdefault(f"trials-{2 + k}", {})[name] = shipped
+            continue
         model = ActionModel.fit(
             list(shipped.trials[:2]),
             rate_hz=shipped.rate_hz,

@@ -74,6 +74,12 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
             number of steps of the solution it enters.
         board: where faults are published; by default a board of its own at a fresh
             namespace, released by ``shutdown()`` (or when the pool is collected).
+
+    Attributes:
+        reason: why the latest execution failed; empty while it has not.
+        fault: the :class:`~cip_bt.records.FaultRecord` of the latest execution, or None.
+        transitions: every switch of the latest execution, in order.
+        board: the :class:`~cip_bt.behaviours.board.TaskBoard` faults are published on.
     """
 
     def __init__(
@@ -130,6 +136,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         self._approach = None
         self._visited = {0}
         self._commanded = None
+        self.io.held = False
         if self._owns_board:
             self.board.reset()
         for monitor in self.monitors:
@@ -167,7 +174,7 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
 
     def terminate(self, new_status: Status) -> None:
         """Hold the robot when stopped while RUNNING (preemption, shutdown)."""
-        if new_status == Status.INVALID and self.status == Status.RUNNING:
+        if new_status == Status.INVALID and self.status == Status.RUNNING and not self.io.held:
             problem = self.io.hold(self.step, why="while stopping the solution pool")
             if problem is not None:
                 self.fault = problem
