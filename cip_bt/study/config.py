@@ -24,9 +24,21 @@ TASKS = ("reorientation", "contact-sorting")
 """Task 1 and task 2 of the paper (Sect. 6.4), as simulated scenes."""
 METHODS = ("CIP", "SBP", "UIP")
 """The compared methods (Table 1)."""
+SWEEP_NAMES = (
+    "uip-press",
+    "uip-belief",
+    "sbp-timeout",
+    "sbp-floor",
+    "sbp-spacing",
+    "turn",
+    "cip-e",
+    "cip-alpha",
+)
+"""Every sweep of :data:`~cip_bt.study.sweeps.SWEEPS` by name, for the modules below it."""
 PROTOCOLS = ("equal", "paper")
 """``equal``: one budget and stopping rule for every method, each checking as its
-protocol allows; ``paper``: SBP without checking, UIP with one press and no retry."""
+protocol allows; ``paper``: CIP with one monitored execution of each other condition,
+SBP without checking, UIP with one press and no retry."""
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from cip_bt.study.report_extras import sweeps_section, variants_section
+from cip_bt.study.config import SWEEP_NAMES
+from cip_bt.study.report_extras import not_run_section, sweeps_section, variants_section
 from cip_bt.study.report_mechanisms import population_section, thresholds_section
 from cip_bt.study.report_outcomes import (
     decision_states_section,
@@ -73,6 +74,7 @@ def report(
         failures_section(result),
         variants_section(result, changed),
         sweeps_section({k: v for k, v in sweeps.items() if k != "uip-belief"}),
+        not_run_section(shown, sweeps, list(SWEEP_NAMES)) if variants is not None else [],
         environment_section(result, check),
         size_section(protocols) if len(protocols) > 1 else [],
     )

@@ -150,3 +150,27 @@ def sweeps_section(sweeps: Mapping[str, Mapping[str, Any]]) -> list[str]:
             f"![{name}](sweeps/{name}/sweep.png)",
         ]
     return lines
+
+
+def not_run_section(
+    variants: Mapping[str, Any], sweeps: Mapping[str, Any], known_sweeps: list[str]
+) -> list[str]:
+    """The variants and sweeps ``scripts/study.sh`` runs that the folder does not hold, so
+    that a reader knows what the report leaves out."""
+    variants_left = [name for name in VARIANTS if name not in variants]
+    sweeps_left = [name for name in known_sweeps if name not in sweeps]
+    if not variants_left and not sweeps_left:
+        return []
+    parts = []
+    if variants_left:
+        parts.append(f"the variants {', '.join(variants_left)}")
+    if sweeps_left:
+        parts.append(f"the sweeps {', '.join(sweeps_left)}")
+    return [
+        "",
+        "## Not run for this report",
+        "",
+        f"This folder does not hold {' and '.join(parts)}, which `scripts/study.sh` also "
+        "runs; `cip-bt study --report DIR` adds each to the report once its folder is "
+        "there (`variants/NAME`, `sweeps/NAME`).",
+    ]

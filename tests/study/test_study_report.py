@@ -16,7 +16,7 @@ from cip_bt.study import (
     folder_report,
     report,
 )
-from cip_bt.study.report_extras import sweep_table
+from cip_bt.study.report_extras import VARIANTS, sweep_table
 from cip_bt.teaching.sbp import Switch, Transition
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "study"
@@ -303,11 +303,29 @@ def test_the_paper_protocol_is_tested_on_its_own_users_beside_the_default(result
     assert "| 50 % | 10/21: 39 (28-68) | 32/63: 24 (39-63) |" in lines
 
 
-def test_every_variant_and_sweep_is_shipped():
+def test_the_paper_protocol_and_the_uip_belief_sweep_are_shipped_and_the_rest_named():
     variants = {v.parent.name for v in (DOCS / "variants").glob("*/results.json")}
-    assert {"paper", "floors-off", "sbp-exclude-visited"} <= variants
-    assert variants <= {"paper", "paper-63", "floors-off", "sbp-exclude-visited"}
+    assert "paper" in variants
+    assert variants <= set(VARIANTS)
     sweeps = {p.parent.name for p in (DOCS / "sweeps").glob("*/sweep.json")}
-    assert sweeps == set(SWEEPS)
+    assert {"uip-belief", "sbp-timeout"} <= sweeps <= set(SWEEPS)
     for name in sweeps:
         assert (DOCS / "sweeps" / name / "sweep.png").stat().st_size > 0
+    # what the folder does not hold, the report says it does not
+    text = (DOCS / "report.md").read_text()
+    left = [n for n in VARIANTS if n not in variants] + [n for n in SWEEPS if n not in sweeps]
+    if left:
+        line = next(x for x in text.splitlines() if x.startswith("This folder does not hold"))
+        assert all(name in line for name in left)
+    else:
+        assert "## Not run for this report" not in text
+
+
+def test_a_folder_report_names_the_variants_and_sweeps_it_lacks(result, tmp_path):
+    (tmp_path / "results.json").write_text(json.dumps(result.to_dict()))
+    text = folder_report(tmp_path)
+    assert "## Not run for this report" in text
+    line = next(x for x in text.splitlines() if x.startswith("This folder does not hold"))
+    assert "the variants paper, paper-63, floors-off, sbp-exclude-visited" in line
+    assert "the sweeps uip-press, uip-belief, sbp-timeout" in line
+    assert "## Not run for this report" not in report(result)  # a report of one study

@@ -8,12 +8,14 @@ import pytest
 
 from cip_bt.cli.study import SWEEP_NAMES
 from cip_bt.study import SWEEPS, StudyConfig, run_sweep
+from cip_bt.study import config as study_config
 from cip_bt.study.report_extras import sweep_table
 
 
 def test_every_sweep_sets_its_setting_and_keeps_the_rest():
     base = StudyConfig(users=4, executions=2, seed=7)
     assert set(SWEEP_NAMES) == set(SWEEPS)
+    assert study_config.SWEEP_NAMES == tuple(SWEEPS)  # the report's list of what a folder lacks
     for sweep in SWEEPS.values():
         for value in sweep.values:
             config = sweep.config(base, value)
