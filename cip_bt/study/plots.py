@@ -39,7 +39,7 @@ def plot_success(result: StudyResult, path: str | Path) -> Path:
             width,
             label=method,
             color=_COLOURS.get(method),
-            yerr=[low, high],
+            yerr=np.maximum([low, high], 0.0),  # a bound at 0 or n is the rate up to rounding
             capsize=3,
             error_kw={"elinewidth": 0.8},
         )
@@ -126,7 +126,7 @@ def plot_sweep(data: dict[str, Any], path: str | Path) -> Path:
             ax.errorbar(
                 xs,
                 rate,
-                yerr=[low, high],
+                yerr=np.maximum([low, high], 0.0),
                 capsize=3,
                 linestyle=styles.get(task, "-"),
                 marker="o",
@@ -192,7 +192,9 @@ def _rate_curve(ax: Any, xs: np.ndarray, counts: list[tuple[int, int]], colour, 
         return
     rate = np.array([100 * counts[i][0] / counts[i][1] for i in keep])
     bounds = np.array([wilson(*counts[i]) for i in keep]) * 100
+    # at 0 or n successes a bound equals the rate up to rounding, which may fall outside
+    below, above = np.maximum(rate - bounds[:, 0], 0.0), np.maximum(bounds[:, 1] - rate, 0.0)
     ax.errorbar(
-        xs[keep], rate, yerr=[rate - bounds[:, 0], bounds[:, 1] - rate], capsize=3,
+        xs[keep], rate, yerr=[below, above], capsize=3,
         linestyle=style, marker="o", color=colour, label=label,
     )

@@ -79,6 +79,8 @@ class SolutionPool(StopOnShutdown, py_trees.behaviour.Behaviour):
         reason: why the latest execution failed; empty while it has not.
         fault: the :class:`~cip_bt.records.FaultRecord` of the latest execution, or None.
         transitions: every switch of the latest execution, in order.
+        arrivals: per switch of the latest execution, the ticks it took to reach its
+            entry state (None while it approaches, or when it never did).
         board: the :class:`~cip_bt.behaviours.board.TaskBoard` faults are published on.
     """
 
