@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Runs what docs/study holds, from a fresh clone: the default study, its variants and its
-# sweeps, one after another, into $STUDY_OUT (default out/study), then writes its report.md
-# again with all of them. Arguments (e.g. --workers 2) go to every run. $CIP_BT names an
-# installed cip-bt to run instead of setting up .venv.
+# Runs the whole study from a fresh clone: the default study, its variants and its sweeps,
+# one after another, into $STUDY_OUT (default out/study), then writes its report.md again
+# with all of them (docs/study's report names the parts its folder does not hold).
+# Arguments (e.g. --workers 2) go to every run. $CIP_BT names an installed cip-bt to run
+# instead of setting up .venv.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"

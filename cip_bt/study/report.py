@@ -74,7 +74,7 @@ def report(
         failures_section(result),
         variants_section(result, changed),
         sweeps_section({k: v for k, v in sweeps.items() if k != "uip-belief"}),
-        not_run_section(shown, sweeps, list(SWEEP_NAMES)) if variants is not None else [],
+        not_run_section(shown, sweeps, list(SWEEP_NAMES)) if shown or sweeps else [],
         environment_section(result, check),
         size_section(protocols) if len(protocols) > 1 else [],
     )

@@ -323,9 +323,10 @@ def test_the_paper_protocol_and_the_uip_belief_sweep_are_shipped_and_the_rest_na
 
 def test_a_folder_report_names_the_variants_and_sweeps_it_lacks(result, tmp_path):
     (tmp_path / "results.json").write_text(json.dumps(result.to_dict()))
+    assert "## Not run for this report" not in folder_report(tmp_path)  # one study alone
+    (tmp_path / "variants" / "paper").mkdir(parents=True)
+    (tmp_path / "variants" / "paper" / "results.json").write_text(json.dumps(result.to_dict()))
     text = folder_report(tmp_path)
-    assert "## Not run for this report" in text
     line = next(x for x in text.splitlines() if x.startswith("This folder does not hold"))
-    assert "the variants paper, paper-63, floors-off, sbp-exclude-visited" in line
-    assert "the sweeps uip-press, uip-belief, sbp-timeout" in line
-    assert "## Not run for this report" not in report(result)  # a report of one study
+    assert "the variants paper-63, floors-off, sbp-exclude-visited and" in line
+    assert "the sweeps uip-press, uip-belief, sbp-timeout, sbp-floor" in line
