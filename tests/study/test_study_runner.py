@@ -15,6 +15,7 @@ from cip_bt.study import (
     run_program,
     run_study,
 )
+from cip_bt.study.perception import BELIEF_CUES
 
 
 def test_bad_configurations_are_named():
@@ -57,7 +58,8 @@ def test_the_same_job_gives_the_same_result():
     first, second = run_program(job), run_program(job)
     assert _plain(first) == _plain(second)
     presses = first.details["presses"]
-    assert presses and presses[0]["cue"] == job.simulated_user.profile.cue
+    # the first press comes at the cue of the user's belief (sight: what they see, ...)
+    assert presses and presses[0]["cue"] == BELIEF_CUES[job.simulated_user.profile.belief]
     for press in presses:  # every press is recorded against t_sense, never set from it
         if press["pressed"] and "t_sense_tick" in press:
             assert press["offset_s"] == pytest.approx((press["tick"] - press["t_sense_tick"]) / 50)
@@ -96,7 +98,7 @@ def test_a_small_study_runs_and_writes_its_results(tmp_path):
     for name in ("report.md", "success_rates.png", "decision_states.png", "uip_presses.png"):
         assert (tmp_path / name).stat().st_size > 0
     text = (tmp_path / "report.md").read_text()
-    assert "Cochran's Q" in text and "Against the paper, point by point" in text
+    assert "Cochran's Q" in text and "### Point by point" in text
     again = StudyResult.from_dict(data)
     assert again.to_dict() == data and report(data) == text
     assert (tmp_path / "graphs" / "reorientation" / "user00" / "graph.yaml").exists()
