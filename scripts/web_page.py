@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -52,6 +53,10 @@ def chromium(profile: str | Path) -> Any:
     return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_teaching(out: Path, *, scene: str = "box-sorting", speed: float = 0.0,
                    seed: int = 0, timeout: float = 180.0) -> tuple[subprocess.Popen, str]:
     """``cip-bt teach --web`` in a process of its own; returns it and the page's URL."""
@@ -60,8 +65,11 @@ def start_teaching(out: Path, *, scene: str = "box-sorting", speed: float = 0.0,
         "--out", str(out), "--web", "--web-port", "0", "--web-speed", str(speed),
     ]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # a test runner's worker may ignore SIGINT, and an ignored signal stays ignored
+    # across exec: the session gets Ctrl-C as a terminal would give it
     process = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True, bufsize=1)
+                               stderr=subprocess.STDOUT, text=True, bufsize=1,
+                               preexec_fn=_default_sigint)
     lines: list[str] = []
     found = threading.Event()
 
